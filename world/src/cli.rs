@@ -306,7 +306,7 @@ pub fn main() -> i32 {
                 2
             }
         },
-        Command::PlotSweep { dir } => match crate::sweep_plot::plot(&dir) {
+        Command::PlotSweep { dir } => match crate::plot::plot_sweep(&dir) {
             Ok(files) => {
                 for f in files {
                     println!("{}", f.display());
@@ -771,7 +771,7 @@ fn draw(arg: &str, out: &std::path::Path, overrides: &[Override]) -> Result<(), 
         .iter()
         .map(|&(i, j)| (i as u32 + 1, j as u32 + 1))
         .collect();
-    crate::plot::initial_state(out, &crate::figures::scene(&s), &positions, &links)
+    crate::plot::initial_state(out, &crate::plot::scene(&s), &positions, &links)
         .map_err(|e| e.to_string())?;
     println!("{}", out.display());
     Ok(())

@@ -1,9 +1,50 @@
-//! The run's figures: adapts records of a run to the drawing routines of [`crate::plot`].
+//! What a figure draws: the static [`Scene`] and one [`Frame`] per recorded step, made from a
+//! scenario and the records of a run; and [`run_plots`], the figures every run writes.
 
+use super::{fiedler, inputs, snapshots, PlotError};
 use crate::engine::StepRecord;
-use crate::plot::{self, AgentAt, Frame, PlotError, Scene};
 use crate::scenario::Scenario;
 use std::path::Path;
+use tether_common::{Circle, Vec2};
+
+/// One agent in a [`Frame`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct AgentAt {
+    /// The agent's id.
+    pub id: u32,
+    /// Its position (m).
+    pub position: Vec2,
+    /// Its control input (m/s).
+    pub input: Vec2,
+}
+
+/// What the plots need of one step of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// The step `k`.
+    pub step: u64,
+    /// The agents at that step.
+    pub agents: Vec<AgentAt>,
+    /// The active links, as pairs of agent ids.
+    pub links: Vec<(u32, u32)>,
+    /// The Fiedler value (algebraic connectivity) of the communication graph.
+    pub fiedler: f64,
+}
+
+/// The static part of a map: title, obstacles, corridor centre line, target and leader.
+#[derive(Debug, Clone)]
+pub struct Scene<'a> {
+    /// The title (usually the scenario's name).
+    pub title: String,
+    /// Circular obstacles, drawn at true scale.
+    pub obstacles: &'a [Circle],
+    /// The corridor's centre line (a polyline; may be empty).
+    pub centre_line: &'a [Vec2],
+    /// The leader's target, if any.
+    pub target: Option<Vec2>,
+    /// The leader's id.
+    pub leader: u32,
+}
 
 /// The static part of a scenario's pictures.
 pub fn scene(s: &Scenario) -> Scene<'_> {
@@ -51,7 +92,7 @@ pub fn frames(steps: &[StepRecord]) -> Vec<Frame> {
 /// Writes `snapshots.svg`, `fiedler.svg` and `inputs.svg` into `dir`.
 pub fn run_plots(dir: &Path, s: &Scenario, steps: &[StepRecord]) -> Result<(), PlotError> {
     let frames = frames(steps);
-    plot::snapshots(&dir.join("snapshots.svg"), &scene(s), &frames)?;
-    plot::fiedler(&dir.join("fiedler.svg"), &s.name, &frames)?;
-    plot::inputs(&dir.join("inputs.svg"), &s.name, s.leader(), &frames)
+    snapshots(&dir.join("snapshots.svg"), &scene(s), &frames)?;
+    fiedler(&dir.join("fiedler.svg"), &s.name, &frames)?;
+    inputs(&dir.join("inputs.svg"), &s.name, s.leader(), &frames)
 }

@@ -8,7 +8,7 @@
 //! - `table31.md` (Table 3.1): the followers' mean input magnitudes per condition, averaged
 //!   over the reached MPC cases.
 
-use crate::plot::{self, Line, Panel};
+use super::{panels, Line, Panel};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -113,7 +113,7 @@ fn figure(g: &Groups, value: impl Fn(&[&Case]) -> f64) -> Vec<Panel> {
 }
 
 /// Writes the figures and the table into `dir`; returns their paths.
-pub fn plot(dir: &Path) -> Result<Vec<PathBuf>, String> {
+pub fn plot_sweep(dir: &Path) -> Result<Vec<PathBuf>, String> {
     let cases = read(dir)?;
     let g = groups(&cases);
     let reached = |cs: &[&Case]| {
@@ -132,7 +132,7 @@ pub fn plot(dir: &Path) -> Result<Vec<PathBuf>, String> {
         }
     };
     let a = dir.join("reached.svg");
-    plot::panels(
+    panels(
         &a,
         "cases that reached the target (thesis Fig. 3.15 shows the complement, the deadlock share)",
         "path width 2η (m)",
@@ -142,7 +142,7 @@ pub fn plot(dir: &Path) -> Result<Vec<PathBuf>, String> {
     )
     .map_err(|e| e.to_string())?;
     let b = dir.join("steps.svg");
-    plot::panels(
+    panels(
         &b,
         "time steps to reach the target (thesis Fig. 3.16)",
         "path width 2η (m)",
