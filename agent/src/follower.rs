@@ -3,8 +3,8 @@
 use crate::dump::ProblemDump;
 use crate::mpc::{Mpc, Problem, Solution, Stage};
 use crate::potential::{self, Link};
-use crate::settings::SolverSettings;
 use crate::state::FollowerState;
+use crate::SolverSettings;
 use std::time::Instant;
 use tether_common::{AgentId, Controller, Decision, Params, UpdateMode, View};
 

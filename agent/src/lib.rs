@@ -11,9 +11,12 @@
 //! - [`weights`]: the link weights;
 //! - [`potential`]: the potential field `U` and its four terms, with gradients;
 //! - [`mpc`]: the MPC step (quadratic model, keep-out set, SCP loop, Clarabel wrapper);
-//! - [`settings`]: [`SolverSettings`], the numerical knobs of the MPC;
 //! - [`state`]: what a follower carries between steps, whatever its controller;
-//! - [`follower`]: [`Follower`], the [`tether_common::Controller`] that ties them together.
+//! - [`follower`]: [`Follower`], the [`tether_common::Controller`] that ties them together;
+//! - [`build`]: the follower controller a run plan asks for (the MPC's or \[2\]'s).
+//!
+//! The MPC's numerical settings, [`SolverSettings`], live in `tether_common::plan` with the
+//! rest of the run plan.
 //!
 //! Every computation of one step happens in a *local frame* centred on the follower's current
 //! position: the view's offsets are used as they come, and the follower's own position is
@@ -21,6 +24,7 @@
 //! where the follower first saw the world (its position `p` there is the sum of odometry).
 #![warn(missing_docs)]
 
+mod build;
 pub mod dump;
 pub mod follower;
 pub mod gradient;
@@ -28,12 +32,12 @@ pub mod history;
 pub mod mpc;
 pub mod neighbours;
 pub mod potential;
-pub mod settings;
 pub mod state;
 pub mod triplet;
 pub mod weights;
 
+pub use build::{build, BuildError};
 pub use follower::Follower;
 pub use gradient::Gradient;
-pub use settings::SolverSettings;
 pub use tether_common::geometry::cross;
+pub use tether_common::SolverSettings;

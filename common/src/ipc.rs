@@ -12,7 +12,7 @@
 //!
 //! Nothing here spins: every wait is a blocking wait on an event with a timeout.
 
-use crate::params::{Params, UpdateMode};
+use crate::plan::{Briefing, PlannedFault};
 use crate::view::{AgentId, Decision, View};
 use crate::wire::{ConfigMsg, InputKind, InputMsg, ViewKind, ViewMsg, WireError, Zeroed};
 use iceoryx2::node::NodeView;
@@ -31,61 +31,16 @@ pub const MAX_AGENTS: usize = crate::wire::MAX_SENSED;
 /// How often a waiting agent checks that its world is still alive.
 pub const WORLD_CHECK: Duration = Duration::from_millis(250);
 
-/// Everything an agent process needs to know about its run, sent by the world.
+/// Everything an agent process needs to know about its run, sent by the world once on
+/// [`CONFIG`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunConfig {
     /// The run's name.
     pub run: String,
     /// The world's process id (an agent exits when it is gone).
     pub world_pid: u32,
-    /// N.
-    pub agents: usize,
-    /// Update order.
-    pub update: UpdateMode,
-    /// The thesis parameters.
-    pub params: Params,
-    /// The follower's solver settings (the agent crate's `SolverSettings`, as JSON).
-    pub solver: serde_json::Value,
-    /// The leader's path (waypoints, m).
-    pub path: Vec<[f64; 2]>,
-    /// Faults the agents inject into themselves (stalls, corrupt inputs).
-    #[serde(default)]
-    pub faults: Vec<FaultPlan>,
-    /// The controller: `mpc` (the thesis's) or `gradient` (its reference \[2\]'s).
-    #[serde(default = "default_controller")]
-    pub controller: String,
-    /// Where followers write their problems (`--dump-problems`): each its own
-    /// `problems-<id>.jsonl` in this folder, which the world merges at the end.
-    #[serde(default)]
-    pub dump_dir: Option<String>,
-}
-
-fn default_controller() -> String {
-    "mpc".into()
-}
-
-/// A fault an agent injects into itself at one step (`--stall`, `--corrupt`, `--chaos`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub struct FaultPlan {
-    /// The agent.
-    pub agent: AgentId,
-    /// The step.
-    pub step: u64,
-    /// What it does.
-    pub kind: PlannedFault,
-}
-
-/// What a planned fault does.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case", tag = "kind")]
-pub enum PlannedFault {
-    /// Stop answering for `ms` milliseconds before answering this step's view.
-    Stall {
-        /// How long (ms).
-        ms: u64,
-    },
-    /// Answer this step with a non-finite input.
-    Corrupt,
+    /// What every controller of the run is built from.
+    pub briefing: Briefing,
 }
 
 /// What went wrong on the iceoryx2 side, with the operation that failed.
@@ -255,7 +210,7 @@ impl WorldLink {
     /// Creates every service of the run and publishes its configuration. Fails with
     /// [`IpcError::RunInUse`] if a live world already holds the run's name.
     pub fn create(run_config: &RunConfig) -> Result<Self, IpcError> {
-        let n = run_config.agents;
+        let n = run_config.briefing.agents;
         let cfg = config(&run_config.run)?;
         let node = node(&cfg, "tether-world")?;
         let nodes = n + 4;
@@ -532,10 +487,10 @@ impl AgentLink {
                 return Err(e);
             }
         };
-        if id == 0 || id as usize > run_config.agents {
+        if id == 0 || id as usize > run_config.briefing.agents {
             return Err(IpcError::Config(format!(
                 "agent id {id} is not in run {run:?}, whose ids are 1..={}",
-                run_config.agents
+                run_config.briefing.agents
             )));
         }
         let name = view_service(id);
@@ -845,12 +800,7 @@ pub fn run_agent(
     let (link, config) = AgentLink::connect(run, id, timeout)?;
     let mut controller = make(&config).map_err(IpcError::Config)?;
     tracing::info!(run, id, "connected");
-    let plans: Vec<FaultPlan> = config
-        .faults
-        .iter()
-        .filter(|f| f.agent == id)
-        .copied()
-        .collect();
+    let plans = config.briefing.plan.faults_of(id);
     link.serve(|view| {
         let planned = plans.iter().find(|f| f.step == view.step).map(|f| f.kind);
         if let Some(PlannedFault::Stall { ms }) = planned {

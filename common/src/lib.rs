@@ -5,6 +5,8 @@
 //! - [`params`]: every symbol of thesis section 3.3, with its meaning, unit, default and validation;
 //! - [`geometry`]: the distance routines behind sensing and the potential field (3.15), (3.21)-(3.25);
 //! - [`graph`]: Laplacians of the sensing and neighbour graphs (3.9)-(3.10) and their Fiedler value;
+//! - [`plan`]: the run plan, one typed value from the command line to world.json and the agents;
+//! - [`trajectory`]: the rows of `trajectory.csv`, written and read in one place;
 //! - [`view`]: what one agent's sensors give it at one step, and what a controller answers;
 //! - [`wire`]: the same, as fixed-size `#[repr(C)]` messages written in place in shared memory;
 //! - [`ipc`]: service names and the iceoryx2 configuration of one run.
@@ -17,9 +19,12 @@ pub mod geometry;
 pub mod graph;
 pub mod ipc;
 pub mod params;
+pub mod plan;
+pub mod trajectory;
 pub mod view;
 pub mod wire;
 
 pub use geometry::{Circle, Vec2};
-pub use params::{CohesionScale, LosMargin, Params, ParamsError, UpdateMode};
+pub use params::{CohesionScale, LosMargin, Params, ParamsError};
+pub use plan::{Briefing, ControllerKind, Mode, RunPlan, SolverSettings, UpdateMode};
 pub use view::{AgentId, Controller, Decision, SensedAgent, SolveStatus, View};

@@ -464,28 +464,3 @@ mod tests {
         assert!(serde_json::from_str::<Params>(r#"{"d_x": 1}"#).is_err());
     }
 }
-
-/// In what order the inputs of one step are computed and applied (DESIGN decision 1).
-/// A run option (`--update`), not a scenario parameter.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, Hash)]
-#[serde(rename_all = "snake_case")]
-pub enum UpdateMode {
-    /// All inputs of a step computed from the step-k positions and applied at once, as
-    /// onboard computers acting together would. Collision limits are then buffered-Voronoi
-    /// half-planes. The default.
-    #[default]
-    Simultaneous,
-    /// Followers in id order, each seeing the new positions of lower ids, then the leader:
-    /// the order of a simple MATLAB loop.
-    Sequential,
-}
-
-impl UpdateMode {
-    /// The name used in records and on the command line.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Simultaneous => "simultaneous",
-            Self::Sequential => "sequential",
-        }
-    }
-}

@@ -4,7 +4,7 @@
 use std::time::Duration;
 use tether_common::ipc::{self, AgentLink, RunConfig, WorldLink};
 use tether_common::wire::InputKind;
-use tether_common::{Params, UpdateMode};
+use tether_common::{Briefing, Params, RunPlan};
 
 fn config(run: &str) -> RunConfig {
     let params = Params {
@@ -14,14 +14,13 @@ fn config(run: &str) -> RunConfig {
     RunConfig {
         run: run.into(),
         world_pid: std::process::id(),
-        agents: 2,
-        update: UpdateMode::Simultaneous,
-        params,
-        solver: serde_json::json!({}),
-        path: vec![[0.0, 0.0], [1.0, 0.0]],
-        faults: vec![],
-        dump_dir: None,
-        controller: "mpc".into(),
+        briefing: Briefing {
+            agents: 2,
+            params,
+            path: vec![[0.0, 0.0], [1.0, 0.0]],
+            plan: RunPlan::default(),
+            dump_dir: None,
+        },
     }
 }
 
@@ -50,7 +49,7 @@ fn inputs_for_another_step_or_from_another_id_are_never_taken_and_a_second_publi
     let agent = std::thread::spawn(move || {
         let (agent, got) =
             AgentLink::connect(&agent_run, 1, Duration::from_secs(5)).expect("agent 1 connects");
-        assert_eq!(got.agents, 2);
+        assert_eq!(got.briefing.agents, 2);
         for order in orders {
             match order {
                 Send::Decision { step, agent: id, x } => agent

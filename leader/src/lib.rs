@@ -9,7 +9,23 @@ mod bounded;
 
 pub use bounded::BoundedLeader;
 
-use tether_common::{Controller, Decision, SolveStatus, Vec2, View};
+use tether_common::{Briefing, Controller, ControllerKind, Decision, SolveStatus, Vec2, View};
+
+/// The leader's controller for `briefing`, the one place that chooses it (the in-process
+/// engine and `tether-leader` both call it): along its path at `u_N` whatever the followers
+/// do, or, in \[2\]'s comparison, bound by the followers' input bounds.
+pub fn build(briefing: &Briefing) -> Box<dyn Controller> {
+    let (path, p) = (briefing.waypoints(), &briefing.params);
+    match briefing.plan.controller {
+        ControllerKind::Mpc => Box::new(Leader::new(path, p.leader_speed)),
+        ControllerKind::Gradient => Box::new(BoundedLeader::new(
+            path,
+            p.leader_speed,
+            p.clone(),
+            briefing.plan.update,
+        )),
+    }
+}
 
 /// Follows a polyline at constant speed and stops at its last point.
 #[derive(Debug, Clone)]

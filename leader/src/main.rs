@@ -4,8 +4,7 @@
 use clap::Parser;
 use std::process::ExitCode;
 use std::time::Duration;
-use tether_common::{ipc, Vec2};
-use tether_leader::{BoundedLeader, Leader};
+use tether_common::ipc;
 
 /// The tether leader process.
 #[derive(Debug, Parser)]
@@ -22,24 +21,12 @@ struct Args {
 fn main() -> ExitCode {
     ipc::init_logging();
     let args = Args::parse();
-    // The leader's id is N, known only once the run configuration arrives: connect as the
-    // highest id the configuration allows, read N from it, and serve as N.
-    let result = leader_id(&args).and_then(|n| {
-        let timeout = Duration::from_secs_f64(args.connect_timeout);
-        ipc::run_agent(&args.run, n, timeout, |config| {
-            let path: Vec<Vec2> = config.path.iter().map(|p| Vec2::new(p[0], p[1])).collect();
-            let speed = config.params.leader_speed;
-            // in [2]'s comparison the leader obeys the followers' input bounds
-            Ok(if config.controller == "gradient" {
-                Box::new(BoundedLeader::new(
-                    path,
-                    speed,
-                    config.params.clone(),
-                    config.update,
-                ))
-            } else {
-                Box::new(Leader::new(path, speed))
-            })
+    let timeout = Duration::from_secs_f64(args.connect_timeout);
+    // The leader's id is N, known only once the run configuration arrives: read it first.
+    let result = ipc::read_config(&args.run, timeout).and_then(|config| {
+        let n = config.briefing.leader();
+        ipc::run_agent(&args.run, n, timeout, |c| {
+            Ok(tether_leader::build(&c.briefing))
         })
     });
     match result {
@@ -49,9 +36,4 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
-}
-
-fn leader_id(args: &Args) -> Result<u32, ipc::IpcError> {
-    ipc::read_config(&args.run, Duration::from_secs_f64(args.connect_timeout))
-        .map(|c| c.agents as u32)
 }

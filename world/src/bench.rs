@@ -5,12 +5,11 @@
 //! - [`solver`] (`--solver`): how long the follower's MPC takes per step on each preset.
 
 use crate::engine::{Event, InProcess, Sink, StepRecord, World};
-use crate::processes::{ProcessOptions, Processes};
+use crate::processes::{Launch, Processes};
 use crate::scenario::{self, Source};
 use serde::Serialize;
 use std::time::Instant;
-use tether_agent::SolverSettings;
-use tether_common::{SolveStatus, UpdateMode};
+use tether_common::{Mode, RunPlan, SolveStatus, SolverSettings, UpdateMode};
 
 /// One preset in one update mode.
 #[derive(Debug, Clone, Serialize)]
@@ -77,7 +76,14 @@ pub fn solver(
         let scenario = scenario::load(&Source::from_arg(name), &[]).map_err(|e| e.to_string())?;
         for &update in updates {
             let mut timings = Timings::default();
-            let mut flock = InProcess::new(&scenario, update, settings);
+            let plan = RunPlan {
+                update,
+                mode: Mode::Inprocess,
+                solver: settings.clone(),
+                ..RunPlan::default()
+            };
+            let mut flock =
+                InProcess::new(&scenario.briefing(&plan, None)).map_err(|e| e.to_string())?;
             let mut world = World::new(&scenario, update);
             let started = Instant::now();
             let end = world.run(&mut flock, &mut timings, &|| false);
@@ -237,14 +243,20 @@ pub fn runtime(
                     times,
                 )
             };
-            let (in_rate, in_times) = measure(&mut InProcess::new(&scenario, update, settings));
-            let opts = ProcessOptions::new(format!(
+            let plan = RunPlan {
+                update,
+                solver: settings.clone(),
+                ..RunPlan::default()
+            };
+            let briefing = scenario.briefing(&plan, None);
+            let mut in_process = InProcess::new(&briefing).map_err(|e| e.to_string())?;
+            let (in_rate, in_times) = measure(&mut in_process);
+            let launch = Launch::new(format!(
                 "b{}n{n}{}",
                 std::process::id(),
                 if sequential { "q" } else { "s" }
             ));
-            let mut processes =
-                Processes::start(&scenario, update, settings, &opts).map_err(|e| e.to_string())?;
+            let mut processes = Processes::start(&briefing, &launch).map_err(|e| e.to_string())?;
             let (pr_rate, pr_times) = measure(&mut processes);
             drop(processes);
             let (ins, prs, over) = (

@@ -8,6 +8,7 @@ use crate::summary::count_collisions;
 use crate::world_file::WorldFile;
 use std::collections::BTreeMap;
 use std::path::Path;
+use tether_common::trajectory::{self, RowStatus, TrajectoryRow};
 use tether_common::{SolveStatus, Vec2};
 
 /// What the check found.
@@ -21,38 +22,29 @@ pub struct Report {
     pub disagreements: Vec<String>,
 }
 
-struct Row {
-    position: Vec2,
-    input: Vec2,
-    status: Option<SolveStatus>,
-}
-
-fn rows(dir: &Path, n: usize) -> Result<BTreeMap<u64, BTreeMap<u32, Row>>, String> {
-    let path = dir.join("trajectory.csv");
-    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut out: BTreeMap<u64, BTreeMap<u32, Row>> = BTreeMap::new();
-    for (k, line) in text.lines().enumerate().skip(1) {
-        let bad = |what: &str| format!("{}:{}: {what}: {line:?}", path.display(), k + 1);
-        let f: Vec<&str> = line.split(',').collect();
-        if f.len() != 7 {
-            return Err(bad("expected 7 fields"));
-        }
-        let num = |i: usize| f[i].parse::<f64>().map_err(|_| bad("not a number"));
-        let step: u64 = f[0].parse().map_err(|_| bad("step is not a number"))?;
-        let id: u32 = f[1].parse().map_err(|_| bad("id is not a number"))?;
-        if id == 0 || id as usize > n {
+/// The rows of `dir`'s trajectory by step, then agent; every id checked against N and
+/// every (step, agent) pair once.
+fn rows(dir: &Path, n: usize) -> Result<BTreeMap<u64, BTreeMap<u32, TrajectoryRow>>, String> {
+    let path = dir.join(trajectory::FILE);
+    let mut out: BTreeMap<u64, BTreeMap<u32, TrajectoryRow>> = BTreeMap::new();
+    for row in trajectory::read(&path).map_err(|e| e.to_string())? {
+        let bad = |what: &str| {
+            format!(
+                "{}: step {} agent {}: {what}",
+                path.display(),
+                row.step,
+                row.id
+            )
+        };
+        if row.id == 0 || row.id as usize > n {
             return Err(bad("no such agent"));
         }
-        let status = match f[6] {
-            "end" => None,
-            s => Some(SolveStatus::from_name(s).ok_or_else(|| bad("unknown status"))?),
-        };
-        let row = Row {
-            position: Vec2::new(num(2)?, num(3)?),
-            input: Vec2::new(num(4)?, num(5)?),
-            status,
-        };
-        if out.entry(step).or_default().insert(id, row).is_some() {
+        if out
+            .entry(row.step)
+            .or_default()
+            .insert(row.id, row)
+            .is_some()
+        {
             return Err(bad("a second row for this step and agent"));
         }
     }
@@ -85,7 +77,7 @@ pub fn check(dir: &Path) -> Result<Report, String> {
         last = step;
         let present: Vec<bool> = (1..=n as u32).map(|id| agents.contains_key(&id)).collect();
         for (&id, r) in agents {
-            positions[id as usize - 1] = r.position;
+            positions[id as usize - 1] = r.position();
         }
         let truth = GroundTruth::measure_present(p, &scenario.obstacles, &positions, &present);
         if let Some((_, _, d)) = truth.closest_pair {
@@ -95,7 +87,7 @@ pub fn check(dir: &Path) -> Result<Report, String> {
             min_obstacle = min_obstacle.min(d);
         }
         min_fiedler = min_fiedler.min(truth.fiedler);
-        let here: Vec<Vec2> = agents.values().map(|r| r.position).collect();
+        let here: Vec<Vec2> = agents.values().map(|r| r.position()).collect();
         collisions += count_collisions(&scenario, &here);
         let arrived = (positions[n - 1] - scenario.target).norm() < 1e-9;
         if outcome.is_none() {
@@ -106,7 +98,12 @@ pub fn check(dir: &Path) -> Result<Report, String> {
             }
         }
         let inputs: Vec<Option<(Vec2, SolveStatus)>> = (1..=n as u32)
-            .map(|id| agents.get(&id).and_then(|r| r.status.map(|s| (r.input, s))))
+            .map(|id| {
+                agents.get(&id).and_then(|r| match r.status {
+                    RowStatus::Step(s) => Some((r.input(), s)),
+                    RowStatus::End => None,
+                })
+            })
             .collect();
         referee.observe(&scenario, &inputs);
     }

@@ -1,18 +1,17 @@
 //! The `tether-world` command line.
 
-use crate::engine::{ControllerKind, Event, Flock, InProcess, Sink, StepRecord, World};
+use crate::engine::{Event, Flock, InProcess, Sink, StepRecord, World};
 use crate::metrics::GroundTruth;
-use crate::processes::{FaultPolicy, ProcessOptions, Processes};
+use crate::processes::{Launch, Processes};
 use crate::record::{self, RunFolder};
 use crate::scenario::{self, Override, Scenario, Source};
-use clap::{Parser, Subcommand, ValueEnum};
-use std::path::PathBuf;
+use clap::{Parser, Subcommand};
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
-use tether_agent::SolverSettings;
-use tether_common::ipc::{FaultPlan, PlannedFault};
-use tether_common::UpdateMode;
+use tether_common::plan::{FaultPlan, FaultPolicy, Kill, PlannedFault};
+use tether_common::{trajectory, ControllerKind, Mode, RunPlan, SolverSettings, UpdateMode};
 
 /// tether: a leader-follower flock keeping its sensing network connected through a corridor
 /// of obstacles, each follower solving its own MPC (thesis chapters 2-3).
@@ -120,42 +119,6 @@ pub struct BenchArgs {
     pub json: bool,
 }
 
-/// Where the agents run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Mode {
-    /// Each agent its own process (`tether-agent`, `tether-leader`) over iceoryx2.
-    Processes,
-    /// Every controller called directly inside the world process.
-    Inprocess,
-}
-
-impl Mode {
-    fn as_str(self) -> &'static str {
-        match self {
-            Mode::Processes => "processes",
-            Mode::Inprocess => "inprocess",
-        }
-    }
-}
-
-/// Update order of one step (DESIGN decision 1).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Update {
-    /// All inputs of a step applied at once.
-    Simultaneous,
-    /// Followers in id order, each seeing the new positions of lower ids, then the leader.
-    Sequential,
-}
-
-impl From<Update> for UpdateMode {
-    fn from(u: Update) -> Self {
-        match u {
-            Update::Simultaneous => UpdateMode::Simultaneous,
-            Update::Sequential => UpdateMode::Sequential,
-        }
-    }
-}
-
 /// Arguments of `tether-world run`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct RunArgs {
@@ -217,8 +180,8 @@ pub struct RunArgs {
     #[arg(long)]
     pub dump_problems: bool,
     /// Update order of one step.
-    #[arg(long, value_enum, default_value = "simultaneous")]
-    pub update: Update,
+    #[arg(long, value_enum, default_value_t = UpdateMode::Simultaneous)]
+    pub update: UpdateMode,
     /// Overwrite a run folder that holds another run.
     #[arg(long)]
     pub force: bool,
@@ -395,110 +358,128 @@ pub fn load(arg: &str, overrides: &[Override]) -> Result<Scenario, String> {
 /// between two steps; what was recorded is kept and the outcome is `interrupted`.
 pub fn run(args: &RunArgs) -> Result<crate::summary::Summary, String> {
     let scenario = load(&args.scenario, &args.overrides)?;
-    run_scenario(&scenario, args)
+    let plan = args.plan(&scenario)?;
+    let output = Output {
+        dir: args
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("runs").join(&scenario.name)),
+        force: args.force,
+        quiet: args.quiet,
+        profile: args.profile,
+        trace: args.trace.clone(),
+    };
+    execute(&scenario, &plan, &args.launch(), &output)
 }
 
-/// Runs a resolved scenario with the options of `args` (its `scenario` and `overrides`
-/// are not used).
-pub fn run_scenario(
+/// Where a run writes and what it shows: nothing of it is recorded in `world.json`, since
+/// none of it changes the run.
+#[derive(Debug, Clone)]
+pub struct Output {
+    /// The run folder.
+    pub dir: PathBuf,
+    /// Overwrite a folder that holds another run.
+    pub force: bool,
+    /// No progress and no closing summary on the terminal.
+    pub quiet: bool,
+    /// Profile every hop (`latency.csv`, `summary.latency`).
+    pub profile: bool,
+    /// Also write a Chrome trace here.
+    pub trace: Option<PathBuf>,
+}
+
+impl RunArgs {
+    /// The run plan these flags ask for on `scenario` (whose size and step limit the fault
+    /// flags are checked against and `--chaos` draws over), validated.
+    pub fn plan(&self, scenario: &Scenario) -> Result<RunPlan, String> {
+        let (kills, faults) = fault_schedule(self, scenario);
+        let plan = RunPlan {
+            update: self.update,
+            mode: self.mode,
+            deadline_ms: self.deadline_ms,
+            kills,
+            faults,
+            on_fault: self.on_fault,
+            dump_problems: self.dump_problems,
+            controller: self.controller,
+            solver: SolverSettings::default(),
+        };
+        plan.validate(scenario.agents())
+            .map_err(|e| e.to_string())?;
+        Ok(plan)
+    }
+
+    /// How this sitting hosts the agent processes.
+    pub fn launch(&self) -> Launch {
+        Launch {
+            run: self
+                .run
+                .clone()
+                .unwrap_or_else(|| format!("w{}", std::process::id())),
+            attach: self.attach,
+            connect_timeout: Duration::from_secs_f64(self.connect_timeout),
+            bin_dir: None,
+        }
+    }
+}
+
+/// Runs `scenario` as `plan` says, hosting processes as `launch` says, into `output`;
+/// returns the summary.
+pub fn execute(
     scenario: &Scenario,
-    args: &RunArgs,
+    plan: &RunPlan,
+    launch: &Launch,
+    output: &Output,
 ) -> Result<crate::summary::Summary, String> {
-    let scenario = scenario.clone();
-    let dir = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("runs").join(&scenario.name));
-    let update: UpdateMode = args.update.into();
-    let settings = SolverSettings::default();
+    let dir = &output.dir;
+    plan.validate(scenario.agents())
+        .map_err(|e| e.to_string())?;
     // Start the flock before touching the run folder, so a flock that cannot start leaves
     // nothing half-written.
-    record::check(&dir, args.force).map_err(|e| e.to_string())?;
+    record::check(dir, output.force).map_err(|e| e.to_string())?;
     // Dumping problems needs the folder before the agents start (they write into it).
-    let dump_dir = if args.dump_problems {
-        record::prepare(&dir, args.force).map_err(|e| e.to_string())?;
-        Some(std::fs::canonicalize(&dir).map_err(|e| format!("{}: {e}", dir.display()))?)
+    let dump_dir = if plan.dump_problems {
+        record::prepare(dir, output.force).map_err(|e| e.to_string())?;
+        Some(std::fs::canonicalize(dir).map_err(|e| format!("{}: {e}", dir.display()))?)
     } else {
         None
     };
-    let mut flock: Box<dyn Flock> = match args.mode {
-        Mode::Inprocess if faults_asked(args) => {
-            return Err("--kill, --stall, --corrupt and --chaos need --mode processes".into());
+    let briefing = scenario.briefing(plan, dump_dir);
+    let mut flock: Box<dyn Flock> = match plan.mode {
+        Mode::Inprocess => {
+            Box::new(InProcess::new(&briefing).map_err(|e| format!("{}: {e}", dir.display()))?)
         }
-        _ if args.dump_problems && args.controller == ControllerKind::Gradient => {
-            return Err(
-                "--dump-problems dumps MPC problems: the gradient controller solves none".into(),
-            );
-        }
-        Mode::Inprocess => Box::new(
-            InProcess::with(
-                &scenario,
-                update,
-                &settings,
-                args.controller,
-                dump_dir.as_deref(),
-            )
-            .map_err(|e| format!("problem dump in {}: {e}", dir.display()))?,
-        ),
         Mode::Processes => {
-            let mut opts = ProcessOptions::new(
-                args.run
-                    .clone()
-                    .unwrap_or_else(|| format!("w{}", std::process::id())),
-            );
-            opts.attach = args.attach;
-            opts.deadline = Duration::from_millis(args.deadline_ms);
-            opts.connect_timeout = Duration::from_secs_f64(args.connect_timeout);
-            opts.policy = args.on_fault;
-            opts.dump_dir = dump_dir.clone();
-            opts.controller = args.controller;
-            (opts.kills, opts.plans) = fault_schedule(args, &scenario)?;
-            Box::new(
-                Processes::start(&scenario, update, &settings, &opts).map_err(|e| e.to_string())?,
-            )
+            Box::new(Processes::start(&briefing, launch).map_err(|e| e.to_string())?)
         }
     };
-    record::prepare(&dir, args.force).map_err(|e| e.to_string())?;
-    let mut folder = RunFolder::create(&dir, &scenario, update.as_str(), args.mode.as_str())
-        .map_err(|e| e.to_string())?;
-    if args.profile {
+    record::prepare(dir, output.force).map_err(|e| e.to_string())?;
+    let mut folder =
+        RunFolder::create(dir, scenario, plan.update, plan.mode).map_err(|e| e.to_string())?;
+    if output.profile {
         folder = folder.with_profile().map_err(|e| e.to_string())?;
     }
-    let (kills, plans) = fault_schedule(args, &scenario)?;
-    let settings_record = crate::world_file::RunSettings {
-        update: update.as_str().into(),
-        mode: args.mode.as_str().into(),
-        deadline_ms: args.deadline_ms,
-        kills,
-        faults: plans,
-        on_fault: format!("{:?}", args.on_fault).to_lowercase(),
-        dump_problems: args.dump_problems,
-        controller: args.controller.as_str().into(),
-    };
     folder
-        .write_world(&crate::world_file::WorldFile::new(
-            &scenario,
-            settings_record,
-        ))
+        .write_world(&crate::world_file::WorldFile::new(scenario, plan.clone()))
         .map_err(|e| e.to_string())?;
-    if let Some(path) = &args.trace {
+    if let Some(path) = &output.trace {
         folder = folder.with_trace(path.clone());
     }
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
     // A second Ctrl-C while the first is being handled is ignored: the run stops once.
     let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
-    let mut world = World::new(&scenario, update);
+    let mut world = World::new(scenario, plan.update);
     let end = {
-        let mut sink = Progress::new(&mut folder, scenario.max_steps, !args.quiet);
+        let mut sink = Progress::new(&mut folder, scenario.max_steps, !output.quiet);
         world.run(flock.as_mut(), &mut sink, &|| stop.load(Ordering::Relaxed))
     };
     drop(flock);
-    if dump_dir.is_some() {
-        record::merge_problems(&dir).map_err(|e| e.to_string())?;
+    if briefing.dump_dir.is_some() {
+        record::merge_problems(dir).map_err(|e| e.to_string())?;
     }
-    let summary = folder.finish(&scenario, &end).map_err(|e| e.to_string())?;
-    if !args.quiet {
+    let summary = folder.finish(scenario, &end).map_err(|e| e.to_string())?;
+    if !output.quiet {
         println!(
             "{}: {} at step {} (min Fiedler {:.3}, min pair distance {:.3} m, solve p50 {:.0} us) -> {}",
             scenario.name,
@@ -516,16 +497,11 @@ pub fn run_scenario(
     Ok(summary)
 }
 
-/// For `replay`: the run options of a recorded run, as a command line would give them.
-#[derive(Debug, Parser)]
-struct Recorded {
-    #[command(flatten)]
-    run: RunArgs,
-}
-
-/// Replays the run in `dir`; returns whether the trajectory came out byte-identical.
+/// Replays the run in `dir` from its `world.json` alone (its scenario and its run plan, the
+/// mode replaced by `mode` when given); returns whether the trajectory came out
+/// byte-identical.
 fn replay(
-    dir: &std::path::Path,
+    dir: &Path,
     out: Option<PathBuf>,
     mode: Option<Mode>,
     force: bool,
@@ -534,58 +510,25 @@ fn replay(
     let scenario = world
         .scenario()
         .map_err(|e| format!("{}: {e}", dir.join("world.json").display()))?;
-    let out = out.unwrap_or_else(|| PathBuf::from(format!("{}-replay", dir.display())));
-    let r = &world.run;
-    let mode = match mode {
-        Some(m) => m.as_str().to_string(),
-        None => r.mode.clone(),
+    let mut plan = world.run.clone();
+    if let Some(m) = mode {
+        plan.mode = m;
+    }
+    let output = Output {
+        dir: out.unwrap_or_else(|| PathBuf::from(format!("{}-replay", dir.display()))),
+        force,
+        quiet: true,
+        profile: false,
+        trace: None,
     };
-    let mut argv: Vec<String> = [
-        "replay",
-        "--quiet",
-        "--update",
-        &r.update,
-        "--mode",
-        &mode,
-        "--on-fault",
-        &r.on_fault,
-        "--controller",
-        &r.controller,
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    argv.extend([
-        "--deadline-ms".into(),
-        r.deadline_ms.to_string(),
-        "--out".into(),
-        out.display().to_string(),
-    ]);
-    if force {
-        argv.push("--force".into());
-    }
-    for (id, step) in &r.kills {
-        argv.extend(["--kill".into(), format!("{id}@{step}")]);
-    }
-    for f in &r.faults {
-        match f.kind {
-            PlannedFault::Stall { ms } => {
-                argv.extend(["--stall".into(), format!("{}@{}:{ms}", f.agent, f.step)])
-            }
-            PlannedFault::Corrupt => {
-                argv.extend(["--corrupt".into(), format!("{}@{}", f.agent, f.step)])
-            }
-        }
-    }
-    let args = Recorded::try_parse_from(&argv)
-        .map_err(|e| format!("{}: run settings: {e}", dir.join("world.json").display()))?
-        .run;
-    run_scenario(&scenario, &args)?;
-    let read = |d: &std::path::Path| {
-        std::fs::read(d.join("trajectory.csv"))
-            .map_err(|e| format!("{}: {e}", d.join("trajectory.csv").display()))
+    let launch = Launch::new(format!("w{}", std::process::id()));
+    execute(&scenario, &plan, &launch, &output)?;
+    let read = |d: &Path| {
+        let path = d.join(trajectory::FILE);
+        std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))
     };
-    let (a, b) = (read(dir)?, read(&out)?);
+    let out = &output.dir;
+    let (a, b) = (read(dir)?, read(out)?);
     if a == b {
         println!(
             "identical: {} and {} have the same trajectory.csv ({} bytes)",
@@ -609,71 +552,35 @@ fn replay(
     }
 }
 
-/// The kills (`[id, step]`) and the agents' own planned faults of a run.
-type FaultSchedule = (Vec<(u32, u64)>, Vec<FaultPlan>);
-
-fn faults_asked(args: &RunArgs) -> bool {
-    !args.kill.is_empty()
-        || !args.stall.is_empty()
-        || !args.corrupt.is_empty()
-        || args.chaos.is_some()
-}
-
-/// The kills and the agents' own faults of a run, from the flags; every id checked.
-fn fault_schedule(args: &RunArgs, scenario: &Scenario) -> Result<FaultSchedule, String> {
-    let n = scenario.agents() as u32;
-    let check = |flag: &str, id: u32, step: u64| {
-        if id == 0 || id > n {
-            Err(format!(
-                "--{flag} {id}@{step}: no agent {id} in this run (ids 1..={n})"
-            ))
-        } else {
-            Ok(())
-        }
-    };
-    let mut kills = Vec::new();
-    let mut plans = Vec::new();
-    for &(id, step) in &args.kill {
-        check("kill", id, step)?;
-        kills.push((id, step));
-    }
-    for &(id, step, ms) in &args.stall {
-        check("stall", id, step)?;
-        plans.push(FaultPlan {
-            agent: id,
-            step,
-            kind: PlannedFault::Stall { ms },
-        });
-    }
-    for &(id, step) in &args.corrupt {
-        check("corrupt", id, step)?;
-        plans.push(FaultPlan {
-            agent: id,
-            step,
-            kind: PlannedFault::Corrupt,
-        });
-    }
+/// The kills and the agents' own faults that the flags ask for (ids are checked by
+/// [`RunPlan::validate`]); `--chaos` draws its kills and stalls over `scenario`'s agents
+/// and steps.
+fn fault_schedule(args: &RunArgs, scenario: &Scenario) -> (Vec<Kill>, Vec<FaultPlan>) {
+    let mut kills: Vec<Kill> = args.kill.iter().map(|&k| k.into()).collect();
+    let at = |(agent, step): (u32, u64), kind| FaultPlan { agent, step, kind };
+    let mut plans: Vec<FaultPlan> = args
+        .stall
+        .iter()
+        .map(|&(id, step, ms)| at((id, step), PlannedFault::Stall { ms }))
+        .chain(args.corrupt.iter().map(|&k| at(k, PlannedFault::Corrupt)))
+        .collect();
     if let Some((seed, rate)) = args.chaos {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let stall = args.deadline_ms * 3 / 2;
         for step in 1..scenario.max_steps {
-            for id in 1..=n {
+            for agent in 1..=scenario.agents() as u32 {
                 if rng.random::<f64>() < rate {
                     if rng.random::<bool>() {
-                        kills.push((id, step));
+                        kills.push(Kill { agent, step });
                     } else {
-                        plans.push(FaultPlan {
-                            agent: id,
-                            step,
-                            kind: PlannedFault::Stall { ms: stall },
-                        });
+                        plans.push(at((agent, step), PlannedFault::Stall { ms: stall }));
                     }
                 }
             }
         }
     }
-    Ok((kills, plans))
+    (kills, plans)
 }
 
 fn parse_at(arg: &str) -> Result<(u32, u64), String> {

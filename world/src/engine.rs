@@ -11,11 +11,10 @@ use crate::outcome::{Outcome, Referee};
 use crate::scenario::Scenario;
 use crate::sensing::Sensors;
 use serde::Serialize;
-use tether_agent::dump::ProblemDump;
-use tether_agent::{Follower, Gradient, SolverSettings};
+use tether_agent::BuildError;
 use tether_common::ipc::monotonic_ns;
-use tether_common::{AgentId, Controller, Decision, SolveStatus, UpdateMode, Vec2, View};
-use tether_leader::{BoundedLeader, Leader};
+use tether_common::plan::{Detection, FaultKind, Injection};
+use tether_common::{AgentId, Briefing, Controller, Decision, SolveStatus, UpdateMode, Vec2, View};
 
 /// What the world did about a fault.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
@@ -34,12 +33,12 @@ pub enum FaultAction {
 /// Why an agent gave no usable decision at a step.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct AgentFault {
-    /// What happened: `missed_deadline`, `dead`, `invalid_input`, `ipc`, `frozen`.
-    pub kind: String,
+    /// What happened.
+    pub kind: FaultKind,
     /// The particulars.
     pub detail: String,
-    /// How it was detected: `deadline`, `waitpid`, `iceoryx2 dead-node list`, `input check`.
-    pub detected_by: String,
+    /// How it was found out.
+    pub detected_by: Detection,
     /// What the world did.
     pub action: FaultAction,
     /// The continuation of a fault already recorded (a frozen agent's later steps): not
@@ -51,15 +50,15 @@ pub struct AgentFault {
 impl AgentFault {
     /// A new fault.
     pub fn new(
-        kind: &str,
+        kind: FaultKind,
         detail: impl Into<String>,
-        detected_by: &str,
+        detected_by: Detection,
         action: FaultAction,
     ) -> Self {
         Self {
-            kind: kind.into(),
+            kind,
             detail: detail.into(),
-            detected_by: detected_by.into(),
+            detected_by,
             action,
             ongoing: false,
         }
@@ -70,9 +69,9 @@ impl AgentFault {
         Self {
             ongoing: true,
             ..Self::new(
-                "frozen",
+                FaultKind::Frozen,
                 "frozen by an earlier fault",
-                "",
+                Detection::EarlierFault,
                 FaultAction::Freeze,
             )
         }
@@ -112,104 +111,30 @@ pub trait Flock {
     }
 }
 
-/// The controllers of a scenario, called directly: the in-process engine.
+/// The controllers of a run, called directly: the in-process engine.
 pub struct InProcess {
     controllers: Vec<Box<dyn Controller>>,
     hops: Vec<Hops>,
 }
 
-/// Which controller the agents run (`--controller`).
-#[derive(
-    Debug,
-    Clone,
-    Copy,
-    PartialEq,
-    Eq,
-    Default,
-    serde::Serialize,
-    serde::Deserialize,
-    clap::ValueEnum,
-)]
-#[serde(rename_all = "snake_case")]
-pub enum ControllerKind {
-    /// The thesis's weighted-potential MPC; the leader moves at u_N regardless.
-    #[default]
-    Mpc,
-    /// The gradient controller of the thesis's reference \[2\], with its input bounds; the
-    /// leader obeys the same bounds.
-    Gradient,
-}
-
-impl ControllerKind {
-    /// The name used in records.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Mpc => "mpc",
-            Self::Gradient => "gradient",
-        }
-    }
-}
-
 impl InProcess {
-    /// A follower MPC for agents 1..N-1 and the leader for N.
-    pub fn new(scenario: &Scenario, update: UpdateMode, settings: &SolverSettings) -> Self {
-        Self::with(scenario, update, settings, ControllerKind::Mpc, None)
-            .expect("no dump, nothing to open")
-    }
-
-    /// The agents of `controller`, the MPC followers dumping their problems into `dump_dir`
-    /// (`--dump-problems`) when given: see [`controllers`].
-    pub fn with(
-        scenario: &Scenario,
-        update: UpdateMode,
-        settings: &SolverSettings,
-        controller: ControllerKind,
-        dump_dir: Option<&std::path::Path>,
-    ) -> std::io::Result<Self> {
+    /// Every agent of `briefing`, built as the agent processes build theirs: followers
+    /// 1..N-1 by [`tether_agent::build`], the leader N by [`tether_leader::build`].
+    pub fn new(briefing: &Briefing) -> Result<Self, BuildError> {
+        let controllers = (1..=briefing.agents as AgentId)
+            .map(|id| {
+                if id == briefing.leader() {
+                    Ok(tether_leader::build(briefing))
+                } else {
+                    tether_agent::build(id, briefing)
+                }
+            })
+            .collect::<Result<_, _>>()?;
         Ok(Self {
-            controllers: controllers(scenario, update, settings, controller, dump_dir)?,
+            controllers,
             hops: Vec::new(),
         })
     }
-}
-
-/// The controller of every agent of `scenario`, index = id - 1: `controller`'s followers
-/// for 1..N-1 and its leader for N.
-pub fn controllers(
-    scenario: &Scenario,
-    update: UpdateMode,
-    settings: &SolverSettings,
-    controller: ControllerKind,
-    dump_dir: Option<&std::path::Path>,
-) -> std::io::Result<Vec<Box<dyn Controller>>> {
-    let n = scenario.agents();
-    let p = &scenario.params;
-    (1..=n as AgentId)
-        .map(|id| -> std::io::Result<Box<dyn Controller>> {
-            let leader = id == scenario.leader();
-            Ok(match (controller, leader) {
-                (ControllerKind::Mpc, true) => {
-                    Box::new(Leader::new(scenario.path.clone(), p.leader_speed))
-                }
-                (ControllerKind::Gradient, true) => Box::new(BoundedLeader::new(
-                    scenario.path.clone(),
-                    p.leader_speed,
-                    p.clone(),
-                    update,
-                )),
-                (ControllerKind::Gradient, false) => Box::new(Gradient::new(id, p.clone(), update)),
-                (ControllerKind::Mpc, false) => {
-                    let follower = Follower::new(id, p.clone(), update, settings.clone());
-                    Box::new(match dump_dir {
-                        Some(dir) => follower.with_dump(ProblemDump::open(
-                            &dir.join(format!("problems-{id}.jsonl")),
-                        )?),
-                        None => follower,
-                    })
-                }
-            })
-        })
-        .collect()
 }
 
 impl Flock for InProcess {
@@ -326,8 +251,8 @@ pub enum Event {
         step: u64,
         /// The agent.
         agent: AgentId,
-        /// `kill`, `stall` or `corrupt`.
-        fault: &'static str,
+        /// What was injected.
+        fault: Injection,
     },
     /// Messages from an agent that were not the input asked for (another step, another id, a
     /// second answer): thrown away, never applied.
@@ -585,8 +510,12 @@ impl<'s> World<'s> {
                     "input ({}, {}) is not finite or longer than D_s = {limit}",
                     d.input.x, d.input.y
                 );
-                let fault =
-                    AgentFault::new("invalid_input", detail, "input check", FaultAction::Skip);
+                let fault = AgentFault::new(
+                    FaultKind::InvalidInput,
+                    detail,
+                    Detection::InputCheck,
+                    FaultAction::Skip,
+                );
                 (Vec2::zeros(), SolveStatus::Frozen, Some(d), Some(fault))
             }
             Err(fault) => (Vec2::zeros(), SolveStatus::Frozen, None, Some(fault)),
@@ -626,9 +555,9 @@ impl<'s> World<'s> {
                 .pop()
                 .unwrap_or_else(|| {
                     Err(AgentFault::new(
-                        "no_reply",
+                        FaultKind::NoReply,
                         "the flock returned nothing",
-                        "flock",
+                        Detection::Flock,
                         FaultAction::Skip,
                     ))
                 });

@@ -15,67 +15,37 @@
 //! loses its step (its late input is thrown away) and is asked again at the next.
 
 use crate::engine::{AgentFault, Event, FaultAction, Flock, Hops, Reply};
-use crate::scenario::Scenario;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-use tether_agent::SolverSettings;
-use tether_common::ipc::{self, FaultPlan, IpcError, Received, RunConfig, WorldLink};
-use tether_common::{AgentId, UpdateMode, View};
+use tether_common::ipc::{self, IpcError, Received, RunConfig, WorldLink};
+use tether_common::plan::{Detection, FaultKind, FaultPolicy, Injection};
+use tether_common::{AgentId, Briefing, View};
 use thiserror::Error;
 
-/// What happens to an agent whose process died (`--on-fault`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
-pub enum FaultPolicy {
-    /// Its body stays where it is, sensed by the others, with no input (the default).
-    #[default]
-    Freeze,
-    /// It is taken out of the world.
-    Remove,
-    /// A new process is started for its id, with fresh controller state.
-    Restart,
-}
-
-/// How the processes of a run are started, timed and faulted.
+/// How the agent processes of a run are hosted: what `world.json` does not record, because
+/// it belongs to this machine and this sitting, not to the run.
 #[derive(Debug, Clone)]
-pub struct ProcessOptions {
+pub struct Launch {
     /// The run's name (its iceoryx2 prefix).
     pub run: String,
     /// Wait for agents started by hand instead of starting them.
     pub attach: bool,
-    /// How long the world waits for an agent's input in one step.
-    pub deadline: Duration,
     /// How long the world waits for every agent to connect (and a restarted one to rejoin).
     pub connect_timeout: Duration,
     /// Where `tether-agent` and `tether-leader` are (default: beside this executable).
     pub bin_dir: Option<PathBuf>,
-    /// SIGKILL agent `id` at step `step`.
-    pub kills: Vec<(AgentId, u64)>,
-    /// Stalls and corrupt inputs the agents inject into themselves.
-    pub plans: Vec<FaultPlan>,
-    /// What to do with a dead agent.
-    pub policy: FaultPolicy,
-    /// Where followers dump their problems (`--dump-problems`).
-    pub dump_dir: Option<PathBuf>,
-    /// Which controller the agents run.
-    pub controller: crate::engine::ControllerKind,
 }
 
-impl ProcessOptions {
-    /// Defaults for run `run`: 5 s per step, 20 s to connect, no faults, freeze.
+impl Launch {
+    /// Run `run`'s agents started by the world, 20 s to connect.
     pub fn new(run: impl Into<String>) -> Self {
         Self {
             run: run.into(),
             attach: false,
-            deadline: Duration::from_secs(5),
             connect_timeout: Duration::from_secs(20),
             bin_dir: None,
-            kills: Vec::new(),
-            plans: Vec::new(),
-            policy: FaultPolicy::Freeze,
-            dump_dir: None,
-            controller: crate::engine::ControllerKind::Mpc,
         }
     }
 }
@@ -116,7 +86,8 @@ pub enum StartError {
 
 /// The agents as processes.
 pub struct Processes {
-    opts: ProcessOptions,
+    launch: Launch,
+    briefing: Briefing,
     agents: usize,
     link: Option<WorldLink>,
     children: Vec<(AgentId, Child)>,
@@ -130,8 +101,8 @@ pub struct Processes {
     rejoining: BTreeSet<AgentId>,
 }
 
-fn bin_dir(opts: &ProcessOptions) -> PathBuf {
-    opts.bin_dir.clone().unwrap_or_else(|| {
+fn bin_dir(launch: &Launch) -> PathBuf {
+    launch.bin_dir.clone().unwrap_or_else(|| {
         std::env::current_exe()
             .ok()
             .and_then(|p| p.parent().map(Path::to_path_buf))
@@ -196,14 +167,10 @@ pub fn check_limits(n: usize, open_files: u64, shm_free: Option<u64>) -> Result<
 }
 
 impl Processes {
-    /// Creates the run's services and starts (or awaits) every agent of `scenario`.
-    pub fn start(
-        scenario: &Scenario,
-        update: UpdateMode,
-        settings: &SolverSettings,
-        opts: &ProcessOptions,
-    ) -> Result<Self, StartError> {
-        let n = scenario.agents();
+    /// Creates the run's services, sends every agent `briefing`, and starts (or, in attach
+    /// mode, awaits) them.
+    pub fn start(briefing: &Briefing, launch: &Launch) -> Result<Self, StartError> {
+        let n = briefing.agents;
         if n > ipc::MAX_AGENTS {
             return Err(StartError::TooManyAgents(n));
         }
@@ -212,28 +179,22 @@ impl Processes {
         }
         check_limits(n, raise_fd_limit(), shm_free()).map_err(StartError::Limit)?;
         let config = RunConfig {
-            run: opts.run.clone(),
+            run: launch.run.clone(),
             world_pid: std::process::id(),
-            agents: n,
-            update,
-            params: scenario.params.clone(),
-            solver: serde_json::to_value(settings).expect("solver settings serialise"),
-            path: scenario.path.iter().map(|p| [p.x, p.y]).collect(),
-            faults: opts.plans.clone(),
-            dump_dir: opts.dump_dir.as_ref().map(|d| d.display().to_string()),
-            controller: opts.controller.as_str().into(),
+            briefing: briefing.clone(),
         };
         let link = match WorldLink::create(&config) {
             Ok(link) => link,
             // A live world holds the name: its files are not ours to remove.
             Err(e @ IpcError::RunInUse(_)) => return Err(e.into()),
             Err(e) => {
-                let _ = ipc::remove_run_files(&opts.run);
+                let _ = ipc::remove_run_files(&launch.run);
                 return Err(e.into());
             }
         };
         let mut flock = Self {
-            opts: opts.clone(),
+            launch: launch.clone(),
+            briefing: briefing.clone(),
             agents: n,
             link: Some(link),
             children: Vec::new(),
@@ -244,30 +205,30 @@ impl Processes {
             rejoining: BTreeSet::new(),
         };
         let ids: Vec<AgentId> = (1..=n as AgentId).collect();
-        if opts.attach {
+        if launch.attach {
             eprintln!(
                 "tether-world: run {:?} waits for its agents; start them with",
-                opts.run
+                launch.run
             );
             for &id in &ids[..n - 1] {
-                eprintln!("  tether-agent --run {} --id {id}", opts.run);
+                eprintln!("  tether-agent --run {} --id {id}", launch.run);
             }
-            eprintln!("  tether-leader --run {}", opts.run);
+            eprintln!("  tether-leader --run {}", launch.run);
         } else {
             for &id in &ids {
                 flock.spawn(id)?;
             }
         }
-        let missing = flock.await_hello(&ids, opts.connect_timeout)?;
+        let missing = flock.await_hello(&ids, launch.connect_timeout)?;
         if !missing.is_empty() {
-            let hint = if opts.attach {
+            let hint = if launch.attach {
                 String::new()
             } else {
                 " (see their errors above)".into()
             };
             return Err(StartError::NotConnected {
                 missing,
-                secs: opts.connect_timeout.as_secs_f64(),
+                secs: launch.connect_timeout.as_secs_f64(),
                 hint,
             });
         }
@@ -277,13 +238,13 @@ impl Processes {
     /// Starts the process of agent `id`.
     fn spawn(&mut self, id: AgentId) -> Result<(), StartError> {
         let leader = id as usize == self.agents;
-        let path = bin_dir(&self.opts).join(if leader {
+        let path = bin_dir(&self.launch).join(if leader {
             "tether-leader"
         } else {
             "tether-agent"
         });
         let mut cmd = Command::new(&path);
-        cmd.args(["--run", &self.opts.run]);
+        cmd.args(["--run", &self.launch.run]);
         if !leader {
             cmd.args(["--id", &id.to_string()]);
         }
@@ -328,12 +289,12 @@ impl Processes {
     }
 
     /// Whether agent `id`'s process is alive, and how that is known.
-    fn liveness(&mut self, id: AgentId) -> (bool, &'static str) {
+    fn liveness(&mut self, id: AgentId) -> (bool, Detection) {
         match child_alive(&mut self.children, id) {
-            Some(alive) => (alive, "waitpid"),
+            Some(alive) => (alive, Detection::Waitpid),
             None => (
                 self.link().agent_node(id).is_none_or(|(alive, _)| alive),
-                "iceoryx2 dead-node list",
+                Detection::DeadNodeList,
             ),
         }
     }
@@ -357,22 +318,22 @@ impl Processes {
     }
 
     /// Handles agent `id`, found dead at `step`, by the policy; returns its fault.
-    fn bury(&mut self, id: AgentId, step: u64, detected_by: &str) -> AgentFault {
+    fn bury(&mut self, id: AgentId, step: u64, detected_by: Detection) -> AgentFault {
         let detail = self
             .exit_status(id)
             .unwrap_or_else(|| "its process is gone".into());
-        let action = match self.opts.policy {
+        let action = match self.briefing.plan.on_fault {
             FaultPolicy::Freeze => FaultAction::Freeze,
             FaultPolicy::Remove => FaultAction::Remove,
             FaultPolicy::Restart => FaultAction::Restart,
         };
         if action != FaultAction::Restart {
             self.dead.insert(id);
-            return AgentFault::new("dead", detail, detected_by, action);
+            return AgentFault::new(FaultKind::Dead, detail, detected_by, action);
         }
         let restarted = self.spawn(id).map_err(|e| e.to_string()).and_then(|()| {
             let missing = self
-                .await_hello(&[id], self.opts.connect_timeout)
+                .await_hello(&[id], self.launch.connect_timeout)
                 .map_err(|e| e.to_string())?;
             if missing.is_empty() {
                 Ok(())
@@ -384,7 +345,7 @@ impl Processes {
             Ok(()) => {
                 self.rejoining.insert(id);
                 AgentFault::new(
-                    "dead",
+                    FaultKind::Dead,
                     format!("{detail}; restarted at step {step}"),
                     detected_by,
                     FaultAction::Restart,
@@ -394,7 +355,7 @@ impl Processes {
                 tracing::warn!(agent = id, error = %e, "restart failed: frozen");
                 self.dead.insert(id);
                 AgentFault::new(
-                    "dead",
+                    FaultKind::Dead,
                     format!("{detail}; restart failed ({e}), frozen"),
                     detected_by,
                     FaultAction::Freeze,
@@ -436,9 +397,9 @@ impl Processes {
             }
         }
         drop(link);
-        match ipc::remove_run_files(&self.opts.run) {
+        match ipc::remove_run_files(&self.launch.run) {
             Ok(n) => {
-                tracing::debug!(files = n, run = %self.opts.run, "removed the run's iceoryx2 files")
+                tracing::debug!(files = n, run = %self.launch.run, "removed the run's iceoryx2 files")
             }
             Err(e) => tracing::warn!(error = %e, "could not remove the run's iceoryx2 files"),
         }
@@ -469,37 +430,37 @@ impl Flock for Processes {
     fn decide(&mut self, views: &[View]) -> Vec<Reply> {
         let step = views.first().map_or(0, |v| v.step);
         let kills: Vec<AgentId> = self
-            .opts
+            .briefing
+            .plan
             .kills
             .iter()
-            .filter(|(id, s)| {
-                *s == step && !self.dead.contains(id) && views.iter().any(|v| v.agent == *id)
+            .filter(|k| {
+                k.step == step
+                    && !self.dead.contains(&k.agent)
+                    && views.iter().any(|v| v.agent == k.agent)
             })
-            .map(|(id, _)| *id)
+            .map(|k| k.agent)
             .collect();
         for id in kills {
             self.events.push(Event::Injected {
                 step,
                 agent: id,
-                fault: "kill",
+                fault: Injection::Kill,
             });
             self.kill(id);
         }
         for plan in self
-            .opts
-            .plans
+            .briefing
+            .plan
+            .faults
             .iter()
             .filter(|p| p.step == step && views.iter().any(|v| v.agent == p.agent))
         {
             if !self.dead.contains(&plan.agent) {
-                let fault = match plan.kind {
-                    ipc::PlannedFault::Stall { .. } => "stall",
-                    ipc::PlannedFault::Corrupt => "corrupt",
-                };
                 self.events.push(Event::Injected {
                     step,
                     agent: plan.agent,
-                    fault,
+                    fault: plan.kind.injection(),
                 });
             }
         }
@@ -530,12 +491,17 @@ impl Flock for Processes {
                 Some(a) => a,
                 None => link.agent_node(id).is_none_or(|(a, _)| a),
             };
-            link.collect(&ids, step, false, self.opts.deadline, &mut alive)
+            link.collect(&ids, step, false, self.briefing.plan.deadline(), &mut alive)
         };
         let got = match got {
             Ok(g) => g,
             Err(e) => {
-                let fault = AgentFault::new("ipc", e.to_string(), "iceoryx2", FaultAction::Skip);
+                let fault = AgentFault::new(
+                    FaultKind::Ipc,
+                    e.to_string(),
+                    Detection::Iceoryx2,
+                    FaultAction::Skip,
+                );
                 return views.iter().map(|_| Err(fault.clone())).collect();
             }
         };
@@ -576,17 +542,20 @@ impl Flock for Processes {
                 Some(Received {
                     decision: Err(e), ..
                 }) => Err(AgentFault::new(
-                    "invalid_input",
+                    FaultKind::InvalidInput,
                     e.to_string(),
-                    "input check",
+                    Detection::InputCheck,
                     FaultAction::Skip,
                 )),
                 None => match self.liveness(id) {
                     (false, how) => Err(self.bury(id, step, how)),
                     (true, _) => Err(AgentFault::new(
-                        "missed_deadline",
-                        format!("no input within {} ms", self.opts.deadline.as_millis()),
-                        "deadline",
+                        FaultKind::MissedDeadline,
+                        format!(
+                            "no input within {} ms",
+                            self.briefing.plan.deadline().as_millis()
+                        ),
+                        Detection::Deadline,
                         FaultAction::Skip,
                     )),
                 },

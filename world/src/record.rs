@@ -9,10 +9,12 @@ use crate::summary::{Summary, SummaryBuilder};
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
+use tether_common::trajectory::{self, RowStatus, TrajectoryRow, TrajectoryWriter};
+use tether_common::{Mode, UpdateMode};
 
 /// Files that mark a folder as holding a run.
 const RUN_FILES: [&str; 4] = [
-    "trajectory.csv",
+    trajectory::FILE,
     "summary.json",
     "events.jsonl",
     "world.json",
@@ -104,7 +106,7 @@ pub fn merge_problems(dir: &Path) -> Result<(), RunFolderError> {
 /// Writes a run into its folder as it happens.
 pub struct RunFolder {
     dir: PathBuf,
-    trajectory: BufWriter<File>,
+    trajectory: TrajectoryWriter<BufWriter<File>>,
     timing: BufWriter<File>,
     events: BufWriter<File>,
     summary: SummaryBuilder,
@@ -119,19 +121,18 @@ impl RunFolder {
     pub fn create(
         dir: &Path,
         scenario: &Scenario,
-        update: &str,
-        mode: &str,
+        update: UpdateMode,
+        mode: Mode,
     ) -> Result<Self, RunFolderError> {
         let open = |name: &str| {
             File::create(dir.join(name))
                 .map(BufWriter::new)
                 .map_err(|e| RunFolderError::Io(dir.join(name), e))
         };
-        let mut trajectory = open("trajectory.csv")?;
+        let trajectory = TrajectoryWriter::new(open(trajectory::FILE)?)
+            .map_err(|e| RunFolderError::Io(dir.join(trajectory::FILE), e))?;
         let mut timing = open("timing.csv")?;
         let events = open("events.jsonl")?;
-        writeln!(trajectory, "step,id,x,y,ux,uy,status")
-            .map_err(|e| RunFolderError::Io(dir.join("trajectory.csv"), e))?;
         writeln!(timing, "step,id,solve_us,scp_iterations,solver_iterations")
             .map_err(|e| RunFolderError::Io(dir.join("timing.csv"), e))?;
         Ok(Self {
@@ -175,12 +176,19 @@ impl RunFolder {
 
     fn write_step(&mut self, r: &StepRecord) -> io::Result<()> {
         for a in &r.agents {
-            let status = if r.last { "end" } else { a.status.as_str() };
-            writeln!(
-                self.trajectory,
-                "{},{},{},{},{},{},{}",
-                r.step, a.id, a.position.x, a.position.y, a.input.x, a.input.y, status
-            )?;
+            self.trajectory.write(&TrajectoryRow {
+                step: r.step,
+                id: a.id,
+                x: a.position.x,
+                y: a.position.y,
+                ux: a.input.x,
+                uy: a.input.y,
+                status: if r.last {
+                    RowStatus::End
+                } else {
+                    RowStatus::Step(a.status)
+                },
+            })?;
             if let Some(d) = &a.decision {
                 writeln!(
                     self.timing,
@@ -229,7 +237,7 @@ impl Sink for RunFolder {
         }
         if self.error.is_none() {
             if let Err(e) = self.write_step(r) {
-                self.error = Some(RunFolderError::Io(self.dir.join("trajectory.csv"), e));
+                self.error = Some(RunFolderError::Io(self.dir.join(trajectory::FILE), e));
             }
         }
     }

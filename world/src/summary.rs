@@ -7,6 +7,7 @@ use hdrhistogram::Histogram;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use tether_common::SolveStatus;
+use tether_common::{Mode, UpdateMode};
 
 /// Percentiles of the followers' solve times (µs).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
@@ -34,10 +35,10 @@ pub struct Summary {
     pub agents: usize,
     /// The leader's id.
     pub leader: u32,
-    /// `simultaneous` or `sequential`.
-    pub update: String,
-    /// `inprocess` or `processes`.
-    pub mode: String,
+    /// The update order.
+    pub update: UpdateMode,
+    /// Where the agents ran.
+    pub mode: Mode,
     /// Number of agent pairs closer than `D_c` plus agents closer than `D_o` to an obstacle,
     /// counted over every recorded state.
     pub collisions: u64,
@@ -75,10 +76,10 @@ pub struct FaultRecord {
     pub agent: u32,
     /// The step.
     pub step: u64,
-    /// `missed_deadline`, `dead`, `invalid_input`, ...
-    pub kind: String,
-    /// `deadline`, `waitpid`, `iceoryx2 dead-node list`, `input check`.
-    pub detected_by: String,
+    /// What happened.
+    pub kind: tether_common::plan::FaultKind,
+    /// How it was found out.
+    pub detected_by: tether_common::plan::Detection,
     /// What the world did.
     pub action: crate::engine::FaultAction,
     /// The particulars.
@@ -107,7 +108,7 @@ pub struct SummaryBuilder {
 
 impl SummaryBuilder {
     /// A builder for a run of `scenario`.
-    pub fn new(scenario: &Scenario, update: &str, mode: &str) -> Self {
+    pub fn new(scenario: &Scenario, update: UpdateMode, mode: Mode) -> Self {
         let n = scenario.agents();
         Self {
             summary: Summary {
@@ -116,8 +117,8 @@ impl SummaryBuilder {
                 steps: 0,
                 agents: n,
                 leader: scenario.leader(),
-                update: update.into(),
-                mode: mode.into(),
+                update,
+                mode,
                 collisions: 0,
                 min_agent_distance: f64::INFINITY,
                 min_obstacle_distance: None,
@@ -204,8 +205,8 @@ impl Sink for SummaryBuilder {
                 self.summary.faults.push(FaultRecord {
                     agent: *agent,
                     step: *step,
-                    kind: fault.kind.clone(),
-                    detected_by: fault.detected_by.clone(),
+                    kind: fault.kind,
+                    detected_by: fault.detected_by,
                     action: fault.action,
                     detail: fault.detail.clone(),
                 });

@@ -22,7 +22,7 @@
 //! Keys with a meaning of their own: `scenario` (the base of the case), `controller` (`mpc` or
 //! `gradient`), `seed` (the scenario's seed: random formations and l_o), `update`.
 
-use crate::engine::{ControllerKind, InProcess, World};
+use crate::engine::{InProcess, World};
 use crate::scenario::{self, Override, Scenario, Source};
 use crate::summary::SummaryBuilder;
 use rayon::prelude::*;
@@ -31,8 +31,7 @@ use std::collections::BTreeSet;
 use std::io::Write;
 use std::path::Path;
 use std::sync::Mutex;
-use tether_agent::SolverSettings;
-use tether_common::UpdateMode;
+use tether_common::{ControllerKind, Mode, RunPlan, UpdateMode};
 
 /// A sweep file.
 #[derive(Debug, Clone, Deserialize)]
@@ -189,18 +188,16 @@ fn apply(c: &mut Case, key: &str, v: &toml::Value) -> Result<(), String> {
                 .to_string()
         }
         "controller" => {
-            c.controller = match v.as_str() {
-                Some("mpc") => ControllerKind::Mpc,
-                Some("gradient") => ControllerKind::Gradient,
-                _ => return Err(format!("controller {v}: mpc or gradient")),
-            }
+            c.controller = v
+                .clone()
+                .try_into()
+                .map_err(|_| format!("controller {v}: mpc or gradient"))?
         }
         "update" => {
-            c.update = match v.as_str() {
-                Some("simultaneous") => UpdateMode::Simultaneous,
-                Some("sequential") => UpdateMode::Sequential,
-                _ => return Err(format!("update {v}: simultaneous or sequential")),
-            }
+            c.update = v
+                .clone()
+                .try_into()
+                .map_err(|_| format!("update {v}: simultaneous or sequential"))?
         }
         key => c.overrides.push(Override {
             key: key.to_string(),
@@ -256,10 +253,15 @@ pub struct Row {
 /// Runs one case in-process.
 pub fn run_case(case: &Case, file: &SweepFile) -> Result<Row, String> {
     let scenario = scenario_of(case, file)?;
-    let settings = SolverSettings::default();
-    let mut flock = InProcess::with(&scenario, case.update, &settings, case.controller, None)
+    let plan = RunPlan {
+        update: case.update,
+        mode: Mode::Inprocess,
+        controller: case.controller,
+        ..RunPlan::default()
+    };
+    let mut flock = InProcess::new(&scenario.briefing(&plan, None))
         .map_err(|e| format!("case {}: {e}", case.id))?;
-    let mut sink = SummaryBuilder::new(&scenario, case.update.as_str(), "inprocess");
+    let mut sink = SummaryBuilder::new(&scenario, case.update, Mode::Inprocess);
     let end = World::new(&scenario, case.update).run(&mut flock, &mut sink, &|| false);
     let s = sink.finish(&end, !scenario.obstacles.is_empty());
     Ok(Row {

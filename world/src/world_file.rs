@@ -4,8 +4,7 @@
 
 use crate::scenario::{ExitLine, Scenario};
 use serde::{Deserialize, Serialize};
-use tether_common::ipc::FaultPlan;
-use tether_common::{Circle, Params, Vec2};
+use tether_common::{Circle, Params, RunPlan, Vec2};
 
 /// One obstacle circle.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -36,35 +35,6 @@ pub struct Exit {
     pub point: [f64; 2],
     /// Its unit normal, out of the corridor.
     pub direction: [f64; 2],
-}
-
-/// How the run was made (what `replay` needs besides the scenario).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct RunSettings {
-    /// `simultaneous` or `sequential`.
-    pub update: String,
-    /// `processes` or `inprocess`.
-    pub mode: String,
-    /// Per-step deadline of processes mode (ms).
-    pub deadline_ms: u64,
-    /// Kills: `[id, step]`.
-    #[serde(default)]
-    pub kills: Vec<(u32, u64)>,
-    /// Stalls and corrupt inputs.
-    #[serde(default)]
-    pub faults: Vec<FaultPlan>,
-    /// `freeze`, `remove` or `restart`.
-    pub on_fault: String,
-    /// Whether problems were dumped.
-    #[serde(default)]
-    pub dump_problems: bool,
-    /// `mpc` or `gradient`.
-    #[serde(default = "mpc")]
-    pub controller: String,
-}
-
-fn mpc() -> String {
-    "mpc".into()
 }
 
 /// Which tether made the run.
@@ -115,8 +85,8 @@ pub struct WorldFile {
     pub stall_steps: u64,
     /// Stall threshold as a fraction of u_N.
     pub stall_fraction: f64,
-    /// How the run was made.
-    pub run: RunSettings,
+    /// How the run was made: the run plan as the command line built it.
+    pub run: RunPlan,
     /// Which tether made it.
     pub tether: Provenance,
 }
@@ -131,7 +101,7 @@ fn vec2(p: [f64; 2]) -> Vec2 {
 
 impl WorldFile {
     /// The record of `scenario` run with `run`.
-    pub fn new(scenario: &Scenario, run: RunSettings) -> Self {
+    pub fn new(scenario: &Scenario, run: RunPlan) -> Self {
         Self {
             name: scenario.name.clone(),
             source: scenario.source.clone(),
@@ -246,19 +216,14 @@ mod tests {
     fn a_scenario_survives_world_json_bit_for_bit() {
         for name in ["fig3-14", "ch2-open"] {
             let s = crate::scenario::load(&crate::scenario::Source::from_arg(name), &[]).unwrap();
-            let run = RunSettings {
-                update: "simultaneous".into(),
-                mode: "inprocess".into(),
-                deadline_ms: 5000,
-                kills: vec![],
-                faults: vec![],
-                on_fault: "freeze".into(),
-                dump_problems: false,
-                controller: "mpc".into(),
+            let run = RunPlan {
+                mode: tether_common::Mode::Inprocess,
+                ..RunPlan::default()
             };
-            let text = serde_json::to_string(&WorldFile::new(&s, run)).unwrap();
+            let text = serde_json::to_string(&WorldFile::new(&s, run.clone())).unwrap();
             let back: WorldFile = serde_json::from_str(&text).unwrap();
             assert_eq!(back.scenario().unwrap(), s, "{name}");
+            assert_eq!(back.run, run, "{name}");
         }
     }
 }

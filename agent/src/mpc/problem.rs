@@ -2,7 +2,7 @@
 //! convex safe set the inputs must stay in.
 
 use crate::potential::{self, Link, Surroundings, Terms};
-use crate::settings::SolverSettings;
+use crate::SolverSettings;
 use tether_common::geometry::{closest_point_on_segment, unit_or_x};
 use tether_common::{Circle, Params, UpdateMode, Vec2};
 

@@ -4,7 +4,7 @@
 //! (and the cones) stay the same: always between the iterates of one step, and between steps
 //! whose problems have the same shape.
 
-use crate::settings::SolverSettings;
+use crate::SolverSettings;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DataUpdateError, DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverError,

@@ -9,7 +9,7 @@
 use super::problem::{reach, Limits, Problem};
 use super::qp::{Qp, QpSolver, Row};
 use crate::potential::{self, Terms};
-use crate::settings::SolverSettings;
+use crate::SolverSettings;
 use nalgebra::{Matrix2, Vector2};
 use tether_common::{LosMargin, SolveStatus, Vec2};
 

@@ -11,7 +11,8 @@ mod load;
 pub use load::{load, load_str, parse_override, presets, Override, ScenarioError, Source};
 
 use serde::Serialize;
-use tether_common::{Circle, Params, Vec2};
+use std::path::PathBuf;
+use tether_common::{Briefing, Circle, Params, RunPlan, Vec2};
 
 /// A line the whole flock must pass for a corridor run to be `reached` (DESIGN decision 7):
 /// a point is past it when `(x - point) . direction > 0`.
@@ -85,5 +86,17 @@ impl Scenario {
     /// Number of agents N.
     pub fn agents(&self) -> usize {
         self.params.agents
+    }
+
+    /// What the agents of this scenario are told for a run of `plan`, followers dumping their
+    /// problems into `dump_dir` when given.
+    pub fn briefing(&self, plan: &RunPlan, dump_dir: Option<PathBuf>) -> Briefing {
+        Briefing {
+            agents: self.agents(),
+            params: self.params.clone(),
+            path: self.path.iter().map(|p| [p.x, p.y]).collect(),
+            plan: plan.clone(),
+            dump_dir,
+        }
     }
 }

@@ -1,5 +1,5 @@
 //! The numerical settings of the follower's MPC: nothing here is a thesis symbol (those are in
-//! [`tether_common::Params`]); these choose how the MPC step is solved.
+//! [`crate::Params`]); these choose how the MPC step is solved.
 
 use serde::{Deserialize, Serialize};
 
@@ -49,10 +49,6 @@ pub struct SolverSettings {
     /// normals, metres), and a reused solver would keep the scaling of its first problem.
     /// Default false.
     pub equilibrate: bool,
-    /// The half-plane rows of a subproblem are padded with empty rows to a multiple of this,
-    /// so that one Clarabel solver (and its symbolic factorisation) serves many steps.
-    /// 0 or 1: no padding. Default 8.
-    pub row_bucket: usize,
     /// Reuse one Clarabel solver (data updates, no new setup) while the sparsity pattern is
     /// unchanged. Default true.
     pub reuse_solver: bool,
@@ -74,7 +70,6 @@ impl Default for SolverSettings {
             clarabel_max_iterations: 50,
             iterative_refinement: false,
             equilibrate: false,
-            row_bucket: 8,
             reuse_solver: true,
         }
     }

@@ -1,0 +1,271 @@
+//! The run plan: everything besides the scenario that decides how a run goes, as one typed
+//! value. The command line builds it once ([`RunPlan`]); the world writes it to
+//! `world.json` as it is, `replay` reads it back from there, and every agent receives it in
+//! its [`Briefing`]. With the `clap` feature its enums are also the command line's values,
+//! so the CLI mirrors nothing.
+//!
+//! - [`faults`]: planned faults, the policy for dead agents, and how faults are named in the
+//!   records;
+//! - [`solver`]: [`SolverSettings`], the numerical knobs of the follower's MPC;
+//! - [`briefing`]: what an agent is told before its first step.
+
+pub mod briefing;
+pub mod faults;
+pub mod solver;
+
+pub use briefing::Briefing;
+pub use faults::{Detection, FaultKind, FaultPlan, FaultPolicy, Injection, Kill, PlannedFault};
+pub use solver::SolverSettings;
+
+use crate::AgentId;
+use serde::{Deserialize, Serialize};
+use std::time::Duration;
+use thiserror::Error;
+
+/// Where the agents run (`--mode`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// Each agent its own process (`tether-agent`, `tether-leader`) over iceoryx2. The default.
+    #[default]
+    Processes,
+    /// Every controller called directly inside the world process.
+    Inprocess,
+}
+
+impl Mode {
+    /// The name used in records and on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Processes => "processes",
+            Self::Inprocess => "inprocess",
+        }
+    }
+}
+
+/// In what order the inputs of one step are computed and applied (DESIGN decision 1).
+/// A run option (`--update`), not a scenario parameter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, Hash)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+#[serde(rename_all = "snake_case")]
+pub enum UpdateMode {
+    /// All inputs of a step computed from the step-k positions and applied at once, as
+    /// onboard computers acting together would. Collision limits are then buffered-Voronoi
+    /// half-planes. The default.
+    #[default]
+    Simultaneous,
+    /// Followers in id order, each seeing the new positions of lower ids, then the leader:
+    /// the order of a simple MATLAB loop.
+    Sequential,
+}
+
+impl UpdateMode {
+    /// The name used in records and on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Simultaneous => "simultaneous",
+            Self::Sequential => "sequential",
+        }
+    }
+}
+
+/// Which controller the agents run (`--controller`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerKind {
+    /// The thesis's weighted-potential MPC; the leader moves at u_N regardless.
+    #[default]
+    Mpc,
+    /// The gradient controller of the thesis's reference \[2\], with its input bounds; the
+    /// leader obeys the same bounds.
+    Gradient,
+}
+
+impl ControllerKind {
+    /// The name used in records and on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Mpc => "mpc",
+            Self::Gradient => "gradient",
+        }
+    }
+}
+
+/// How one run goes, besides its scenario: written to `world.json` under `run` and sent to
+/// every agent. The field names are those of the command line's flags.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunPlan {
+    /// Update order of one step (`--update`).
+    pub update: UpdateMode,
+    /// Where the agents run (`--mode`).
+    pub mode: Mode,
+    /// How long the world waits for an agent's input in one step, processes mode (ms).
+    pub deadline_ms: u64,
+    /// SIGKILLs of agent processes (`--kill`, `--chaos`).
+    #[serde(default)]
+    pub kills: Vec<Kill>,
+    /// Stalls and corrupt inputs the agents inject into themselves (`--stall`, `--corrupt`,
+    /// `--chaos`).
+    #[serde(default)]
+    pub faults: Vec<FaultPlan>,
+    /// What happens to an agent whose process died (`--on-fault`).
+    pub on_fault: FaultPolicy,
+    /// Whether followers write every MPC problem they solve (`--dump-problems`).
+    #[serde(default)]
+    pub dump_problems: bool,
+    /// The controller (`--controller`).
+    #[serde(default)]
+    pub controller: ControllerKind,
+    /// The follower's MPC settings (not on the command line: the defaults unless a tool sets
+    /// them).
+    #[serde(default)]
+    pub solver: SolverSettings,
+}
+
+impl Default for RunPlan {
+    /// The command line's defaults: processes, simultaneous, the MPC, a 5 s deadline, no
+    /// faults, dead agents frozen.
+    fn default() -> Self {
+        Self {
+            update: UpdateMode::default(),
+            mode: Mode::default(),
+            deadline_ms: 5000,
+            kills: Vec::new(),
+            faults: Vec::new(),
+            on_fault: FaultPolicy::default(),
+            dump_problems: false,
+            controller: ControllerKind::default(),
+            solver: SolverSettings::default(),
+        }
+    }
+}
+
+/// A plan that cannot be run.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum PlanError {
+    /// Faults are injected into processes; the in-process engine has none.
+    #[error("--kill, --stall, --corrupt and --chaos need --mode processes")]
+    FaultsNeedProcesses,
+    /// Only the MPC solves problems to dump.
+    #[error("--dump-problems dumps MPC problems: the gradient controller solves none")]
+    DumpNeedsMpc,
+    /// A fault names an agent the run does not have.
+    #[error("--{flag} {agent}@{step}: no agent {agent} in this run (ids 1..={agents})")]
+    NoSuchAgent {
+        /// The flag that asked for it (`kill`, `stall`, `corrupt`).
+        flag: &'static str,
+        /// The id asked.
+        agent: AgentId,
+        /// Its step.
+        step: u64,
+        /// N.
+        agents: usize,
+    },
+}
+
+impl RunPlan {
+    /// The per-step deadline of processes mode.
+    pub fn deadline(&self) -> Duration {
+        Duration::from_millis(self.deadline_ms)
+    }
+
+    /// Whether any fault is planned.
+    pub fn has_faults(&self) -> bool {
+        !self.kills.is_empty() || !self.faults.is_empty()
+    }
+
+    /// The faults agent `id` injects into itself.
+    pub fn faults_of(&self, id: AgentId) -> Vec<FaultPlan> {
+        self.faults
+            .iter()
+            .filter(|f| f.agent == id)
+            .copied()
+            .collect()
+    }
+
+    /// Checks that the plan can run a flock of `agents`: faults only in processes mode and
+    /// on agents that exist, problem dumps only from the MPC.
+    pub fn validate(&self, agents: usize) -> Result<(), PlanError> {
+        if self.mode == Mode::Inprocess && self.has_faults() {
+            return Err(PlanError::FaultsNeedProcesses);
+        }
+        if self.dump_problems && self.controller == ControllerKind::Gradient {
+            return Err(PlanError::DumpNeedsMpc);
+        }
+        let named = self
+            .kills
+            .iter()
+            .map(|k| ("kill", k.agent, k.step))
+            .chain(self.faults.iter().map(|f| (f.kind.flag(), f.agent, f.step)));
+        for (flag, agent, step) in named {
+            if agent == 0 || agent as usize > agents {
+                return Err(PlanError::NoSuchAgent {
+                    flag,
+                    agent,
+                    step,
+                    agents,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_recorded_plan_round_trips_and_old_records_still_read() {
+        let mut plan = RunPlan {
+            mode: Mode::Inprocess,
+            update: UpdateMode::Sequential,
+            controller: ControllerKind::Gradient,
+            ..RunPlan::default()
+        };
+        plan.kills.push(Kill { agent: 2, step: 20 });
+        plan.faults.push(FaultPlan {
+            agent: 3,
+            step: 30,
+            kind: PlannedFault::Stall { ms: 800 },
+        });
+        let json = serde_json::to_string(&plan).unwrap();
+        assert!(json.contains(r#""kills":[[2,20]]"#), "{json}");
+        assert_eq!(serde_json::from_str::<RunPlan>(&json).unwrap(), plan);
+        // a world.json written before the plan had a type: no solver, strings everywhere
+        let old = r#"{"update":"simultaneous","mode":"processes","deadline_ms":300,
+            "kills":[[2,20]],"faults":[],"on_fault":"restart","dump_problems":false,
+            "controller":"mpc"}"#;
+        let read: RunPlan = serde_json::from_str(old).unwrap();
+        assert_eq!(read.on_fault, FaultPolicy::Restart);
+        assert_eq!(read.solver, SolverSettings::default());
+        assert!(serde_json::from_str::<RunPlan>(&old.replace("mpc", "pid")).is_err());
+    }
+
+    #[test]
+    fn validation_names_the_flag_and_the_agent() {
+        let mut plan = RunPlan::default();
+        plan.faults.push(FaultPlan {
+            agent: 6,
+            step: 40,
+            kind: PlannedFault::Corrupt,
+        });
+        assert_eq!(
+            plan.validate(5).unwrap_err().to_string(),
+            "--corrupt 6@40: no agent 6 in this run (ids 1..=5)"
+        );
+        plan.faults[0].agent = 5;
+        assert_eq!(plan.validate(5), Ok(()));
+        plan.mode = Mode::Inprocess;
+        assert_eq!(plan.validate(5), Err(PlanError::FaultsNeedProcesses));
+        let dump = RunPlan {
+            dump_problems: true,
+            controller: ControllerKind::Gradient,
+            ..RunPlan::default()
+        };
+        assert_eq!(dump.validate(5), Err(PlanError::DumpNeedsMpc));
+    }
+}
