@@ -1,26 +1,25 @@
 //! # tether-world
 //!
-//! The world process: the only one that knows where everything is. It resolves a scenario
-//! ([`scenario`]), computes what each agent senses ([`sensing`]), runs the lockstep loop
-//! ([`engine`]), measures the ground truth ([`metrics`]), judges the outcome ([`outcome`]),
-//! records the run ([`record`], [`summary`]) and draws it ([`plot`]). [`cli`] is the
-//! `tether-world` command line.
+//! The world process: the only one that knows where everything is. Its folders follow the
+//! architecture:
+//!
+//! - [`scenario`]: the scenario files, the corridor and the formations, resolved into the
+//!   [`scenario::Scenario`] a run uses;
+//! - [`simulation`]: the world loop over the ground truth, sensing (3.4)-(3.7), the graphs
+//!   and margins of the ground truth, the outcome, and the events the loop reports;
+//! - [`flock`]: the agents as the loop sees them, called in-process or run as processes over
+//!   iceoryx2;
+//! - [`record`]: the run folder, `summary.json`, `world.json`, the profile, the trace, and
+//!   `check`;
+//! - [`study`]: sweeps, benchmarks and the runtime's latency floor;
+//! - [`plot`]: the figures, one file each;
+//! - [`cli`]: the `tether-world` command line.
 #![warn(missing_docs)]
 
-pub mod bench;
-pub mod check;
 pub mod cli;
-pub mod engine;
-pub mod floor;
-pub mod latency;
-pub mod metrics;
-pub mod outcome;
+pub mod flock;
 pub mod plot;
-pub mod processes;
 pub mod record;
 pub mod scenario;
-pub mod sensing;
-pub mod summary;
-pub mod sweep;
-pub mod trace;
-pub mod world_file;
+pub mod simulation;
+pub mod study;

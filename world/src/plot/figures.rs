@@ -2,8 +2,8 @@
 //! scenario and the records of a run; and [`run_plots`], the figures every run writes.
 
 use super::{fiedler, inputs, snapshots, PlotError};
-use crate::engine::StepRecord;
 use crate::scenario::Scenario;
+use crate::simulation::StepRecord;
 use std::path::Path;
 use tether_common::{Circle, Vec2};
 

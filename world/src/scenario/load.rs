@@ -4,7 +4,7 @@ use super::corridor;
 use super::file::{Preset, ScenarioFile};
 use super::formation::{self, FormationError};
 use super::{ExitLine, Scenario};
-use crate::metrics::GroundTruth;
+use crate::simulation::metrics::GroundTruth;
 use std::fmt;
 use std::path::{Path, PathBuf};
 use tether_common::{Params, Vec2};

@@ -2,10 +2,10 @@
 //! and flushed, so a crash loses at most the step in flight; `summary.json` and the plots at
 //! the end.
 
-use crate::engine::{Event, Memory, RunEnd, Sink, StepRecord};
-use crate::latency::Profile;
+use crate::record::latency::Profile;
+use crate::record::summary::{Summary, SummaryBuilder};
 use crate::scenario::Scenario;
-use crate::summary::{Summary, SummaryBuilder};
+use crate::simulation::{Event, Memory, RunEnd, Sink, StepRecord};
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -45,7 +45,7 @@ impl std::fmt::Display for RunFolderError {
 impl std::error::Error for RunFolderError {}
 
 /// Refuses a folder that holds another run, unless `force`; touches nothing.
-pub fn check(dir: &Path, force: bool) -> Result<(), RunFolderError> {
+pub fn refuse_occupied(dir: &Path, force: bool) -> Result<(), RunFolderError> {
     if !force && RUN_FILES.iter().any(|f| dir.join(f).exists()) {
         return Err(RunFolderError::Occupied(dir.to_path_buf()));
     }
@@ -55,7 +55,7 @@ pub fn check(dir: &Path, force: bool) -> Result<(), RunFolderError> {
 /// Checks that `dir` can take a run: creates it, refuses one that holds another run unless
 /// `force`, and proves it writable.
 pub fn prepare(dir: &Path, force: bool) -> Result<(), RunFolderError> {
-    check(dir, force)?;
+    refuse_occupied(dir, force)?;
     std::fs::create_dir_all(dir).map_err(|e| RunFolderError::Io(dir.to_path_buf(), e))?;
     let probe = dir.join(".tether-write-test");
     File::create(&probe).map_err(|e| RunFolderError::Io(dir.to_path_buf(), e))?;
@@ -149,7 +149,10 @@ impl RunFolder {
     }
 
     /// Writes `world.json` (before the first step).
-    pub fn write_world(&self, world: &crate::world_file::WorldFile) -> Result<(), RunFolderError> {
+    pub fn write_world(
+        &self,
+        world: &crate::record::world_file::WorldFile,
+    ) -> Result<(), RunFolderError> {
         let path = self.dir.join("world.json");
         let text = serde_json::to_string_pretty(world).expect("world.json serialises");
         std::fs::write(&path, text + "\n").map_err(|e| RunFolderError::Io(path, e))
@@ -215,7 +218,7 @@ impl RunFolder {
             summary.latency = Some(p.latency());
         }
         if let Some(path) = &self.trace {
-            let trace = crate::trace::chrome_trace(&self.memory.steps, scenario.leader());
+            let trace = crate::record::trace::chrome_trace(&self.memory.steps, scenario.leader());
             let text = serde_json::to_string(&trace).expect("the trace serialises");
             std::fs::write(path, text).map_err(|e| RunFolderError::Io(path.clone(), e))?;
         }

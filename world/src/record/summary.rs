@@ -1,8 +1,8 @@
 //! `summary.json`: the run in a few numbers, accumulated step by step.
 
-use crate::engine::{Event, RunEnd, Sink, StepRecord};
-use crate::outcome::{Outcome, COLLISION_TOLERANCE};
 use crate::scenario::Scenario;
+use crate::simulation::outcome::{Outcome, COLLISION_TOLERANCE};
+use crate::simulation::{Event, RunEnd, Sink, StepRecord};
 use hdrhistogram::Histogram;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -66,7 +66,7 @@ pub struct Summary {
     pub rejoined: Vec<Rejoin>,
     /// Stage times (µs), with `--profile`.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub latency: Option<crate::latency::Latency>,
+    pub latency: Option<crate::record::latency::Latency>,
 }
 
 /// One fault as `summary.json` lists it.
@@ -81,7 +81,7 @@ pub struct FaultRecord {
     /// How it was found out.
     pub detected_by: tether_common::plan::Detection,
     /// What the world did.
-    pub action: crate::engine::FaultAction,
+    pub action: crate::flock::FaultAction,
     /// The particulars.
     pub detail: String,
 }
@@ -135,7 +135,7 @@ impl SummaryBuilder {
             },
             input_sum: vec![0.0; n],
             input_steps: vec![0; n],
-            solve: crate::latency::histogram(),
+            solve: crate::record::latency::histogram(),
             solve_max: 0.0,
             min_obstacle: f64::INFINITY,
             scenario: scenario.clone(),

@@ -14,7 +14,8 @@
 //! `missed_deadline`. A dead agent is then handled by the [`FaultPolicy`]; a late one just
 //! loses its step (its late input is thrown away) and is asked again at the next.
 
-use crate::engine::{AgentFault, Event, FaultAction, Flock, Hops, Reply};
+use crate::flock::{AgentFault, FaultAction, Flock, Hops, Reply};
+use crate::simulation::Event;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};

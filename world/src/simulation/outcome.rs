@@ -10,8 +10,8 @@
 //!   moved less than `stall_fraction * u_N` for W consecutive steps.
 //! - `timeout`: the step limit.
 
-use crate::metrics::GroundTruth;
 use crate::scenario::Scenario;
+use crate::simulation::metrics::GroundTruth;
 use serde::Serialize;
 use tether_common::{SolveStatus, Vec2};
 

@@ -1,12 +1,13 @@
 //! `tether-world bench`: measurements, not tests; the numbers go in the README.
 //!
 //! - [`runtime`]: the flock in-process against the flock as processes, for several flock
-//!   sizes and both update modes, beside the bare iceoryx2 round trip ([`crate::floor`]);
+//!   sizes and both update modes, beside the bare iceoryx2 round trip ([`crate::study::floor`]);
 //! - [`solver`] (`--solver`): how long the follower's MPC takes per step on each preset.
 
-use crate::engine::{Event, InProcess, Sink, StepRecord, World};
-use crate::processes::{Launch, Processes};
+use crate::flock::processes::{Launch, Processes};
+use crate::flock::InProcess;
 use crate::scenario::{self, Source};
+use crate::simulation::{Event, Sink, StepRecord, World};
 use serde::Serialize;
 use std::time::Instant;
 use tether_common::{Mode, RunPlan, SolveStatus, SolverSettings, UpdateMode};
@@ -88,7 +89,7 @@ pub fn solver(
             let started = Instant::now();
             let end = world.run(&mut flock, &mut timings, &|| false);
             let wall = started.elapsed().as_secs_f64();
-            let mut h = crate::latency::histogram();
+            let mut h = crate::record::latency::histogram();
             for &us in &timings.us {
                 h.saturating_record(us.round().max(1.0) as u64);
             }
@@ -202,7 +203,7 @@ impl Sink for StepTimes {
 }
 
 fn p50_p99_us(v: &[u64]) -> [f64; 2] {
-    let mut h = crate::latency::histogram();
+    let mut h = crate::record::latency::histogram();
     for &x in v {
         h.saturating_record(x.max(1));
     }
@@ -219,7 +220,7 @@ pub fn runtime(
     steps: u64,
     settings: &SolverSettings,
 ) -> Result<RuntimeBench, String> {
-    let floor = crate::floor::ping(2000)?;
+    let floor = crate::study::floor::ping(2000)?;
     let floor_rtt_us = p50_p99_us(&floor);
     let mut rows = Vec::new();
     for &n in sizes {
@@ -231,7 +232,7 @@ pub fn runtime(
             .map_err(|e| e.to_string())?;
         for update in [UpdateMode::Simultaneous, UpdateMode::Sequential] {
             let sequential = update == UpdateMode::Sequential;
-            let measure = |flock: &mut dyn crate::engine::Flock| {
+            let measure = |flock: &mut dyn crate::flock::Flock| {
                 let mut times = StepTimes {
                     sequential,
                     ..StepTimes::default()

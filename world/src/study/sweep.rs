@@ -22,9 +22,10 @@
 //! Keys with a meaning of their own: `scenario` (the base of the case), `controller` (`mpc` or
 //! `gradient`), `seed` (the scenario's seed: random formations and l_o), `update`.
 
-use crate::engine::{InProcess, World};
+use crate::flock::InProcess;
+use crate::record::summary::SummaryBuilder;
 use crate::scenario::{self, Override, Scenario, Source};
-use crate::summary::SummaryBuilder;
+use crate::simulation::World;
 use rayon::prelude::*;
 use serde::Deserialize;
 use std::collections::BTreeSet;

@@ -2,10 +2,10 @@
 //! `world.json` and `trajectory.csv` alone, with the world's own ground-truth code, and
 //! reports every disagreement with its `summary.json`.
 
-use crate::metrics::GroundTruth;
-use crate::outcome::{Outcome, Referee};
-use crate::summary::count_collisions;
-use crate::world_file::WorldFile;
+use crate::record::summary::count_collisions;
+use crate::record::world_file::WorldFile;
+use crate::simulation::metrics::GroundTruth;
+use crate::simulation::outcome::{Outcome, Referee};
 use std::collections::BTreeMap;
 use std::path::Path;
 use tether_common::trajectory::{self, RowStatus, TrajectoryRow};

@@ -1,0 +1,79 @@
+//! The values of the fault flags (`--kill ID@STEP`, `--stall ID@STEP:MS`, `--corrupt
+//! ID@STEP`, `--chaos SEED:RATE`) and the fault schedule they make.
+
+use super::RunArgs;
+use crate::scenario::Scenario;
+use tether_common::plan::{FaultPlan, Kill, PlannedFault};
+
+/// The kills and the agents' own faults that the flags ask for (ids are checked by
+/// [`RunPlan::validate`]); `--chaos` draws its kills and stalls over `scenario`'s agents
+/// and steps.
+pub(super) fn fault_schedule(args: &RunArgs, scenario: &Scenario) -> (Vec<Kill>, Vec<FaultPlan>) {
+    let mut kills: Vec<Kill> = args.kill.iter().map(|&k| k.into()).collect();
+    let at = |(agent, step): (u32, u64), kind| FaultPlan { agent, step, kind };
+    let mut plans: Vec<FaultPlan> = args
+        .stall
+        .iter()
+        .map(|&(id, step, ms)| at((id, step), PlannedFault::Stall { ms }))
+        .chain(args.corrupt.iter().map(|&k| at(k, PlannedFault::Corrupt)))
+        .collect();
+    if let Some((seed, rate)) = args.chaos {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let stall = args.deadline_ms * 3 / 2;
+        for step in 1..scenario.max_steps {
+            for agent in 1..=scenario.agents() as u32 {
+                if rng.random::<f64>() < rate {
+                    if rng.random::<bool>() {
+                        kills.push(Kill { agent, step });
+                    } else {
+                        plans.push(at((agent, step), PlannedFault::Stall { ms: stall }));
+                    }
+                }
+            }
+        }
+    }
+    (kills, plans)
+}
+
+pub(super) fn parse_at(arg: &str) -> Result<(u32, u64), String> {
+    let (id, step) = arg
+        .split_once('@')
+        .ok_or_else(|| format!("{arg:?}: expected ID@STEP, e.g. 3@40"))?;
+    let id = id
+        .parse()
+        .map_err(|_| format!("{arg:?}: agent id {id:?} is not a number"))?;
+    let step = step
+        .parse()
+        .map_err(|_| format!("{arg:?}: step {step:?} is not a number"))?;
+    Ok((id, step))
+}
+
+pub(super) fn parse_stall(arg: &str) -> Result<(u32, u64, u64), String> {
+    let (at, ms) = arg
+        .split_once(':')
+        .ok_or_else(|| format!("{arg:?}: expected ID@STEP:MS, e.g. 3@40:800"))?;
+    let (id, step) = parse_at(at)?;
+    let ms = ms
+        .parse()
+        .map_err(|_| format!("{arg:?}: milliseconds {ms:?} is not a number"))?;
+    Ok((id, step, ms))
+}
+
+pub(super) fn parse_chaos(arg: &str) -> Result<(u64, f64), String> {
+    let (seed, rate) = arg
+        .split_once(':')
+        .ok_or_else(|| format!("{arg:?}: expected SEED:RATE, e.g. 7:0.01"))?;
+    let seed = seed
+        .parse()
+        .map_err(|_| format!("{arg:?}: seed {seed:?} is not a number"))?;
+    let rate: f64 = rate
+        .parse()
+        .map_err(|_| format!("{arg:?}: rate {rate:?} is not a number"))?;
+    if !(0.0..=1.0).contains(&rate) {
+        return Err(format!(
+            "{arg:?}: rate {rate} is not a probability in [0, 1]"
+        ));
+    }
+    Ok((seed, rate))
+}

@@ -1,0 +1,341 @@
+//! The `tether-world` command line.
+
+mod flags;
+mod run;
+
+pub use run::{execute, run, Output};
+
+use crate::scenario::{self, Override, Scenario, Source};
+use crate::simulation::metrics::GroundTruth;
+use clap::{Parser, Subcommand};
+use flags::{parse_at, parse_chaos, parse_stall};
+use std::path::{Path, PathBuf};
+use tether_common::plan::FaultPolicy;
+use tether_common::{ControllerKind, Mode, SolverSettings, UpdateMode};
+
+/// tether: a leader-follower flock keeping its sensing network connected through a corridor
+/// of obstacles, each follower solving its own MPC (thesis chapters 2-3).
+#[derive(Debug, Parser)]
+#[command(name = "tether-world", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Check scenario files and print each problem.
+    Validate {
+        /// Scenario files (TOML) or preset names.
+        #[arg(required = true)]
+        files: Vec<String>,
+    },
+    /// Run a scenario and write its run folder.
+    Run(RunArgs),
+    /// Draw a scenario's initial state (obstacles, agents, sensing links) as SVG.
+    Draw {
+        /// Scenario file or preset name.
+        #[arg(default_value = "default")]
+        scenario: String,
+        /// Output SVG file.
+        #[arg(long, short, default_value = "initial.svg")]
+        out: PathBuf,
+        /// Override a scenario field, e.g. `--set corridor.half_width=0.2`.
+        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = scenario::parse_override)]
+        overrides: Vec<Override>,
+    },
+    /// Measure the runtime (in-process against processes, several flock sizes, and the bare
+    /// iceoryx2 floor), or with `--solver` the follower's solve time on presets; prints a
+    /// markdown table.
+    Bench(BenchArgs),
+    /// Rerun a run from its `world.json` into a new folder and say whether the trajectory is
+    /// byte-identical (exit 1 if not).
+    Replay {
+        /// The run folder to replay.
+        dir: PathBuf,
+        /// The new run folder. Default: `<dir>-replay`.
+        #[arg(long, short)]
+        out: Option<PathBuf>,
+        /// Where the agents run this time. Default: as the run did.
+        #[arg(long, value_enum)]
+        mode: Option<Mode>,
+        /// Overwrite a run folder that holds another run.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Recompute a run's safety facts and outcome from `world.json` and `trajectory.csv` and
+    /// report every disagreement with `summary.json` (exit 1 if any).
+    Check {
+        /// The run folder.
+        dir: PathBuf,
+    },
+    /// Run the Cartesian product of a sweep file's overrides in-process on all cores into
+    /// `DIR/results.csv` (resumable: cases already there are skipped).
+    Sweep {
+        /// The sweep file (TOML), e.g. world/sweeps/thesis.toml.
+        file: PathBuf,
+        /// The results folder.
+        #[arg(long, short)]
+        out: PathBuf,
+        /// No progress bar.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Draw a sweep's figures from its `results.csv`: the share of cases without deadlock and
+    /// the steps to reach the target against the path width (thesis Figs 3.15-3.16), and the
+    /// mean follower inputs as a markdown table (Table 3.1).
+    PlotSweep {
+        /// The results folder of `sweep`.
+        dir: PathBuf,
+    },
+    /// The far end of the bench's ping-pong (started by `bench`).
+    #[command(hide = true)]
+    Pong {
+        /// The ping-pong's run name.
+        #[arg(long)]
+        run: String,
+    },
+}
+
+/// Options of `tether-world bench`.
+#[derive(Debug, clap::Args)]
+pub struct BenchArgs {
+    /// Time the follower's MPC on presets instead of the runtime.
+    #[arg(long)]
+    pub solver: bool,
+    /// Flock sizes of the runtime bench.
+    #[arg(long, value_delimiter = ',', default_values_t = [5usize, 10, 20, 50])]
+    pub agents: Vec<usize>,
+    /// Steps per run of the runtime bench.
+    #[arg(long, default_value_t = 100)]
+    pub steps: u64,
+    /// Presets (or scenario files) of the solver bench.
+    #[arg(default_values_t = ["fig3-12".to_string(), "fig3-13".to_string(), "fig3-14".to_string(), "ch2-open".to_string()])]
+    pub presets: Vec<String>,
+    /// Print JSON instead of a markdown table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Arguments of `tether-world run`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RunArgs {
+    /// Scenario file or preset name (default, fig3-12, fig3-13, fig3-14, ch2-open, open-wide).
+    #[arg(default_value = "default")]
+    pub scenario: String,
+    /// Run folder. Default: `runs/<scenario name>`.
+    #[arg(long, short)]
+    pub out: Option<PathBuf>,
+    /// Override a scenario field, e.g. `--set corridor.half_width=0.2` (validated like the file).
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = scenario::parse_override)]
+    pub overrides: Vec<Override>,
+    /// Where the agents run.
+    #[arg(long, value_enum, default_value_t = Mode::Processes)]
+    pub mode: Mode,
+    /// The run's name: its iceoryx2 prefix, which agents started by hand give as `--run`.
+    /// Default: `w<pid>`, unique on the machine.
+    #[arg(long)]
+    pub run: Option<String>,
+    /// Create the services and wait for agents started by hand (`tether-agent --run RUN
+    /// --id I`, `tether-leader --run RUN`) instead of starting them.
+    #[arg(long)]
+    pub attach: bool,
+    /// How long the world waits for an agent's input in one step (ms).
+    #[arg(long, default_value_t = 5000)]
+    pub deadline_ms: u64,
+    /// How long the world waits for every agent to connect (s).
+    #[arg(long, default_value_t = 20.0)]
+    pub connect_timeout: f64,
+    /// Profile every hop: `latency.csv` per step and agent, percentiles per stage in
+    /// `summary.json` under `latency` and as a table at the end.
+    #[arg(long)]
+    pub profile: bool,
+    /// Write the run as a Chrome trace (Perfetto, chrome://tracing) to this file.
+    #[arg(long, value_name = "FILE")]
+    pub trace: Option<PathBuf>,
+    /// SIGKILL agent ID's process at step STEP (processes mode; repeatable).
+    #[arg(long, value_name = "ID@STEP", value_parser = parse_at)]
+    pub kill: Vec<(u32, u64)>,
+    /// Agent ID stops answering for MS milliseconds at step STEP (repeatable).
+    #[arg(long, value_name = "ID@STEP:MS", value_parser = parse_stall)]
+    pub stall: Vec<(u32, u64, u64)>,
+    /// Agent ID sends a non-finite input at step STEP (repeatable).
+    #[arg(long, value_name = "ID@STEP", value_parser = parse_at)]
+    pub corrupt: Vec<(u32, u64)>,
+    /// Random kills and stalls: each agent, at each step, with probability RATE, half kills
+    /// and half stalls of 1.5 deadlines; reproducible from SEED.
+    #[arg(long, value_name = "SEED:RATE", value_parser = parse_chaos)]
+    pub chaos: Option<(u64, f64)>,
+    /// What happens to an agent whose process died.
+    #[arg(long, value_enum, default_value_t = FaultPolicy::Freeze)]
+    pub on_fault: FaultPolicy,
+    /// The controller: the thesis's MPC, or the gradient controller of its reference \[2\]
+    /// (whose leader obeys the same input bounds).
+    #[arg(long, value_enum, default_value_t = ControllerKind::Mpc)]
+    pub controller: ControllerKind,
+    /// Every follower writes each MPC problem it solves to `problems.jsonl` in the run
+    /// folder (one file, merged from the agents' own at the end).
+    #[arg(long)]
+    pub dump_problems: bool,
+    /// Update order of one step.
+    #[arg(long, value_enum, default_value_t = UpdateMode::Simultaneous)]
+    pub update: UpdateMode,
+    /// Overwrite a run folder that holds another run.
+    #[arg(long)]
+    pub force: bool,
+    /// No progress and no closing summary on the terminal.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Runs the command line; returns the exit code: 0 done, 1 a replay or check that found a
+/// difference, 2 an error (printed on stderr).
+pub fn main() -> i32 {
+    tether_common::ipc::init_logging();
+    match dispatch(Cli::parse().command) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("tether-world: {e}");
+            2
+        }
+    }
+}
+
+/// Runs one subcommand: its exit code, or the error that stopped it.
+fn dispatch(command: Command) -> Result<i32, String> {
+    match command {
+        Command::Validate { files } => Ok(validate(&files)),
+        Command::Run(args) => run::run(&args).map(|_| 0),
+        Command::Draw {
+            scenario,
+            out,
+            overrides,
+        } => draw(&scenario, &out, &overrides).map(|()| 0),
+        Command::Replay {
+            dir,
+            out,
+            mode,
+            force,
+        } => run::replay(&dir, out, mode, force).map(|same| i32::from(!same)),
+        Command::Check { dir } => check(&dir),
+        Command::Sweep { file, out, quiet } => {
+            let d = crate::study::sweep::sweep(&file, &out, !quiet)?;
+            if !quiet {
+                println!(
+                    "{} cases: {} run now, {} already in {}",
+                    d.cases,
+                    d.ran,
+                    d.skipped,
+                    out.join("results.csv").display()
+                );
+            }
+            Ok(0)
+        }
+        Command::PlotSweep { dir } => {
+            for f in crate::plot::plot_sweep(&dir)? {
+                println!("{}", f.display());
+            }
+            Ok(0)
+        }
+        Command::Pong { run } => crate::study::floor::pong(&run).map(|()| 0),
+        Command::Bench(args) => bench(&args).map(|()| 0),
+    }
+}
+
+/// `tether-world check`: 0 when every recomputed fact agrees with `summary.json`, else 1.
+fn check(dir: &Path) -> Result<i32, String> {
+    let report = crate::record::check::check(dir)?;
+    for (name, mine, theirs) in &report.facts {
+        println!("{name:<22} recomputed {mine:<24} summary {theirs}");
+    }
+    if report.disagreements.is_empty() {
+        println!(
+            "ok: {} states of {} agree with summary.json",
+            report.states,
+            dir.display()
+        );
+        return Ok(0);
+    }
+    for d in &report.disagreements {
+        println!("DISAGREES {d}");
+    }
+    Ok(1)
+}
+
+/// `v` as indented JSON, one line at the end.
+fn pretty(v: &impl serde::Serialize) -> Result<String, String> {
+    serde_json::to_string_pretty(v)
+        .map(|s| s + "\n")
+        .map_err(|e| e.to_string())
+}
+
+/// `tether-world bench`: the runtime bench, or with `--solver` the solver bench, as a
+/// markdown table or JSON.
+fn bench(args: &BenchArgs) -> Result<(), String> {
+    use crate::study::bench;
+    let settings = SolverSettings::default();
+    let text = if args.solver {
+        let updates = [UpdateMode::Simultaneous, UpdateMode::Sequential];
+        let rows = bench::solver(&args.presets, &updates, &settings)?;
+        if args.json {
+            pretty(&rows)?
+        } else {
+            bench::solver_markdown(&rows)
+        }
+    } else {
+        let b = bench::runtime(&args.agents, args.steps, &settings)?;
+        if args.json {
+            pretty(&b)?
+        } else {
+            bench::runtime_markdown(&b)
+        }
+    };
+    print!("{text}");
+    Ok(())
+}
+
+fn validate(files: &[String]) -> i32 {
+    let mut failed = 0;
+    for f in files {
+        match scenario::load(&Source::from_arg(f), &[]) {
+            Ok(s) => println!(
+                "ok {f}: {} agents, {} obstacles, {} steps at most",
+                s.agents(),
+                s.obstacles.len(),
+                s.max_steps
+            ),
+            Err(e) => {
+                println!("error {e}");
+                failed += 1;
+            }
+        }
+    }
+    i32::from(failed > 0)
+}
+
+/// Loads a scenario, or a one-line error.
+pub fn load(arg: &str, overrides: &[Override]) -> Result<Scenario, String> {
+    scenario::load(&Source::from_arg(arg), overrides).map_err(|e| e.to_string())
+}
+
+fn draw(arg: &str, out: &std::path::Path, overrides: &[Override]) -> Result<(), String> {
+    let s = load(arg, overrides)?;
+    let truth = GroundTruth::measure(&s.params, &s.obstacles, &s.initial);
+    let positions: Vec<(u32, tether_common::Vec2)> = s
+        .initial
+        .iter()
+        .enumerate()
+        .map(|(i, p)| (i as u32 + 1, *p))
+        .collect();
+    let links: Vec<(u32, u32)> = truth
+        .sensing
+        .iter()
+        .map(|&(i, j)| (i as u32 + 1, j as u32 + 1))
+        .collect();
+    crate::plot::initial_state(out, &crate::plot::scene(&s), &positions, &links)
+        .map_err(|e| e.to_string())?;
+    println!("{}", out.display());
+    Ok(())
+}

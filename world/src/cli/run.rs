@@ -1,0 +1,255 @@
+//! `tether-world run` and `replay`: the run plan built from the flags, the flock started as
+//! the plan says, the world loop run into the run folder.
+
+use super::flags::fault_schedule;
+use super::{load, RunArgs};
+use crate::flock::processes::{Launch, Processes};
+use crate::flock::{Flock, InProcess};
+use crate::record::{self, RunFolder};
+use crate::scenario::Scenario;
+use crate::simulation::{Event, Sink, StepRecord, World};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+use tether_common::{trajectory, Mode, RunPlan, SolverSettings};
+
+/// Runs `args`, writes the run folder and returns the summary. Ctrl-C stops the run
+/// between two steps; what was recorded is kept and the outcome is `interrupted`.
+pub fn run(args: &RunArgs) -> Result<crate::record::summary::Summary, String> {
+    let scenario = load(&args.scenario, &args.overrides)?;
+    let plan = args.plan(&scenario)?;
+    let output = Output {
+        dir: args
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("runs").join(&scenario.name)),
+        force: args.force,
+        quiet: args.quiet,
+        profile: args.profile,
+        trace: args.trace.clone(),
+    };
+    execute(&scenario, &plan, &args.launch(), &output)
+}
+
+/// Where a run writes and what it shows: nothing of it is recorded in `world.json`, since
+/// none of it changes the run.
+#[derive(Debug, Clone)]
+pub struct Output {
+    /// The run folder.
+    pub dir: PathBuf,
+    /// Overwrite a folder that holds another run.
+    pub force: bool,
+    /// No progress and no closing summary on the terminal.
+    pub quiet: bool,
+    /// Profile every hop (`latency.csv`, `summary.latency`).
+    pub profile: bool,
+    /// Also write a Chrome trace here.
+    pub trace: Option<PathBuf>,
+}
+
+impl RunArgs {
+    /// The run plan these flags ask for on `scenario` (whose size and step limit the fault
+    /// flags are checked against and `--chaos` draws over), validated.
+    pub fn plan(&self, scenario: &Scenario) -> Result<RunPlan, String> {
+        let (kills, faults) = fault_schedule(self, scenario);
+        let plan = RunPlan {
+            update: self.update,
+            mode: self.mode,
+            deadline_ms: self.deadline_ms,
+            kills,
+            faults,
+            on_fault: self.on_fault,
+            dump_problems: self.dump_problems,
+            controller: self.controller,
+            solver: SolverSettings::default(),
+        };
+        plan.validate(scenario.agents())
+            .map_err(|e| e.to_string())?;
+        Ok(plan)
+    }
+
+    /// How this sitting hosts the agent processes.
+    pub fn launch(&self) -> Launch {
+        Launch {
+            run: self
+                .run
+                .clone()
+                .unwrap_or_else(|| format!("w{}", std::process::id())),
+            attach: self.attach,
+            connect_timeout: Duration::from_secs_f64(self.connect_timeout),
+            bin_dir: None,
+        }
+    }
+}
+
+/// Runs `scenario` as `plan` says, hosting processes as `launch` says, into `output`;
+/// returns the summary.
+pub fn execute(
+    scenario: &Scenario,
+    plan: &RunPlan,
+    launch: &Launch,
+    output: &Output,
+) -> Result<crate::record::summary::Summary, String> {
+    let dir = &output.dir;
+    plan.validate(scenario.agents())
+        .map_err(|e| e.to_string())?;
+    // Start the flock before touching the run folder, so a flock that cannot start leaves
+    // nothing half-written.
+    record::refuse_occupied(dir, output.force).map_err(|e| e.to_string())?;
+    // Dumping problems needs the folder before the agents start (they write into it).
+    let dump_dir = if plan.dump_problems {
+        record::prepare(dir, output.force).map_err(|e| e.to_string())?;
+        Some(std::fs::canonicalize(dir).map_err(|e| format!("{}: {e}", dir.display()))?)
+    } else {
+        None
+    };
+    let briefing = scenario.briefing(plan, dump_dir);
+    let mut flock: Box<dyn Flock> = match plan.mode {
+        Mode::Inprocess => {
+            Box::new(InProcess::new(&briefing).map_err(|e| format!("{}: {e}", dir.display()))?)
+        }
+        Mode::Processes => {
+            Box::new(Processes::start(&briefing, launch).map_err(|e| e.to_string())?)
+        }
+    };
+    record::prepare(dir, output.force).map_err(|e| e.to_string())?;
+    let mut folder =
+        RunFolder::create(dir, scenario, plan.update, plan.mode).map_err(|e| e.to_string())?;
+    if output.profile {
+        folder = folder.with_profile().map_err(|e| e.to_string())?;
+    }
+    folder
+        .write_world(&crate::record::world_file::WorldFile::new(
+            scenario,
+            plan.clone(),
+        ))
+        .map_err(|e| e.to_string())?;
+    if let Some(path) = &output.trace {
+        folder = folder.with_trace(path.clone());
+    }
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    // A second Ctrl-C while the first is being handled is ignored: the run stops once.
+    let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
+    let mut world = World::new(scenario, plan.update);
+    let end = {
+        let mut sink = Progress::new(&mut folder, scenario.max_steps, !output.quiet);
+        world.run(flock.as_mut(), &mut sink, &|| stop.load(Ordering::Relaxed))
+    };
+    drop(flock);
+    if briefing.dump_dir.is_some() {
+        record::merge_problems(dir).map_err(|e| e.to_string())?;
+    }
+    let summary = folder.finish(scenario, &end).map_err(|e| e.to_string())?;
+    if !output.quiet {
+        println!(
+            "{}: {} at step {} (min Fiedler {:.3}, min pair distance {:.3} m, solve p50 {:.0} us) -> {}",
+            scenario.name,
+            summary.outcome.as_str(),
+            summary.steps,
+            summary.min_fiedler,
+            summary.min_agent_distance,
+            summary.solve_us.p50,
+            dir.display()
+        );
+        if let Some(l) = &summary.latency {
+            print!("{}", crate::record::latency::table(l));
+        }
+    }
+    Ok(summary)
+}
+
+/// Replays the run in `dir` from its `world.json` alone (its scenario and its run plan, the
+/// mode replaced by `mode` when given); returns whether the trajectory came out
+/// byte-identical.
+pub(super) fn replay(
+    dir: &Path,
+    out: Option<PathBuf>,
+    mode: Option<Mode>,
+    force: bool,
+) -> Result<bool, String> {
+    let world = crate::record::world_file::WorldFile::read(dir)?;
+    let scenario = world
+        .scenario()
+        .map_err(|e| format!("{}: {e}", dir.join("world.json").display()))?;
+    let mut plan = world.run.clone();
+    if let Some(m) = mode {
+        plan.mode = m;
+    }
+    let output = Output {
+        dir: out.unwrap_or_else(|| PathBuf::from(format!("{}-replay", dir.display()))),
+        force,
+        quiet: true,
+        profile: false,
+        trace: None,
+    };
+    let launch = Launch::new(format!("w{}", std::process::id()));
+    execute(&scenario, &plan, &launch, &output)?;
+    let read = |d: &Path| {
+        let path = d.join(trajectory::FILE);
+        std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))
+    };
+    let out = &output.dir;
+    let (a, b) = (read(dir)?, read(out)?);
+    if a == b {
+        println!(
+            "identical: {} and {} have the same trajectory.csv ({} bytes)",
+            dir.display(),
+            out.display(),
+            a.len()
+        );
+        Ok(true)
+    } else {
+        let line = a
+            .split(|&c| c == b'\n')
+            .zip(b.split(|&c| c == b'\n'))
+            .position(|(x, y)| x != y)
+            .map_or(0, |k| k + 1);
+        println!(
+            "DIFFERENT: {} and {} first differ at line {line} of trajectory.csv",
+            dir.display(),
+            out.display()
+        );
+        Ok(false)
+    }
+}
+
+/// A sink that shows the run's progress on a terminal, then passes everything on.
+struct Progress<'a> {
+    inner: &'a mut RunFolder,
+    bar: Option<indicatif::ProgressBar>,
+}
+
+impl<'a> Progress<'a> {
+    fn new(inner: &'a mut RunFolder, max_steps: u64, show: bool) -> Self {
+        use std::io::IsTerminal;
+        let bar = (show && std::io::stderr().is_terminal()).then(|| {
+            let bar = indicatif::ProgressBar::new(max_steps);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{elapsed_precise} step {pos}/{len} {wide_bar} {msg}",
+                )
+                .expect("a valid template"),
+            );
+            bar
+        });
+        Self { inner, bar }
+    }
+}
+
+impl Sink for Progress<'_> {
+    fn step(&mut self, r: &StepRecord) {
+        self.inner.step(r);
+        if let Some(bar) = &self.bar {
+            bar.set_position(r.step);
+            bar.set_message(format!("Fiedler {:.3}", r.truth.fiedler));
+        }
+    }
+    fn event(&mut self, e: &Event) {
+        self.inner.event(e);
+        if let (Some(bar), Event::End { outcome, .. }) = (&self.bar, e) {
+            bar.finish_with_message(outcome.as_str());
+        }
+    }
+}

@@ -1,0 +1,13 @@
+//! What a run leaves behind and what reads it back: the run folder written step by step
+//! ([`run_folder`]), `summary.json` ([`summary`]), `world.json` ([`world_file`]), the
+//! profile ([`latency`]) and the Chrome trace ([`trace`]), and `tether-world check`
+//! ([`check`]), which recomputes a run's facts from its files.
+
+pub mod check;
+pub mod latency;
+pub mod run_folder;
+pub mod summary;
+pub mod trace;
+pub mod world_file;
+
+pub use run_folder::{merge_problems, prepare, refuse_occupied, RunFolder, RunFolderError};
