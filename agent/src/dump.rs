@@ -10,6 +10,7 @@
 //! and the `status`, `scp_iterations`, `solver_iterations`, `solve_us`.
 
 use crate::mpc::Solution;
+use crate::potential::input;
 use serde::Serialize;
 use std::fs::{File, OpenOptions};
 use std::io::{BufWriter, Write};
@@ -150,10 +151,7 @@ impl ProblemDump {
                 r: c.radius,
             })
             .collect();
-        let u = s.inputs[0];
-        let r = &params.r;
-        let input_cost =
-            u.x * (r[0][0] * u.x + r[0][1] * u.y) + u.y * (r[1][0] * u.x + r[1][1] * u.y);
+        let input_cost = input::value(s.inputs[0], params);
         let record = ProblemRecord {
             step: view.step,
             agent: view.agent,

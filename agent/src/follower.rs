@@ -90,7 +90,7 @@ impl Follower {
             update: self.update,
             obstacles: &obstacles,
             stages,
-            cohesion: potential::cohesion_scale(&self.params, !obstacles.is_empty()),
+            cohesion: potential::f4::cohesion_scale(&self.params, !obstacles.is_empty()),
         };
         let solution = self.mpc.solve(&problem);
         self.state.remember(&hood);

@@ -9,7 +9,7 @@
 //! - [`neighbours`]: `N_i`, `N_i^sigma` and the other sensed agents of one view;
 //! - [`triplet`]: the two link-deactivation rules;
 //! - [`weights`]: the link weights;
-//! - [`potential`]: the potential field `U` and its four terms, with gradients;
+//! - [`potential`]: the cost `J` term by term (`U`'s four terms, `u^T R u`), with their SCP models;
 //! - [`mpc`]: the MPC step (quadratic model, keep-out set, SCP loop, Clarabel wrapper);
 //! - [`settings`]: [`SolverSettings`], the numerical knobs of the MPC;
 //! - [`state`]: what a follower carries between steps, whatever its controller;

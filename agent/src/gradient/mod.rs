@@ -116,7 +116,7 @@ impl Gradient {
             links: &links,
             others: &others,
             obstacles: &obstacles,
-            cohesion: potential::cohesion_scale(&self.params, !obstacles.is_empty()),
+            cohesion: potential::f4::cohesion_scale(&self.params, !obstacles.is_empty()),
         };
         let v = descent(&surroundings, &self.params);
         let link_offsets: Vec<Vec2> = links.iter().map(|l| l.position).collect();
@@ -159,13 +159,8 @@ impl Controller for Gradient {
 }
 
 /// The descent direction `v = -grad U` at the agent (the origin of its local frame), `U` of
-/// (3.11): `-(c1 grad f1 + c2 grad f2 + c3 grad f3 + c4 grad f4)`, each gradient from
-/// [`potential`].
+/// (3.11): `-(c1 grad f1 + c2 grad f2 + c3 grad f3 + c4 grad f4)`, from
+/// [`potential::gradient`].
 pub fn descent(s: &Surroundings, params: &Params) -> Vec2 {
-    let y = Vec2::zeros();
-    let g = params.c1 * potential::f1(y, s.links, params).gradient
-        + params.c2 * potential::f2(y, s.obstacles, params).gradient
-        + params.c3 * potential::f3(y, s.links, s.obstacles, params).gradient
-        + params.c4 * potential::f4(y, s.others, s.cohesion, params).gradient;
-    -g
+    -potential::gradient(Vec2::zeros(), s, params)
 }

@@ -10,14 +10,18 @@
 //! (half-planes at the current configuration, an exact cone for `D_n`), and a step is
 //! accepted only when the true `J` decreases. Every accepted iterate is safe.
 //!
-//! - [`problem`]: the step's data ([`Problem`], [`Stage`]), the true cost, and the convex safe
-//!   set ([`Limits`]);
+//! The terms' values, gradients and convex models live with the terms, in
+//! [`crate::potential`]; here:
+//! - [`problem`]: the step's data ([`Problem`], [`Stage`]) and the true cost;
+//! - [`limits`]: the convex safe set ([`Limits`]) and the step's reach ([`reach`]);
 //! - [`qp`]: the convex subproblem and the Clarabel solver reused across subproblems;
 //! - [`scp`]: the SCP loop ([`Mpc`]) and its result ([`Solution`]).
 
+pub mod limits;
 pub mod problem;
 pub mod qp;
 pub mod scp;
 
-pub use problem::{Ball, HalfPlane, Limits, Problem, Stage};
+pub use limits::{reach, Ball, HalfPlane, Limits};
+pub use problem::{Problem, Stage};
 pub use scp::{Mpc, Solution};

@@ -1,9 +1,6 @@
-//! One MPC step's data in the follower's local frame, the true cost `J` (3.27) and the
-//! convex safe set the inputs must stay in.
+//! One MPC step's data in the follower's local frame and the true cost `J` (3.27).
 
-use crate::potential::{self, Link, Surroundings, Terms};
-use crate::settings::SolverSettings;
-use tether_common::geometry::{closest_point_on_segment, unit_or_x};
+use crate::potential::{self, input, Link, Surroundings, Terms};
 use tether_common::{Circle, Params, UpdateMode, Vec2};
 
 /// What the follower predicts at one stage `t` of the horizon (stage 0 is the next step):
@@ -60,148 +57,13 @@ impl Problem<'_> {
     /// The true cost `J = sum_t U(y_t) + u_t^T R u_t` (3.27) and its potential terms summed
     /// over the stages.
     pub fn cost(&self, inputs: &[Vec2]) -> (f64, Terms) {
-        let r = nalgebra::Matrix2::from_row_slice(&[
-            self.params.r[0][0],
-            self.params.r[0][1],
-            self.params.r[1][0],
-            self.params.r[1][1],
-        ]);
         let mut total = 0.0;
         let mut terms = Terms::default();
         for (t, (y, u)) in Self::positions(inputs).iter().zip(inputs).enumerate() {
             let tt = potential::field(*y, &self.surroundings(t), self.params);
-            total += tt.total(self.params) + (u.transpose() * r * u)[0];
+            total += tt.total(self.params) + input::value(*u, self.params);
             terms = terms.add(&tt);
         }
         (total, terms)
     }
-}
-
-/// `normal . y_t >= bound`: a keep-out limit as a half-plane.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct HalfPlane {
-    /// The stage it constrains.
-    pub stage: usize,
-    /// Its unit normal, pointing into the safe side.
-    pub normal: Vec2,
-    /// Its offset (m), already tightened by the constraint back-off.
-    pub bound: f64,
-}
-
-/// `||y_t - centre|| <= radius`: the link limit `D_n` as an exact second-order cone.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Ball {
-    /// The stage it constrains.
-    pub stage: usize,
-    /// The neighbour's position.
-    pub centre: Vec2,
-    /// `D_n` less the back-off (m).
-    pub radius: f64,
-}
-
-/// The convex safe set of one step: an inner approximation of the thesis's limits built at
-/// the current configuration, so it is the same for every SCP iterate. Only limits that can
-/// bind within the step's reach (`max_step` per axis and stage) are kept, which is exact: the
-/// others hold for every admissible input.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Limits {
-    /// Collision, obstacle and line-of-sight limits.
-    pub half_planes: Vec<HalfPlane>,
-    /// Link limits.
-    pub balls: Vec<Ball>,
-}
-
-impl Limits {
-    /// Builds the safe set of `problem`:
-    /// - collision (3.2) against every sensed agent: in [`UpdateMode::Simultaneous`], the
-    ///   buffered-Voronoi half-plane `n . (y - x_j/2) >= D_c/2` (safe whatever `j` does if `j`
-    ///   keeps its own); in [`UpdateMode::Sequential`], the tangent `n . (y - x_j) >= D_c`;
-    ///   `n` the unit vector from `x_j` to the agent;
-    /// - obstacles (3.3), the tangent to the circle grown by `D_o`: `n . (y - c) >= r + D_o`;
-    /// - line of sight (3.5) for each active link and circle, with `l` the point of the
-    ///   current segment closest to the centre and `a = (l - c)/||l - c||`:
-    ///   `a . y >= a . c + r + D_l` (the neighbour's end already satisfies it, and a neighbour
-    ///   that computes the same limit keeps its end there too);
-    /// - the link limit `||y - x_j|| <= D_n` for each active link (2.6).
-    pub fn new(problem: &Problem, settings: &SolverSettings) -> Self {
-        let p = problem.params;
-        let backoff = settings.constraint_backoff;
-        let mut limits = Self::default();
-        let origin = Vec2::zeros();
-        for (t, stage) in problem.stages.iter().enumerate() {
-            let reach = reach(settings, t) + settings.relevance_margin;
-            // Within the input box the smallest `n . y` is `-(t+1) max_step ||n||_1`: a
-            // half-plane whose bound lies below that (less the margin) can never bind.
-            let corner = (t + 1) as f64 * settings.max_step;
-            let mut push = |normal: Vec2, bound: f64| {
-                if bound > -corner * normal.lp_norm(1) - settings.relevance_margin {
-                    limits.half_planes.push(HalfPlane {
-                        stage: t,
-                        normal,
-                        bound,
-                    });
-                }
-            };
-            for &x in &stage.agents {
-                let n = unit_or_x(x, origin);
-                let (offset, gap) = match problem.update {
-                    UpdateMode::Simultaneous => (0.5 * x, 0.5 * p.d_c),
-                    UpdateMode::Sequential => (x, p.d_c),
-                };
-                push(n, n.dot(&offset) + gap + backoff);
-            }
-            for c in problem.obstacles {
-                let n = unit_or_x(c.center, origin);
-                push(n, n.dot(&c.center) + c.radius + p.d_o + backoff);
-            }
-            for l in &stage.links {
-                for c in problem.obstacles {
-                    let sp = closest_point_on_segment(c.center, origin, l.position);
-                    let a = unit_or_x(c.center, sp.point);
-                    push(a, a.dot(&c.center) + c.radius + p.d_l + backoff);
-                }
-            }
-            for l in &stage.links {
-                if l.position.norm() + reach >= p.d_n - backoff {
-                    limits.balls.push(Ball {
-                        stage: t,
-                        centre: l.position,
-                        radius: p.d_n - backoff,
-                    });
-                }
-            }
-        }
-        limits
-    }
-
-    /// The largest violation of a limit on stage 0, the step actually taken, by the positions
-    /// `ys` (m; 0 or less when safe).
-    pub fn violation(&self, ys: &[Vec2]) -> f64 {
-        self.violation_where(ys, |t| t == 0)
-    }
-
-    /// The largest violation of a limit on the predicted stages `t >= 1` (m). These rest on
-    /// extrapolated neighbours, so the MPC treats them as soft: penalised, never blocking.
-    pub fn predicted_violation(&self, ys: &[Vec2]) -> f64 {
-        self.violation_where(ys, |t| t > 0)
-    }
-
-    fn violation_where(&self, ys: &[Vec2], stage: impl Fn(usize) -> bool) -> f64 {
-        let planes = self
-            .half_planes
-            .iter()
-            .filter(|h| stage(h.stage))
-            .map(|h| h.bound - h.normal.dot(&ys[h.stage]));
-        let balls = self
-            .balls
-            .iter()
-            .filter(|b| stage(b.stage))
-            .map(|b| (ys[b.stage] - b.centre).norm() - b.radius);
-        planes.chain(balls).fold(f64::NEG_INFINITY, f64::max)
-    }
-}
-
-/// How far the agent can get by stage `t` under the input box: `(t+1) max_step sqrt(2)`.
-pub fn reach(settings: &SolverSettings, t: usize) -> f64 {
-    (t + 1) as f64 * settings.max_step * std::f64::consts::SQRT_2
 }

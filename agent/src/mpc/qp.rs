@@ -3,14 +3,20 @@
 //! solves it. One solver is kept and its data updated in place while the sparsity pattern
 //! (and the cones) stay the same: always between the iterates of one step, and between steps
 //! whose problems have the same shape.
+//!
+//! The variables start with the inputs `u_0, .., u_{H-1}` (`u_s` in columns `2s`, `2s + 1`);
+//! [`Columns`] hands out the ones after them, and [`position`], [`dot`], [`ball`] and
+//! [`Qp::add_position_quadratic`] write a stage's position `y_t = sum_{s <= t} u_s` (3.28) in
+//! terms of them.
 
-use crate::settings::SolverSettings;
+use crate::SolverSettings;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DataUpdateError, DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverError,
     SolverStatus, SupportedConeT,
 };
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, Matrix2};
+use tether_common::Vec2;
 use thiserror::Error;
 
 /// A sparse row `sum_k a_k z_k` with its right-hand side.
@@ -53,6 +59,76 @@ impl Qp {
     pub fn le(&mut self, entries: Vec<(usize, f64)>, b: f64) {
         self.rows.push(Row { entries, b });
     }
+
+    /// Adds `curvature/2 s^2` to the cost and the row `s >= 0` for the epigraph slack in
+    /// column `col`.
+    pub fn epigraph(&mut self, col: usize, curvature: f64) {
+        self.p[(col, col)] += curvature;
+        self.le(vec![(col, -1.0)], 0.0);
+    }
+
+    /// Adds `1/2 y_t^T H y_t + g . y_t` in terms of the inputs (`y_t = sum_{s <= t} u_s`).
+    pub fn add_position_quadratic(&mut self, t: usize, hess: Matrix2<f64>, g: Vec2) {
+        for a in 0..=t {
+            for i in 0..2 {
+                self.q[2 * a + i] += g[i];
+                for b in 0..=t {
+                    for j in 0..2 {
+                        self.p[(2 * a + i, 2 * b + j)] += hess[(i, j)];
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Hands out the columns after the inputs, in order, while a subproblem's layout is planned.
+#[derive(Debug, Clone)]
+pub struct Columns {
+    n: usize,
+}
+
+impl Columns {
+    /// The columns of a subproblem over `horizon` inputs: the next one is `2 * horizon`.
+    pub fn after_inputs(horizon: usize) -> Self {
+        Self { n: 2 * horizon }
+    }
+
+    /// Reserves the next column and returns it.
+    pub fn take(&mut self) -> usize {
+        self.n += 1;
+        self.n - 1
+    }
+
+    /// The number of columns so far, inputs included: the subproblem's `n`.
+    pub fn count(&self) -> usize {
+        self.n
+    }
+}
+
+/// The columns of `u_s` for `s <= t`, paired with the coefficient `c` on axis `axis`: the
+/// entries of `c * y_t[axis]`.
+pub fn position(t: usize, axis: usize, c: f64) -> impl Iterator<Item = (usize, f64)> {
+    (0..=t).map(move |s| (2 * s + axis, c))
+}
+
+/// The entries of `a . y_t`.
+pub fn dot(t: usize, a: Vec2) -> Vec<(usize, f64)> {
+    position(t, 0, a.x).chain(position(t, 1, a.y)).collect()
+}
+
+/// `||y_t - centre|| <= radius (+ extra)` as the rows of one cone:
+/// `s = [radius + extra; y_t - centre]`.
+pub fn ball(t: usize, centre: Vec2, radius: f64, extra: Option<usize>) -> [Row; 3] {
+    let head = Row {
+        entries: extra.map(|c| (c, -1.0)).into_iter().collect(),
+        b: radius,
+    };
+    let axis = |a: usize| Row {
+        entries: position(t, a, -1.0).collect(),
+        b: -centre[a],
+    };
+    [head, axis(0), axis(1)]
 }
 
 /// Why a subproblem could not be handed to Clarabel.

@@ -1,17 +1,18 @@
 //! The sequential convex programming loop of the MPC step and its result.
 //!
-//! Variables `z = [u_0, .., u_{H-1}, slacks.., v]`: the inputs, one epigraph slack per convex
-//! hinge (`f2` per stage, `f3` per stage and link, or per stage for the minimum reading, `f4`
-//! per stage and non-neighbour), in the soft solve only one violation `v >= 0` shared by every
-//! limit of stage 0, and, for horizons above 1, one violation `w >= 0` shared by the limits of
-//! the predicted stages (always soft: they rest on extrapolated neighbours).
+//! Variables `z = [u_0, .., u_{H-1}, slacks.., v, w]`: the inputs, the epigraph slacks the
+//! terms of `J` reserve stage by stage ([`crate::potential::Term`]: for `f2`, `f3` and `f4`),
+//! in the soft solve only one violation `v >= 0` shared by every limit of stage 0, and, for
+//! horizons above 1, one violation `w >= 0` shared by the limits of the predicted stages
+//! (always soft: they rest on extrapolated neighbours).
 
-use super::problem::{reach, Limits, Problem};
-use super::qp::{Qp, QpSolver, Row};
-use crate::potential::{self, Terms};
-use crate::settings::SolverSettings;
-use nalgebra::{Matrix2, Vector2};
-use tether_common::{LosMargin, SolveStatus, Vec2};
+use super::limits::{reach, Limits};
+use super::problem::Problem;
+use super::qp::{Columns, Qp, QpSolver};
+use crate::potential::{StageModel, Terms, TERMS};
+use crate::SolverSettings;
+use nalgebra::Vector2;
+use tether_common::{SolveStatus, Vec2};
 
 /// The result of one MPC step.
 #[derive(Debug, Clone, PartialEq)]
@@ -40,23 +41,10 @@ pub struct Mpc {
     previous: Option<Vec<Vec2>>,
 }
 
-/// One `f3` epigraph slack: its stage, column, weight, and the (link, circle) pairs it covers.
-struct LosSlack {
-    stage: usize,
-    col: usize,
-    weight: f64,
-    pairs: Vec<(usize, usize)>,
-}
-
 /// Where each variable of the subproblem lives, fixed for one step.
 struct Layout {
-    horizon: usize,
-    /// Per stage: the `f2` slack and the circles it covers.
-    f2: Vec<Option<(usize, Vec<usize>)>>,
-    /// `f3` slacks.
-    f3: Vec<LosSlack>,
-    /// `f4` slacks: stage, column, non-neighbour index.
-    f4: Vec<(usize, usize, usize)>,
+    /// Per term of [`TERMS`], per stage: its model, with the slack columns it took.
+    models: Vec<Vec<Box<dyn StageModel>>>,
     /// The violation variable of the soft solve (stage 0).
     v: Option<usize>,
     /// The violation variable of the predicted stages.
@@ -65,102 +53,27 @@ struct Layout {
 }
 
 impl Layout {
+    /// Plans every term at every stage, stage by stage (so a stage's slacks are adjacent,
+    /// in the order of [`TERMS`]), then the violation variables.
     fn new(problem: &Problem, settings: &SolverSettings, soft: bool) -> Self {
-        let p = problem.params;
         let horizon = problem.stages.len();
-        let mut n = 2 * horizon;
-        let mut next = || {
-            n += 1;
-            n - 1
-        };
-        let mut f2 = Vec::new();
-        let mut f3 = Vec::new();
-        let mut f4 = Vec::new();
-        for (t, stage) in problem.stages.iter().enumerate() {
+        let mut columns = Columns::after_inputs(horizon);
+        let mut models: Vec<Vec<Box<dyn StageModel>>> = TERMS.iter().map(|_| Vec::new()).collect();
+        for t in 0..horizon {
             let reach = reach(settings, t) + settings.relevance_margin;
-            let near: Vec<usize> = (0..problem.obstacles.len())
-                .filter(|&k| {
-                    potential::surface_distance(Vec2::zeros(), &problem.obstacles[k]).value
-                        <= p.d_or + reach
-                })
-                .collect();
-            f2.push(if near.is_empty() || p.c2 == 0.0 {
-                None
-            } else {
-                Some((next(), near))
-            });
-            let covers = |li: usize| -> Vec<(usize, usize)> {
-                (0..problem.obstacles.len())
-                    .filter(|&k| {
-                        potential::clearance(
-                            Vec2::zeros(),
-                            stage.links[li].position,
-                            &problem.obstacles[k],
-                        )
-                        .value
-                            <= p.d_lr + reach
-                    })
-                    .map(|k| (li, k))
-                    .collect()
-            };
-            if p.c3 != 0.0 {
-                match p.los_margin {
-                    LosMargin::Weighted => {
-                        for (li, l) in stage.links.iter().enumerate() {
-                            let pairs = covers(li);
-                            if !pairs.is_empty() && l.weight > 0.0 {
-                                f3.push(LosSlack {
-                                    stage: t,
-                                    col: next(),
-                                    weight: l.weight,
-                                    pairs,
-                                });
-                            }
-                        }
-                    }
-                    LosMargin::Min => {
-                        let pairs: Vec<_> = (0..stage.links.len()).flat_map(covers).collect();
-                        if !pairs.is_empty() {
-                            f3.push(LosSlack {
-                                stage: t,
-                                col: next(),
-                                weight: 1.0,
-                                pairs,
-                            });
-                        }
-                    }
-                }
-            }
-            if p.c4 != 0.0 && problem.cohesion != 0.0 {
-                for k in 0..stage.others.len() {
-                    f4.push((t, next(), k));
-                }
+            let stage = problem.surroundings(t);
+            for (term, planned) in TERMS.iter().zip(&mut models) {
+                planned.push(term.plan(&stage, problem.params, reach, &mut columns));
             }
         }
-        let v = soft.then(&mut next);
-        let w = (horizon > 1).then(&mut next);
+        let v = soft.then(|| columns.take());
+        let w = (horizon > 1).then(|| columns.take());
         Self {
-            horizon,
-            f2,
-            f3,
-            f4,
+            models,
             v,
             w,
-            n,
+            n: columns.count(),
         }
-    }
-
-    /// The columns of `u_s` for `s <= t`, paired with the coefficient `c` on axis `axis`:
-    /// the entries of `c * y_t[axis]`.
-    fn position(&self, t: usize, axis: usize, c: f64) -> impl Iterator<Item = (usize, f64)> {
-        (0..=t).map(move |s| (2 * s + axis, c))
-    }
-
-    /// Entries of `a . y_t`.
-    fn dot(&self, t: usize, a: Vec2) -> Vec<(usize, f64)> {
-        self.position(t, 0, a.x)
-            .chain(self.position(t, 1, a.y))
-            .collect()
     }
 }
 
@@ -298,7 +211,9 @@ impl Mpc {
     }
 }
 
-/// The convex subproblem at the iterate `current` with trust radius `rho`.
+/// The convex subproblem at the iterate `current` with trust radius `rho`: every term's model
+/// (all stages of one term, then the next), the hard limits, the violation variables' cost,
+/// then the input box and trust region.
 fn build(
     problem: &Problem,
     limits: &Limits,
@@ -307,73 +222,15 @@ fn build(
     rho: f64,
     s: &SolverSettings,
 ) -> Qp {
-    let p = problem.params;
     let mut qp = Qp::new(layout.n);
     let ys = Problem::positions(current);
-    // u^T R u (3.27): 1/2 z^T (R + R^T) z per stage.
-    for t in 0..layout.horizon {
-        for (i, j) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
-            qp.p[(2 * t + i, 2 * t + j)] += p.r[i][j] + p.r[j][i];
+    for planned in &layout.models {
+        for (t, (model, y)) in planned.iter().zip(&ys).enumerate() {
+            model.write(&mut qp, t, *y, &problem.surroundings(t), problem.params);
         }
-    }
-    // c1 f1 (3.12): PSD second-order model at y_t, c1 [f + g.d + 1/2 d^T H d], d = y_t - ybar.
-    for (t, y) in ys.iter().enumerate() {
-        let (v, hess) = potential::f1_model(*y, &problem.stages[t].links, p);
-        let lin = p.c1 * (v.gradient - hess * y);
-        add_position_quadratic(&mut qp, t, p.c1 * hess, lin);
-    }
-    // c2 f2 (3.14): s >= D_or - (d(ybar) + g . (y - ybar)) for every near circle, cost c2 s^2.
-    for (t, f2) in layout.f2.iter().enumerate() {
-        let Some((col, near)) = f2 else { continue };
-        qp.p[(*col, *col)] += 2.0 * p.c2;
-        qp.le(vec![(*col, -1.0)], 0.0);
-        for &k in near {
-            let d = potential::surface_distance(ys[t], &problem.obstacles[k]);
-            hinge_row(&mut qp, layout, t, *col, d, ys[t], p.d_or);
-        }
-    }
-    // c3 f3 (3.21): the same with the line-of-sight clearances.
-    for LosSlack {
-        stage: t,
-        col,
-        weight,
-        pairs,
-    } in &layout.f3
-    {
-        qp.p[(*col, *col)] += 2.0 * p.c3 * weight;
-        qp.le(vec![(*col, -1.0)], 0.0);
-        for &(li, k) in pairs {
-            let c = potential::clearance(
-                ys[*t],
-                problem.stages[*t].links[li].position,
-                &problem.obstacles[k],
-            );
-            hinge_row(&mut qp, layout, *t, *col, c, ys[*t], p.d_lr);
-        }
-    }
-    // c4 f4 (3.26): ||y_t - x_m|| <= D_n + s exactly (an SOC), cost c4 scale s^2.
-    for &(t, col, k) in &layout.f4 {
-        qp.p[(col, col)] += 2.0 * p.c4 * problem.cohesion;
-        qp.le(vec![(col, -1.0)], 0.0);
-        let x = problem.stages[t].others[k];
-        qp.cones.push(ball_rows(layout, t, x, p.d_n, Some(col)));
     }
     // Hard limits (fixed for the step), relaxed by v in the soft solve.
-    let relax = |stage: usize| if stage == 0 { layout.v } else { layout.w };
-    for hp in &limits.half_planes {
-        let mut e: Vec<(usize, f64)> = layout.dot(hp.stage, -hp.normal);
-        e.extend(relax(hp.stage).map(|v| (v, -1.0)));
-        qp.le(e, -hp.bound);
-    }
-    for b in &limits.balls {
-        qp.cones.push(ball_rows(
-            layout,
-            b.stage,
-            b.centre,
-            b.radius,
-            relax(b.stage),
-        ));
-    }
+    limits.write(&mut qp, layout.v, layout.w);
     for v in [layout.v, layout.w].into_iter().flatten() {
         qp.q[v] += s.soft_penalty;
         qp.le(vec![(v, -1.0)], 0.0);
@@ -389,52 +246,4 @@ fn build(
         }
     }
     qp
-}
-
-/// `slack >= margin - (d + g . (y_t - ybar))`, i.e. `-g . y_t - slack <= d - g . ybar - margin`.
-fn hinge_row(
-    qp: &mut Qp,
-    layout: &Layout,
-    t: usize,
-    slack: usize,
-    d: potential::Value,
-    ybar: Vec2,
-    margin: f64,
-) {
-    let mut e = layout.dot(t, -d.gradient);
-    e.push((slack, -1.0));
-    qp.le(e, d.value - d.gradient.dot(&ybar) - margin);
-}
-
-/// `||y_t - centre|| <= radius (+ extra)` as SOC rows: `s = [radius + extra; y_t - centre]`.
-fn ball_rows(
-    layout: &Layout,
-    t: usize,
-    centre: Vec2,
-    radius: f64,
-    extra: Option<usize>,
-) -> [Row; 3] {
-    let head = Row {
-        entries: extra.map(|c| (c, -1.0)).into_iter().collect(),
-        b: radius,
-    };
-    let axis = |a: usize| Row {
-        entries: layout.position(t, a, -1.0).collect(),
-        b: -centre[a],
-    };
-    [head, axis(0), axis(1)]
-}
-
-/// Adds `1/2 y_t^T H y_t + g . y_t` in terms of the inputs (`y_t = sum_{s <= t} u_s`).
-fn add_position_quadratic(qp: &mut Qp, t: usize, hess: Matrix2<f64>, g: Vec2) {
-    for a in 0..=t {
-        for i in 0..2 {
-            qp.q[2 * a + i] += g[i];
-            for b in 0..=t {
-                for j in 0..2 {
-                    qp.p[(2 * a + i, 2 * b + j)] += hess[(i, j)];
-                }
-            }
-        }
-    }
 }
