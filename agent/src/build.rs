@@ -16,7 +16,7 @@ pub enum BuildError {
     /// The problem dump (`--dump-problems`) cannot be opened.
     #[error("problem dump {}: {source}", path.display())]
     Dump {
-        /// The dump file.
+        /// The follower's dump file, `problems-<id>.jsonl`.
         path: PathBuf,
         /// Why it cannot be opened.
         source: std::io::Error,

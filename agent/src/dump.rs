@@ -20,7 +20,7 @@ use tether_common::{AgentId, Decision, Params, UpdateMode, Vec2, View};
 /// A sensed agent in a problem record.
 #[derive(Debug, Serialize)]
 pub struct SensedRecord {
-    /// Its id.
+    /// The sensed agent's id `j`.
     pub id: AgentId,
     /// Its position in the follower's frame (m).
     pub position: [f64; 2],
@@ -60,24 +60,24 @@ pub struct CostRecord {
     pub input_cost: f64,
 }
 
-/// One problem.
+/// One MPC problem a follower solved: one line of its dump file.
 #[derive(Debug, Serialize)]
 pub struct ProblemRecord<'a> {
-    /// Step k.
+    /// The step k at which it was solved.
     pub step: u64,
-    /// The follower.
+    /// The id of the follower that solved it.
     pub agent: AgentId,
     /// The frame of every position: `odometry`.
     pub frame: &'static str,
     /// The follower's position in it.
     pub position: [f64; 2],
-    /// The sensed agents.
+    /// Every agent the follower sensed, in the order of its view.
     pub sensed: Vec<SensedRecord>,
-    /// The sensed circles.
+    /// The obstacle circles it sensed.
     pub obstacles: Vec<CircleRecord>,
     /// The parameters in force.
     pub params: &'a Params,
-    /// The update mode.
+    /// The update mode, which sets the collision limit.
     pub update: UpdateMode,
     /// The chosen input (first stage).
     pub input: [f64; 2],
@@ -85,9 +85,9 @@ pub struct ProblemRecord<'a> {
     pub cost: CostRecord,
     /// `solved`, `iteration_limit`, `fallback`.
     pub status: &'static str,
-    /// SCP iterations.
+    /// Sequential-convex-programming iterations.
     pub scp_iterations: u32,
-    /// Clarabel iterations.
+    /// Interior-point iterations of Clarabel, summed over the SCP iterations.
     pub solver_iterations: u32,
     /// Wall time of the decision (µs).
     pub solve_us: f64,

@@ -40,7 +40,7 @@ impl Follower {
         self
     }
 
-    /// Its id.
+    /// This follower's id `i`, below the leader's N.
     pub fn id(&self) -> AgentId {
         self.id
     }

@@ -1,7 +1,7 @@
 //! What a follower remembers between steps (Assumption 2.3): its own position in an internal
 //! frame of its own (the sum of its odometry) and where each agent it sensed was at the
-//! previous step, in that frame. A window of one step (DESIGN decision 2, reading-note
-//! ambiguity 10).
+//! previous step, in that frame. A window of one step (decision 2 in docs/decisions.md,
+//! reading-note ambiguity 10).
 
 use std::collections::BTreeMap;
 use tether_common::{AgentId, SensedAgent, Vec2};
@@ -44,9 +44,9 @@ impl History {
         Some(self.position + offset - self.previous(id)?)
     }
 
-    /// The weight trigger of (2.18) as DESIGN decision 2 reads it: agent `j` moved away from
-    /// this follower when its own last displacement points away from where the follower was,
-    /// `(x_j(k) - x_j(k-1)) . (x_j(k-1) - x_i(k-1)) > 0`.
+    /// The weight trigger of (2.18) as decision 2 in docs/decisions.md reads it: agent `j`
+    /// moved away from this follower when its own last displacement points away from where
+    /// the follower was, `(x_j(k) - x_j(k-1)) . (x_j(k-1) - x_i(k-1)) > 0`.
     pub fn moved_away(&self, id: AgentId, offset: Vec2) -> bool {
         let Some(snapshot) = &self.previous else {
             return false;

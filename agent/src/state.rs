@@ -11,15 +11,15 @@ use tether_common::{AgentId, Params, View};
 pub struct FollowerState {
     /// Its own position (odometry) and where it saw the others.
     pub history: History,
-    /// Its link weights.
+    /// The weights `w_ij` of its active links (2.18)-(2.20).
     pub weights: Weights,
 }
 
 impl FollowerState {
     /// Takes one view in: the odometry into the history, the neighbour sets and the triplet
     /// rules (2.8)-(2.15), then the weights of the active links (2.18)-(2.20) from who moved
-    /// away (DESIGN decision 2). Returns the view's neighbourhood; call [`Self::remember`]
-    /// once the step is decided.
+    /// away (decision 2 in docs/decisions.md). Returns the view's neighbourhood; call
+    /// [`Self::remember`] once the step is decided.
     pub fn observe(&mut self, view: &View, params: &Params) -> Neighbourhood {
         self.history.advance(view.odometry);
         let hood = Neighbourhood::classify(&view.agents, params);

@@ -1,7 +1,7 @@
 //! The two link-deactivation rules of the triplets `(i, j, m)` of mutual neighbours
-//! (2.8)-(2.15), as DESIGN decision 3 reads them. Every function takes the three positions
-//! in one frame, so an agent evaluates them from its own view alone; with no measurement
-//! error (Assumption 2.2) both ends of a link reach the same verdict.
+//! (2.8)-(2.15), as decision 3 in docs/decisions.md reads them. Every function takes the
+//! three positions in one frame, so an agent evaluates them from its own view alone; with no
+//! measurement error (Assumption 2.2) both ends of a link reach the same verdict.
 
 use crate::cross;
 use tether_common::{Params, Vec2};

@@ -21,7 +21,7 @@ impl Weights {
     /// enters at [`INITIAL_WEIGHT`]. Each mover `j` gets `(w_ii - 1)/w_ii` (2.18) and every
     /// other neighbour loses `1/w_ii` (2.19), with `w_ii = |N_i^sigma|`; several movers' increments
     /// are summed, then the weights are clamped to `[0, |N_i^sigma|]` and renormalised to sum
-    /// `|N_i^sigma|` (DESIGN decision 2).
+    /// `|N_i^sigma|` (decision 2 in docs/decisions.md).
     pub fn update(&mut self, active: &[AgentId], movers: &[AgentId]) {
         let n = active.len() as f64;
         self.w = active

@@ -13,7 +13,7 @@
 //! (simultaneous update) cannot turn an equality into a violation.
 //!
 //! What the other end of a constraint does during the step depends on the update mode
-//! (DESIGN decision 1):
+//! (decision 1 in docs/decisions.md):
 //!
 //! - [`UpdateMode::Sequential`]: the other agent does not move while this one does. Agents
 //!   of lower id have already moved (their position is final); agents of higher id, and the
@@ -157,11 +157,11 @@ pub fn connectivity(d: Vec2, neighbour: Vec2, params: &Params, update: UpdateMod
 /// - Sequential: `x_j` is fixed; the step is safe until the ray enters the open disk
 ///   `|y - x_j| < D_c`: `s = d.x_j - ((d.x_j)^2 - |x_j|^2 + D_c^2)^(1/2)` when `d.x_j > 0`
 ///   and the ray meets the disk, infinity otherwise.
-/// - Simultaneous: the buffered-Voronoi share of DESIGN decision 1. With `e = x_j/|x_j|`,
-///   the agent keeps to `e . y_i <= |x_j|/2 - D_c/2` and `j`, from its own view, to the
-///   mirror half-plane `e . y_j >= |x_j|/2 + D_c/2` (both `D_c/2` from the bisector); then
-///   `e . (y_j - y_i) >= D_c`, so `||y_i - y_j|| >= D_c` at every instant (each moves along
-///   a segment inside its convex half-plane). Along `d`:
+/// - Simultaneous: the buffered-Voronoi share of decision 1 in docs/decisions.md. With
+///   `e = x_j/|x_j|`, the agent keeps to `e . y_i <= |x_j|/2 - D_c/2` and `j`, from its own
+///   view, to the mirror half-plane `e . y_j >= |x_j|/2 + D_c/2` (both `D_c/2` from the
+///   bisector); then `e . (y_j - y_i) >= D_c`, so `||y_i - y_j|| >= D_c` at every instant
+///   (each moves along a segment inside its convex half-plane). Along `d`:
 ///   `s = (|x_j| - D_c) / (2 d.e)` when `d.e > 0`, infinity otherwise. It needs `j` to keep
 ///   its half, not a speed bound.
 pub fn collision(d: Vec2, other: Vec2, params: &Params, update: UpdateMode) -> f64 {
@@ -345,7 +345,8 @@ impl StepBounds {
 
 /// A bounded step along a wanted input.
 pub struct Step {
-    /// The input.
+    /// The input to apply (m): along `wanted`, of length `min(length, bounds)`; zero when
+    /// blocked.
     pub input: Vec2,
     /// The bounds along it, when it asked for a move.
     pub bounds: Option<StepBounds>,

@@ -1,8 +1,8 @@
 //! The parameters of thesis section 3.3 (and 2.3), with their meaning, unit and default.
 //!
 //! Defaults are chapter 3's. [`Params::chapter2`] is the obstacle-free preset of chapter 2
-//! written in chapter-3 terms (DESIGN decision 13): quadratic `f1` with `c1 = 1.04`, the
-//! cohesion term as `f4` with gain `c4 = 0.16`, no obstacle terms, `R = I`.
+//! written in chapter-3 terms (decision 13 in docs/decisions.md): quadratic `f1` with
+//! `c1 = 1.04`, the cohesion term as `f4` with gain `c4 = 0.16`, no obstacle terms, `R = I`.
 //!
 //! In a scenario file these are the keys of the `[params]` table, under the same names as
 //! the fields here.
@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 /// How the soft line-of-sight margin `f3` (3.21) combines the active links
-/// (DESIGN decision 10).
+/// (decision 10 in docs/decisions.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum LosMargin {
@@ -23,7 +23,7 @@ pub enum LosMargin {
     Min,
 }
 
-/// How the cohesion term `f4` (3.26) is scaled (DESIGN decision 11).
+/// How the cohesion term `f4` (3.26) is scaled (decision 11 in docs/decisions.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum CohesionScale {
@@ -81,9 +81,10 @@ pub struct Params {
     pub agents: usize,
     /// `u_N`: the leader's speed (m per step). Default 0.05.
     pub leader_speed: f64,
-    /// How `f3` combines the active links (DESIGN decision 10). Default `weighted`.
+    /// How `f3` combines the active links (decision 10 in docs/decisions.md). Default
+    /// `weighted`.
     pub los_margin: LosMargin,
-    /// How `f4` is scaled (DESIGN decision 11). Default `tenth`.
+    /// How `f4` is scaled (decision 11 in docs/decisions.md). Default `tenth`.
     pub cohesion_scale: CohesionScale,
 }
 
@@ -100,25 +101,25 @@ pub enum ParamsError {
     /// A number is NaN or infinite.
     #[error("params.{field} = {value} is not a finite number")]
     NotFinite {
-        /// The field.
+        /// The parameter, by its scenario-file name.
         field: &'static str,
-        /// Its value.
+        /// The value it was given.
         value: f64,
     },
     /// A distance, gain or speed that must be positive is not.
     #[error("params.{field} = {value} must be positive")]
     NotPositive {
-        /// The field.
+        /// The parameter, by its scenario-file name.
         field: &'static str,
-        /// Its value.
+        /// The value it was given.
         value: f64,
     },
     /// A gain that may be zero (a term switched off) is negative.
     #[error("params.{field} = {value} must not be negative")]
     Negative {
-        /// The field.
+        /// The parameter, by its scenario-file name.
         field: &'static str,
-        /// Its value.
+        /// The value it was given.
         value: f64,
     },
     /// Two distances break the order `D_c < D_r < D_n <= D_s`, `D_l < D_lr`, `D_o < D_or`.
@@ -126,13 +127,13 @@ pub enum ParamsError {
     Ordering {
         /// The field that must be the smaller.
         lower: &'static str,
-        /// Its value.
+        /// The value of `lower`.
         lower_value: f64,
         /// `"below"` or `"at most"`.
         relation: &'static str,
         /// The field that must be the larger.
         upper: &'static str,
-        /// Its value.
+        /// The value of `upper`.
         upper_value: f64,
     },
     /// `(D_o^2 + D_n^2)^(1/2) <= D_s` (thesis 3.1.3, from \[2\]) does not hold.
@@ -146,7 +147,7 @@ pub enum ParamsError {
     /// `R` is not symmetric positive definite.
     #[error("params.r = {r:?} is not symmetric positive definite")]
     RNotPositiveDefinite {
-        /// The matrix.
+        /// The rejected `R`, row by row.
         r: [[f64; 2]; 2],
     },
     /// `f1_power` is not an even number of at least 2.
@@ -189,8 +190,8 @@ impl Params {
     }
 
     /// Chapter 2's obstacle-free parameters (thesis 2.3) in chapter-3 terms
-    /// (DESIGN decision 13): quadratic `f1`, `c1 = 1.04`, cohesion gain `c4 = 0.16` at full
-    /// scale, no obstacle terms (`c2 = c3 = 0`), `R = I`, `u_N = 0.1`.
+    /// (decision 13 in docs/decisions.md): quadratic `f1`, `c1 = 1.04`, cohesion gain
+    /// `c4 = 0.16` at full scale, no obstacle terms (`c2 = c3 = 0`), `R = I`, `u_N = 0.1`.
     pub fn chapter2() -> Self {
         Self {
             c1: 1.04,

@@ -24,7 +24,7 @@ pub const HEADER: [&str; 7] = ["step", "id", "x", "y", "ux", "uy", "status"];
 pub struct TrajectoryRow {
     /// The step k.
     pub step: u64,
-    /// The agent.
+    /// The agent's id `i` (the leader is N).
     pub id: AgentId,
     /// `x_i(k)`, first coordinate (m).
     #[serde(serialize_with = "display")]

@@ -12,7 +12,7 @@ pub type AgentId = u32;
 /// (`x_j - x_i`), (3.4)-(3.5).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SensedAgent {
-    /// Its id.
+    /// The sensed agent's id `j`.
     pub id: AgentId,
     /// `x_j - x_i` (m).
     pub offset: Vec2,
@@ -61,7 +61,7 @@ pub enum SolveStatus {
     #[default]
     Solved = 0,
     /// The MPC stopped at its iteration limit; the best safe iterate is applied
-    /// (DESIGN decision 6: solver trouble is not deadlock).
+    /// (decision 6 in docs/decisions.md: solver trouble is not deadlock).
     IterationLimit = 1,
     /// No safe input existed (a deadlock step): the least-violating input of a
     /// soft-constrained solve is applied.

@@ -38,7 +38,7 @@ pub enum ViewKind {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
 pub struct WireAgent {
-    /// Its id.
+    /// The sensed agent's id `j`.
     pub id: u32,
     /// Padding, zero.
     pub pad: u32,
@@ -60,7 +60,7 @@ pub struct WireCircle {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
 pub struct WireWeight {
-    /// The neighbour.
+    /// The id of the neighbour `j` the weight is for.
     pub id: u32,
     /// Padding, zero.
     pub pad: u32,
@@ -75,7 +75,7 @@ pub struct WireWeight {
 pub struct ViewMsg {
     /// Time step k.
     pub step: u64,
-    /// Addressee.
+    /// The id of the agent the view is for.
     pub agent: u32,
     /// A [`ViewKind`] code.
     pub kind: u32,
@@ -93,9 +93,9 @@ pub struct ViewMsg {
     pub n_obstacles: u32,
     /// Padding, zero.
     pub pad: u32,
-    /// The sensed agents.
+    /// The sensed agents; the first `n_agents` are used.
     pub agents: [WireAgent; MAX_SENSED],
-    /// The sensed circles.
+    /// The sensed circles; the first `n_obstacles` are used.
     pub obstacles: [WireCircle; MAX_CIRCLES],
 }
 
@@ -122,11 +122,11 @@ pub struct InputMsg {
     pub kind: u32,
     /// A [`SolveStatus`] code.
     pub status: u32,
-    /// SCP iterations.
+    /// Sequential-convex-programming iterations of the decision.
     pub scp_iterations: u32,
     /// The input (m).
     pub input: [f64; 2],
-    /// Clarabel iterations.
+    /// Interior-point iterations of Clarabel, summed over the SCP iterations.
     pub solver_iterations: u32,
     /// Entries used in `inactive`.
     pub n_inactive: u32,
@@ -144,9 +144,10 @@ pub struct InputMsg {
     pub n_weights: u32,
     /// Padding, zero.
     pub pad: u32,
-    /// Deactivated links.
+    /// Ids of the neighbours whose link the agent deactivated at this step; the first
+    /// `n_inactive` are used.
     pub inactive: [u32; MAX_SENSED],
-    /// Link weights.
+    /// The active neighbours with their link weights `w_ij`; the first `n_weights` are used.
     pub weights: [WireWeight; MAX_SENSED],
 }
 
@@ -159,7 +160,7 @@ pub struct ConfigMsg {
     pub len: u32,
     /// Padding, zero.
     pub pad: u32,
-    /// The JSON text.
+    /// The configuration as UTF-8 JSON; the first `len` bytes are used.
     pub json: [u8; CONFIG_BYTES],
 }
 
@@ -176,7 +177,7 @@ pub enum WireError {
     Count {
         /// The count's name.
         field: &'static str,
-        /// Its value.
+        /// The count the message holds.
         count: usize,
         /// The array's length.
         capacity: usize,
@@ -184,25 +185,25 @@ pub enum WireError {
     /// A non-finite number.
     #[error("{field} is not finite")]
     NotFinite {
-        /// Where.
+        /// The message field holding the number (`odometry`, `circle radius`, ...).
         field: &'static str,
     },
-    /// An unknown code.
+    /// A kind or status code that names no variant.
     #[error("unknown {field} code {code}")]
     Code {
-        /// Which code.
+        /// What the code encodes (`view kind`, `input kind`, `status`).
         field: &'static str,
-        /// Its value.
+        /// The code received.
         code: u32,
     },
     /// More entries than a message holds.
     #[error("{what}: {count} entries, at most {capacity} fit in a message")]
     TooMany {
-        /// What.
+        /// What the entries are (`sensed agents`, `sensed circles`, ...).
         what: &'static str,
-        /// How many.
+        /// How many entries there are.
         count: usize,
-        /// The capacity.
+        /// How many a message holds.
         capacity: usize,
     },
     /// The configuration is not valid UTF-8 JSON of the right shape.
@@ -404,7 +405,7 @@ impl ConfigMsg {
         Ok(())
     }
 
-    /// The JSON text.
+    /// The configuration's JSON text: the first `len` bytes, checked to be UTF-8.
     pub fn text(&self) -> Result<&str, WireError> {
         let len = count("config len", self.len, CONFIG_BYTES)?;
         std::str::from_utf8(&self.json[..len]).map_err(|e| WireError::Config(e.to_string()))

@@ -11,8 +11,8 @@
 //! - Direction: `v = -grad U` at the agent's position, with `U` the follower's potential
 //!   (3.11), not \[2\]'s `Psi`: the same neighbour sets `N_i`, `N_i^sigma` (triplet rules
 //!   (2.8)-(2.15), [`crate::neighbours::Neighbourhood`]), link weights (2.18)-(2.20) ([`crate::weights::Weights`]) and terms
-//!   `f1`..`f4` with their gradients ([`potential`]), hinges as in DESIGN decision 4, `f3`
-//!   per decision 10, `f4`'s scale per decision 11.
+//!   `f1`..`f4` with their gradients ([`potential`]), hinges as in decision 4 of
+//!   docs/decisions.md, `f3` per decision 10, `f4`'s scale per decision 11.
 //! - Length (3.34): `s = min(k |v|, u_max, u^con, u^col, u^obs, u^los)`, `u = s v/|v|`, with
 //!   the gain `k = 1` by default as in (3.34) (`u = v` when `|v|` is within the bound).
 //!   (3.34) as printed reads "`||v_i(k)||_2` otherwise", a length where an input is meant;
@@ -23,7 +23,8 @@
 //!   `tether_leader::BoundedLeader`. A plain `tether_leader::Leader` beside these followers voids the
 //!   simultaneous guarantees for its links.
 //! - Status: [`SolveStatus::Solved`]; [`SolveStatus::Fallback`] with zero input when the
-//!   bounds leave no step along `v` (a deadlock step, DESIGN decision 6) or `v` is not finite.
+//!   bounds leave no step along `v` (a deadlock step, decision 6 in docs/decisions.md) or
+//!   `v` is not finite.
 //!   `scp_iterations` and `solver_iterations` are 0.
 //!
 //! What it does not guarantee: collisions with agents it does not sense although they are
@@ -81,7 +82,7 @@ impl Gradient {
         self
     }
 
-    /// Its id.
+    /// This follower's id `i`, below the leader's N.
     pub fn id(&self) -> AgentId {
         self.id
     }

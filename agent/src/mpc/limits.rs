@@ -1,6 +1,6 @@
 //! The convex safe set of one MPC step: the thesis's hard limits ("the potential goes to
-//! infinity", DESIGN decision 4) as half-planes and balls fixed for the step, and how far the
-//! agent can get by each stage.
+//! infinity", decision 4 in docs/decisions.md) as half-planes and balls fixed for the step,
+//! and how far the agent can get by each stage.
 
 use super::problem::Problem;
 use super::qp::{self, Qp};
@@ -38,7 +38,7 @@ pub struct Ball {
 pub struct Limits {
     /// Collision, obstacle and line-of-sight limits.
     pub half_planes: Vec<HalfPlane>,
-    /// Link limits.
+    /// The link limits `||y - x_j|| <= D_n` (2.6) of the active links, per stage.
     pub balls: Vec<Ball>,
 }
 

@@ -1,6 +1,6 @@
 //! The MPC step (3.27)-(3.28): minimise `J = U(x_i + u) + u^T R u` over the input, subject to
-//! the hard limits that the thesis writes as "the potential goes to infinity" (DESIGN
-//! decision 4).
+//! the hard limits that the thesis writes as "the potential goes to infinity" (decision 4
+//! in docs/decisions.md).
 //!
 //! `J` is nonconvex (the repulsion side of `f1`, the minima inside `f2` and `f3`) and the
 //! keep-out limits are reverse-convex, so the step is solved by sequential convex

@@ -4,8 +4,8 @@ use crate::potential::{self, input, Link, Surroundings, Terms};
 use tether_common::{Circle, Params, UpdateMode, Vec2};
 
 /// What the follower predicts at one stage `t` of the horizon (stage 0 is the next step):
-/// every agent at its current position at stage 0 (DESIGN decision 1: no prediction), then
-/// moved on by its last displacement per stage.
+/// every agent at its current position at stage 0 (decision 1 in docs/decisions.md: no
+/// prediction), then moved on by its last displacement per stage.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Stage {
     /// `N_i^sigma` with weights.
@@ -19,9 +19,10 @@ pub struct Stage {
 /// One MPC step (3.27)-(3.28) over `stages.len()` steps, `x_i^{k+t+1} = x_i^k + sum u`.
 #[derive(Debug, Clone)]
 pub struct Problem<'a> {
-    /// The thesis parameters.
+    /// The parameters in force (thesis 3.3).
     pub params: &'a Params,
-    /// How the flock applies inputs: chooses the collision limit (DESIGN decision 1).
+    /// How the flock applies inputs: chooses the collision limit (decision 1 in
+    /// docs/decisions.md).
     pub update: UpdateMode,
     /// The sensed obstacle circles, local frame.
     pub obstacles: &'a [Circle],

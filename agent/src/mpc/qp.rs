@@ -35,7 +35,7 @@ pub struct Qp {
     pub n: usize,
     /// The quadratic cost `P` (symmetric, positive semidefinite), dense: these are tiny.
     pub p: DMatrix<f64>,
-    /// The linear cost.
+    /// The linear cost `q`, one coefficient per variable.
     pub q: Vec<f64>,
     /// `a . z <= b`.
     pub rows: Vec<Row>,
@@ -145,7 +145,7 @@ pub enum QpError {
 /// What Clarabel returned.
 #[derive(Debug, Clone, PartialEq)]
 pub struct QpResult {
-    /// The primal solution.
+    /// The primal solution `z`, one value per variable.
     pub z: Vec<f64>,
     /// Interior-point iterations.
     pub iterations: u32,

@@ -100,10 +100,10 @@ impl Mpc {
 
     /// Solves one MPC step. Starts from `u = 0` (staying put), which is safe unless others
     /// moved into this agent's limits; then the soft solve finds the least-violating input
-    /// and the status is `Fallback` (a deadlock step, DESIGN decision 6). When the last plan,
-    /// shifted by one stage, is also safe and cheaper, it starts from there instead (fewer
-    /// iterations; the result depends only on the follower's own state, so runs stay
-    /// deterministic).
+    /// and the status is `Fallback` (a deadlock step, decision 6 in docs/decisions.md). When
+    /// the last plan, shifted by one stage, is also safe and cheaper, it starts from there
+    /// instead (fewer iterations; the result depends only on the follower's own state, so
+    /// runs stay deterministic).
     pub fn solve(&mut self, problem: &Problem) -> Solution {
         let s = self.settings.clone();
         let h = problem.stages.len();

@@ -1,7 +1,7 @@
 //! `f3` (3.21)-(3.25): the line-of-sight margin of each active link against the sensed
-//! circles, on the clamped segment from `y` to the neighbour. Two readings (DESIGN decision
-//! 10): [`LosMargin::Weighted`], `sum_j w_ij hinge(D_lr - clearance_j)^2`, and
-//! [`LosMargin::Min`], `hinge(D_lr - min_j clearance_j)^2`.
+//! circles, on the clamped segment from `y` to the neighbour. Two readings (decision 10 in
+//! docs/decisions.md): [`LosMargin::Weighted`], `sum_j w_ij hinge(D_lr - clearance_j)^2`,
+//! and [`LosMargin::Min`], `hinge(D_lr - min_j clearance_j)^2`.
 //!
 //! Its SCP model at the iterate `ybar`: an epigraph slack per stage and link (weighted) or
 //! per stage (minimum), `s >= D_lr - (c(ybar) + g . (y - ybar))` for every (link, circle)

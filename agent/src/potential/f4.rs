@@ -1,6 +1,6 @@
 //! `f4` (3.26) / (2.21): `scale * sum_m hinge(||y - x_m|| - D_n)^2` over the sensed
 //! non-neighbours `m`, pulling the agent towards agents it senses beyond `D_n`; `scale` from
-//! [`cohesion_scale`] (DESIGN decision 11).
+//! [`cohesion_scale`] (decision 11 in docs/decisions.md).
 //!
 //! Its SCP model: one epigraph slack per stage and non-neighbour, `||y_t - x_m|| <= D_n + s`
 //! as an exact second-order cone and `s >= 0`, cost `c4 scale s^2`. Every sensed

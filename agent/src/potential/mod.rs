@@ -12,13 +12,14 @@
 //! - [`f2`] (3.14)-(3.15): `hinge(D_or - ||y - o_i||)^2`, `o_i` the closest obstacle point,
 //!   hinge of the linearised distances;
 //! - [`f3`] (3.21)-(3.25): the line-of-sight margin, per link weighted or on the minimum over
-//!   links (`LosMargin`, DESIGN decision 10), on the clamped segment, hinge of the linearised
-//!   clearances;
+//!   links (`LosMargin`, decision 10 in docs/decisions.md), on the clamped segment, hinge
+//!   of the linearised clearances;
 //! - [`f4`] (3.26) / (2.21): `scale * sum_m hinge(||y - x_m|| - D_n)^2` over sensed
-//!   non-neighbours, `scale` from [`f4::cohesion_scale`] (DESIGN decision 11), exact cone.
+//!   non-neighbours, `scale` from [`f4::cohesion_scale`] (decision 11 in
+//!   docs/decisions.md), exact cone.
 //!
 //! "Goes to infinity" in the thesis is a hard constraint in the MPC, not part of `U`
-//! (DESIGN decision 4); the hinges are zero beyond `D_or` and `D_lr`.
+//! (decision 4 in docs/decisions.md); the hinges are zero beyond `D_or` and `D_lr`.
 
 pub mod f1;
 pub mod f2;
@@ -57,7 +58,7 @@ pub struct Surroundings<'a> {
 /// A term's value and gradient with respect to `y`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Value {
-    /// The value.
+    /// The term's value at `y`.
     pub value: f64,
     /// Its gradient in `y`.
     pub gradient: Vec2,

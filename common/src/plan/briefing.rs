@@ -13,7 +13,7 @@ use std::path::PathBuf;
 pub struct Briefing {
     /// N, the flock's size; the leader is agent N.
     pub agents: usize,
-    /// The thesis parameters.
+    /// The run's parameters (thesis 3.3).
     pub params: Params,
     /// The leader's waypoints, its target last (m). Only the leader uses them.
     pub path: Vec<[f64; 2]>,

@@ -35,7 +35,7 @@ pub struct FaultPlan {
     pub agent: AgentId,
     /// The step whose view it misbehaves on.
     pub step: u64,
-    /// What it does.
+    /// What it does at that step: stall, or answer with a non-finite input.
     pub kind: PlannedFault,
 }
 

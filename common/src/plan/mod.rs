@@ -44,8 +44,8 @@ impl Mode {
     }
 }
 
-/// In what order the inputs of one step are computed and applied (DESIGN decision 1).
-/// A run option (`--update`), not a scenario parameter.
+/// In what order the inputs of one step are computed and applied (decision 1 in
+/// docs/decisions.md). A run option (`--update`), not a scenario parameter.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, Hash)]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
@@ -157,11 +157,11 @@ pub enum PlanError {
     NoSuchAgent {
         /// The flag that asked for it (`kill`, `stall`, `corrupt`).
         flag: &'static str,
-        /// The id asked.
+        /// The agent id the flag named.
         agent: AgentId,
-        /// Its step.
+        /// The step the flag named.
         step: u64,
-        /// N.
+        /// Number of agents N in the run, the leader included.
         agents: usize,
     },
 }

@@ -18,12 +18,12 @@ use tether_common::{ControllerKind, Mode, SolverSettings, UpdateMode};
 #[derive(Debug, Parser)]
 #[command(name = "tether-world", version, about)]
 pub struct Cli {
-    /// What to do.
+    /// The subcommand to run.
     #[command(subcommand)]
     pub command: Command,
 }
 
-/// The subcommands.
+/// What `tether-world` can do: one variant per subcommand, with its arguments.
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Check scenario files and print each problem.
@@ -68,7 +68,7 @@ pub enum Command {
     /// Recompute a run's safety facts and outcome from `world.json` and `trajectory.csv` and
     /// report every disagreement with `summary.json` (exit 1 if any).
     Check {
-        /// The run folder.
+        /// The run folder to check.
         dir: PathBuf,
     },
     /// Run the Cartesian product of a sweep file's overrides in-process on all cores into
@@ -76,7 +76,7 @@ pub enum Command {
     Sweep {
         /// The sweep file (TOML), e.g. world/sweeps/thesis.toml.
         file: PathBuf,
-        /// The results folder.
+        /// The folder of `results.csv`, created or resumed.
         #[arg(long, short)]
         out: PathBuf,
         /// No progress bar.

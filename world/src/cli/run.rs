@@ -36,7 +36,7 @@ pub fn run(args: &RunArgs) -> Result<crate::record::summary::Summary, String> {
 /// none of it changes the run.
 #[derive(Debug, Clone)]
 pub struct Output {
-    /// The run folder.
+    /// The run folder the records are written into.
     pub dir: PathBuf,
     /// Overwrite a folder that holds another run.
     pub force: bool,

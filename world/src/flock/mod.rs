@@ -29,9 +29,9 @@ pub enum FaultAction {
 /// Why an agent gave no usable decision at a step.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct AgentFault {
-    /// What happened.
+    /// The kind of fault (a missed deadline, a dead process, an invalid input, ...).
     pub kind: FaultKind,
-    /// The particulars.
+    /// The fault in words, e.g. the error that revealed it.
     pub detail: String,
     /// How it was found out.
     pub detected_by: Detection,
@@ -44,7 +44,7 @@ pub struct AgentFault {
 }
 
 impl AgentFault {
-    /// A new fault.
+    /// A fault first seen at this step (not `ongoing`).
     pub fn new(
         kind: FaultKind,
         detail: impl Into<String>,
@@ -82,9 +82,9 @@ pub type Reply = Result<Decision, AgentFault>;
 /// solve started, its solve ended, it sent the input, the world received it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Hops {
-    /// Agent id.
+    /// The agent whose step they time.
     pub agent: AgentId,
-    /// Step.
+    /// The step k they belong to.
     pub step: u64,
     /// The six stamps in order.
     pub ns: [u64; 6],

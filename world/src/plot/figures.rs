@@ -14,7 +14,7 @@ pub struct AgentAt {
     pub id: u32,
     /// Its position (m).
     pub position: Vec2,
-    /// Its control input (m/s).
+    /// Its input `u_i(k)` (m per step).
     pub input: Vec2,
 }
 

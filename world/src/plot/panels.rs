@@ -11,7 +11,7 @@ use std::path::Path;
 /// One line of a [`panels`] figure.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Line {
-    /// Its legend.
+    /// Its text in the panel's legend.
     pub label: String,
     /// Its points, by increasing x.
     pub points: Vec<(f64, f64)>,
@@ -20,9 +20,9 @@ pub struct Line {
 /// One panel of a [`panels`] figure.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Panel {
-    /// Its title.
+    /// The caption drawn above the panel.
     pub title: String,
-    /// Its lines.
+    /// Its lines, coloured in turn from the followers' palette.
     pub lines: Vec<Line>,
 }
 

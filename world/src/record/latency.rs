@@ -20,7 +20,7 @@ use std::io::{self, Write};
 
 /// The agent stages, in order.
 pub const AGENT_STAGES: [&str; 5] = ["downlink", "agent", "solve", "uplink", "round_trip"];
-/// The world stages.
+/// The world's stages, in order: its own work, then the whole step.
 pub const WORLD_STAGES: [&str; 2] = ["world", "step"];
 
 /// One agent's stage times of one step (ns), from its hops.
@@ -32,7 +32,7 @@ pub fn stages(h: &Hops) -> [u64; 5] {
 /// Percentiles of one stage (µs).
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Percentiles {
-    /// Median.
+    /// Median stage time (µs).
     pub p50: f64,
     /// 90th percentile.
     pub p90: f64,
@@ -40,9 +40,9 @@ pub struct Percentiles {
     pub p99: f64,
     /// 99.9th percentile.
     pub p999: f64,
-    /// Maximum.
+    /// Longest stage time (µs).
     pub max: f64,
-    /// Samples.
+    /// Number of stage times recorded.
     pub count: u64,
 }
 
@@ -71,7 +71,7 @@ pub struct Latency {
     pub all: BTreeMap<String, Percentiles>,
     /// Each agent stage per agent id.
     pub per_agent: BTreeMap<String, BTreeMap<String, Percentiles>>,
-    /// The world's stages.
+    /// Each world stage (`world`, `step`).
     pub world: BTreeMap<String, Percentiles>,
 }
 

@@ -172,7 +172,7 @@ impl RunFolder {
         self
     }
 
-    /// The folder.
+    /// The folder the run is written into.
     pub fn dir(&self) -> &Path {
         &self.dir
     }

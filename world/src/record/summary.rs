@@ -12,11 +12,11 @@ use tether_common::{Mode, UpdateMode};
 /// Percentiles of the followers' solve times (µs).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
 pub struct SolveTimes {
-    /// Median.
+    /// Median solve time (µs).
     pub p50: f64,
     /// 99th percentile.
     pub p99: f64,
-    /// Maximum.
+    /// Longest solve time (µs).
     pub max: f64,
     /// Number of solves.
     pub count: u64,
@@ -25,17 +25,17 @@ pub struct SolveTimes {
 /// The contents of `summary.json`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Summary {
-    /// Scenario name.
+    /// The scenario's name: its `name`, or its file's stem.
     pub scenario: String,
     /// How the run ended.
     pub outcome: Outcome,
     /// The step of the final state (steps to reach, for `reached`).
     pub steps: u64,
-    /// N.
+    /// Number of agents N, the leader included.
     pub agents: usize,
-    /// The leader's id.
+    /// The leader's id, N.
     pub leader: u32,
-    /// The update order.
+    /// The update order of the run (`simultaneous` or `sequential`).
     pub update: UpdateMode,
     /// Where the agents ran.
     pub mode: Mode,
@@ -54,7 +54,7 @@ pub struct Summary {
     pub solve_us: SolveTimes,
     /// Deadlock (`fallback`) steps, all followers together.
     pub fallback_steps: u64,
-    /// Link deactivation events.
+    /// Number of `link_deactivated` events.
     pub link_deactivations: u64,
     /// Faults, all agents together.
     pub fault_count: u64,
@@ -72,24 +72,24 @@ pub struct Summary {
 /// One fault as `summary.json` lists it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FaultRecord {
-    /// The agent.
+    /// The faulty agent's id.
     pub agent: u32,
-    /// The step.
+    /// The step k at which the fault occurred.
     pub step: u64,
-    /// What happened.
+    /// The kind of fault.
     pub kind: tether_common::plan::FaultKind,
     /// How it was found out.
     pub detected_by: tether_common::plan::Detection,
     /// What the world did.
     pub action: crate::flock::FaultAction,
-    /// The particulars.
+    /// The fault in words, e.g. the error that revealed it.
     pub detail: String,
 }
 
 /// A restarted agent's return.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Rejoin {
-    /// The agent.
+    /// The restarted agent's id.
     pub agent: u32,
     /// The step it answered again.
     pub step: u64,

@@ -20,11 +20,11 @@ pub struct Obstacle {
 /// One agent's start.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Start {
-    /// Its id.
+    /// The agent's id (the leader is N).
     pub id: u32,
-    /// x (m).
+    /// Its initial x coordinate (m).
     pub x: f64,
-    /// y (m).
+    /// Its initial y coordinate (m).
     pub y: f64,
 }
 
@@ -40,7 +40,7 @@ pub struct Exit {
 /// Which tether made the run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Provenance {
-    /// The crate version.
+    /// The version of `tether-world` (`CARGO_PKG_VERSION`).
     pub version: String,
     /// The git commit it was built from, when known.
     pub commit: Option<String>,
@@ -63,21 +63,21 @@ pub struct WorldFile {
     pub centre_line: Vec<[f64; 2]>,
     /// The leader's waypoints (its target last).
     pub path: Vec<[f64; 2]>,
-    /// The target.
+    /// The leader's target (m): the last point of `path`.
     pub target: [f64; 2],
     /// The exit line of a walled corridor.
     pub exit: Option<Exit>,
     /// Arrival radius of obstacle-free runs (m).
     pub goal_radius: f64,
-    /// N.
+    /// Number of agents N, the leader included.
     pub agents: usize,
     /// The leader's id (N).
     pub leader: u32,
     /// Every agent's start.
     pub initial: Vec<Start>,
-    /// The scenario's seed.
+    /// Seed of the generated formation.
     pub seed: u64,
-    /// Step limit.
+    /// Step limit: a run still going at this step ends as `timeout`.
     pub max_steps: u64,
     /// K of the deadlock outcome.
     pub deadlock_steps: u64,

@@ -1,6 +1,6 @@
-//! The corridor of DESIGN decision 8: a centre line of straight legs, walls offset from it
-//! by `+-(eta + r)` with mitred corners, each wall lined with circles of radius `r` at a
-//! centre spacing of at most `s` (overlapping, so no gap).
+//! The corridor of decision 8 in docs/decisions.md: a centre line of straight legs, walls
+//! offset from it by `+-(eta + r)` with mitred corners, each wall lined with circles of
+//! radius `r` at a centre spacing of at most `s` (overlapping, so no gap).
 
 use tether_common::{Circle, Vec2};
 

@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 use tether_common::Params;
 
-/// A scenario file.
+/// A scenario file as written, before presets, defaults and overrides are resolved.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ScenarioFile {
@@ -46,7 +46,7 @@ pub enum Preset {
     /// Chapter 3's parameters.
     #[default]
     Chapter3,
-    /// Chapter 2's obstacle-free parameters (DESIGN decision 13).
+    /// Chapter 2's obstacle-free parameters (decision 13 in docs/decisions.md).
     Chapter2,
 }
 
@@ -55,7 +55,8 @@ pub enum Preset {
 #[serde(deny_unknown_fields, rename_all = "snake_case", tag = "kind")]
 pub enum FormationSpec {
     /// Single file behind the leader along the first leg, `spacing` apart (default `D_r`):
-    /// follower N-1 right behind the leader, follower 1 last (DESIGN decision 8).
+    /// follower N-1 right behind the leader, follower 1 last (decision 8 in
+    /// docs/decisions.md).
     Line {
         /// Distance between consecutive agents (m). Default `D_r`.
         #[serde(default)]
@@ -100,9 +101,9 @@ fn default_leg() -> f64 {
     2.5
 }
 
-/// The corridor (DESIGN decision 8): a centre line from the entrance at the origin heading
-/// along +x, walls at `+-(half_width + obstacle_radius)` from it with mitred corners, lined
-/// with overlapping circles.
+/// The corridor (decision 8 in docs/decisions.md): a centre line from the entrance at the
+/// origin heading along +x, walls at `+-(half_width + obstacle_radius)` from it with mitred
+/// corners, lined with overlapping circles.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CorridorSpec {
@@ -157,7 +158,7 @@ impl Default for LeaderSpec {
     }
 }
 
-/// What counts as arrival (DESIGN decision 7).
+/// What counts as arrival (decision 7 in docs/decisions.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct GoalSpec {
@@ -166,7 +167,7 @@ pub struct GoalSpec {
     pub radius: Option<f64>,
 }
 
-/// When a run stops (DESIGN decision 6).
+/// When a run stops (decision 6 in docs/decisions.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RunSpec {

@@ -15,21 +15,21 @@ pub enum FormationError {
     Count {
         /// How many were given.
         given: usize,
-        /// N.
+        /// Number of agents N, the leader included.
         expected: usize,
     },
     /// A spacing or margin that makes no formation.
     Value {
-        /// The field.
+        /// The scenario-file key (`formation.spacing` or `formation.margin`).
         field: &'static str,
-        /// Its value.
+        /// The value it was given (m).
         value: f64,
         /// Why it is rejected.
         reason: String,
     },
     /// The random draw found no place for a follower.
     NoRoom {
-        /// The follower.
+        /// The id of the follower left without a place.
         id: usize,
     },
 }

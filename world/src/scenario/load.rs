@@ -24,7 +24,7 @@ pub fn presets() -> &'static [(&'static str, &'static str)] {
 /// Where a scenario comes from.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Source {
-    /// A TOML file.
+    /// A scenario file (TOML) at this path.
     File(PathBuf),
     /// A shipped preset, by name (see [`presets`]).
     Preset(String),
@@ -93,7 +93,7 @@ pub fn parse_override(arg: &str) -> Result<Override, String> {
 pub enum ScenarioError {
     /// The file cannot be read.
     Io {
-        /// The file.
+        /// The path that could not be read.
         file: String,
         /// The OS error.
         message: String,
@@ -102,7 +102,7 @@ pub enum ScenarioError {
     UnknownPreset(String),
     /// Malformed TOML, an unknown key, a wrong type or a missing field.
     Parse {
-        /// The file.
+        /// The file (its path, or `preset:NAME`) that does not parse.
         file: String,
         /// 1-based line, if known.
         line: Option<usize>,
@@ -113,14 +113,14 @@ pub enum ScenarioError {
     Override {
         /// The file it was applied to.
         file: String,
-        /// The key.
+        /// The dotted key of the `--set`.
         key: String,
         /// What is wrong.
         message: String,
     },
     /// A value that parses but breaks an assumption.
     Invalid {
-        /// The file.
+        /// The file (its path, or `preset:NAME`) the value was resolved from.
         file: String,
         /// The field (dotted).
         field: String,

@@ -14,8 +14,8 @@ use serde::Serialize;
 use std::path::PathBuf;
 use tether_common::{Briefing, Circle, Params, RunPlan, Vec2};
 
-/// A line the whole flock must pass for a corridor run to be `reached` (DESIGN decision 7):
-/// a point is past it when `(x - point) . direction > 0`.
+/// A line the whole flock must pass for a corridor run to be `reached` (decision 7 in
+/// docs/decisions.md): a point is past it when `(x - point) . direction > 0`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct ExitLine {
     /// A point of the line: the end of the centre line.
@@ -56,7 +56,7 @@ pub struct Scenario {
     pub goal_radius: f64,
     /// Initial positions, index = id - 1 (the leader last).
     pub initial: Vec<Vec2>,
-    /// Step limit.
+    /// Step limit: a run still going at this step ends as `timeout`.
     pub max_steps: u64,
     /// K of the deadlock outcome.
     pub deadlock_steps: u64,

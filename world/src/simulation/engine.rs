@@ -4,7 +4,7 @@
 //! processes (the runtime's flock): it only sees a [`Flock`], which turns views into
 //! decisions. Under `UpdateMode::Simultaneous` every agent gets its step-k view and all
 //! inputs are applied at once; under `Sequential` the followers go in id order, each seeing
-//! the new positions of lower ids, then the leader (DESIGN decision 1).
+//! the new positions of lower ids, then the leader (decision 1 in docs/decisions.md).
 
 use super::events::{AgentStep, Event, RunEnd, Sink, StepRecord, StepTiming};
 use super::metrics::GroundTruth;

@@ -11,7 +11,7 @@ use tether_common::{AgentId, Decision, SolveStatus, Vec2};
 /// What one agent did at one step.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AgentStep {
-    /// Its id.
+    /// The agent's id (the leader is N).
     pub id: AgentId,
     /// Its position at the start of the step, `x(k)`.
     pub position: Vec2,
@@ -29,7 +29,7 @@ pub struct AgentStep {
 /// world did. The last record of a run holds the final state and no decisions.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StepRecord {
-    /// k.
+    /// The step k whose state `x(k)` this is.
     pub step: u64,
     /// One entry per agent in the world, by id.
     pub agents: Vec<AgentStep>,
@@ -50,7 +50,7 @@ pub struct StepTiming {
     pub applied_ns: u64,
     /// Time spent waiting for the flock's decisions (ns).
     pub flock_ns: u64,
-    /// Each agent's hops.
+    /// The timestamps of each agent that answered, from view sent to input received.
     pub hops: Vec<Hops>,
 }
 
@@ -60,43 +60,43 @@ pub struct StepTiming {
 pub enum Event {
     /// An agent deactivated its link to `other` (triplet rules).
     LinkDeactivated {
-        /// Step.
+        /// The step k at which the link was deactivated.
         step: u64,
-        /// The agent.
+        /// The follower that deactivated it.
         agent: AgentId,
-        /// The neighbour.
+        /// The neighbour `j` at the link's other end.
         other: AgentId,
     },
     /// An agent reactivated a link it had deactivated.
     LinkReactivated {
-        /// Step.
+        /// The step k at which the link was reactivated.
         step: u64,
-        /// The agent.
+        /// The follower that reactivated it.
         agent: AgentId,
-        /// The neighbour.
+        /// The neighbour `j` at the link's other end.
         other: AgentId,
     },
     /// A deadlock step of one agent: no safe input existed.
     Fallback {
-        /// Step.
+        /// The deadlock step k.
         step: u64,
-        /// The agent.
+        /// The agent that found no safe input.
         agent: AgentId,
     },
     /// A fault of one agent.
     Fault {
-        /// Step.
+        /// The step k at which the fault occurred.
         step: u64,
-        /// The agent.
+        /// The faulty agent.
         agent: AgentId,
         /// The fault (its own `kind`, `detail`, `detected_by`, `action`).
         fault: AgentFault,
     },
     /// A fault was injected (`--kill`, `--stall`, `--corrupt`, `--chaos`).
     Injected {
-        /// Step.
+        /// The step k at which it was injected.
         step: u64,
-        /// The agent.
+        /// The agent it was injected into.
         agent: AgentId,
         /// What was injected.
         fault: Injection,
@@ -104,25 +104,25 @@ pub enum Event {
     /// Messages from an agent that were not the input asked for (another step, another id, a
     /// second answer): thrown away, never applied.
     Rejected {
-        /// Step.
+        /// The step k during which the messages arrived.
         step: u64,
         /// The agent whose input service carried them.
         agent: AgentId,
-        /// How many.
+        /// How many messages were thrown away.
         count: u64,
     },
     /// A restarted agent answered again.
     Rejoined {
         /// The step it answered.
         step: u64,
-        /// The agent.
+        /// The restarted agent.
         agent: AgentId,
     },
     /// The run ended.
     End {
-        /// Step.
+        /// The step k of the final state.
         step: u64,
-        /// How.
+        /// How the run ended.
         outcome: Outcome,
     },
 }
@@ -131,16 +131,16 @@ pub enum Event {
 pub trait Sink {
     /// One step (called before the next one starts).
     fn step(&mut self, record: &StepRecord);
-    /// One event.
+    /// One event, as it happens.
     fn event(&mut self, event: &Event);
 }
 
 /// A sink that keeps everything in memory.
 #[derive(Debug, Default, Clone)]
 pub struct Memory {
-    /// Every step.
+    /// Every step record, in order.
     pub steps: Vec<StepRecord>,
-    /// Every event.
+    /// Every event, in the order reported.
     pub events: Vec<Event>,
 }
 
@@ -156,7 +156,7 @@ impl Sink for Memory {
 /// How a run ended.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunEnd {
-    /// The outcome.
+    /// Why the run stopped (`reached`, `collision`, `deadlock`, ...).
     pub outcome: Outcome,
     /// The step of the final state (steps to reach, for `reached`).
     pub steps: u64,

@@ -1,4 +1,4 @@
-//! How a run ends (DESIGN decisions 6-7).
+//! How a run ends (decisions 6-7 in docs/decisions.md).
 //!
 //! - `reached`: the leader is at its target and every agent has passed the corridor's exit
 //!   line (obstacle-free: every agent within the goal radius of the target), with `G_n`
@@ -22,13 +22,15 @@ pub const COLLISION_TOLERANCE: f64 = 1e-9;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize, Hash)]
 #[serde(rename_all = "snake_case")]
 pub enum Outcome {
-    /// The flock arrived.
+    /// The flock arrived: the leader at its target, every agent past the exit line (or
+    /// within the goal radius), `G_n` connected.
     Reached,
     /// A collision between agents or with an obstacle.
     Collision,
     /// `G_n` lost connectivity.
     Disconnected,
-    /// No progress.
+    /// No progress: K consecutive deadlock steps of one agent, or W consecutive steps in
+    /// which every follower moved less than `stall_fraction * u_N`.
     Deadlock,
     /// The step limit came first.
     Timeout,

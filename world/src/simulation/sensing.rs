@@ -1,9 +1,9 @@
 //! The sensing model (thesis 3.1.2): what each agent's sensors give it at step k.
 //!
 //! An agent senses another within `D_s` whose line of sight keeps `D_l` clear of every
-//! obstacle (3.4)-(3.5); agents do not occlude each other (DESIGN decision 4). It sees an
-//! obstacle circle when some point of its outline within `D_s` is the first obstacle point
-//! on the ray from the agent (3.6)-(3.7), see [`Sensors::visible_obstacles`].
+//! obstacle (3.4)-(3.5); agents do not occlude each other (decision 4 in docs/decisions.md).
+//! It sees an obstacle circle when some point of its outline within `D_s` is the first
+//! obstacle point on the ray from the agent (3.6)-(3.7), see [`Sensors::visible_obstacles`].
 
 use tether_common::geometry::{line_of_sight, surface_distance, unit_or_x};
 use tether_common::{AgentId, Circle, Params, SensedAgent, Vec2, View};

@@ -34,11 +34,11 @@ use std::path::Path;
 use std::sync::Mutex;
 use tether_common::{ControllerKind, Mode, RunPlan, UpdateMode};
 
-/// A sweep file.
+/// A sweep file as written (TOML; the module docs show the format).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SweepFile {
-    /// Its name.
+    /// A short name for the sweep; informational, like `description`.
     #[serde(default)]
     pub name: Option<String>,
     /// What it is for.
@@ -72,7 +72,8 @@ pub struct Axis {
     /// The key its values set; without one, each value is a labelled table.
     #[serde(default)]
     pub key: Option<String>,
-    /// Its values.
+    /// Its values: each a value of `key`, or, without a key, a table of a `label` and the
+    /// keys it sets.
     pub values: Vec<toml::Value>,
 }
 
@@ -83,13 +84,13 @@ pub struct Case {
     pub id: String,
     /// The label of each axis, in axis order.
     pub labels: Vec<String>,
-    /// Its base scenario.
+    /// The scenario it starts from: a preset name or a scenario file.
     pub base: String,
-    /// Its overrides.
+    /// Its `--set` overrides: the sweep's `set`, then those of each axis, in axis order.
     pub overrides: Vec<Override>,
-    /// Its controller.
+    /// The controller it runs: `mpc` unless an axis sets `controller`.
     pub controller: ControllerKind,
-    /// Its update order.
+    /// Its update order: `simultaneous` unless an axis sets `update`.
     pub update: UpdateMode,
 }
 
@@ -233,15 +234,15 @@ pub fn scenario_of(case: &Case, file: &SweepFile) -> Result<Scenario, String> {
 /// One finished case.
 #[derive(Debug, Clone)]
 pub struct Row {
-    /// The case.
+    /// The case that was run.
     pub case: Case,
-    /// Outcome, steps, min Fiedler, collisions, solve p50 and p99 (µs), mean inputs.
+    /// How the case's run ended (`reached`, `deadlock`, ...).
     pub outcome: String,
-    /// Steps.
+    /// The step of the final state (steps to reach, for `reached`).
     pub steps: u64,
     /// Smallest Fiedler value.
     pub min_fiedler: f64,
-    /// Collisions.
+    /// Collisions counted over every recorded state, as in `summary.json`.
     pub collisions: u64,
     /// Solve time p50 (µs).
     pub solve_p50_us: f64,
