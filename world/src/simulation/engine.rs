@@ -1,10 +1,11 @@
 //! The world loop: sense, decide, apply `x(k+1) = x(k) + u(k)` (3.1), measure, judge.
 //!
-//! The loop is the same whether the agents run in this process ([`InProcess`]) or as
-//! processes (the runtime's flock): it only sees a [`Flock`], which turns views into
-//! decisions. Under `UpdateMode::Simultaneous` every agent gets its step-k view and all
-//! inputs are applied at once; under `Sequential` the followers go in id order, each seeing
-//! the new positions of lower ids, then the leader (decision 1 in docs/decisions.md).
+//! The loop is the same whether the agents run in this process
+//! ([`InProcess`](crate::flock::InProcess)) or as processes (the runtime's flock): it only
+//! sees a [`Flock`], which turns views into decisions. Under `UpdateMode::Simultaneous`
+//! every agent gets its step-k view and all inputs are applied at once; under `Sequential`
+//! the followers go in id order, each seeing the new positions of lower ids, then the leader
+//! (decision 1 in docs/decisions.md).
 
 use super::events::{AgentStep, Event, RunEnd, Sink, StepRecord, StepTiming};
 use super::metrics::GroundTruth;
