@@ -5,32 +5,33 @@
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-use tether_tests::{bin, leftovers, processes_with, run_name, temp_dir, wait_for_lines, world};
+use tether_tests::{
+    processes_with, stderr, summary, trajectory, wait_for_lines, TempRun, WorldCmd,
+};
 
+/// A finished run with faults; its [`TempRun`] checks, when dropped, that nothing is left.
 struct Run {
     dir: PathBuf,
-    run: String,
     summary: Value,
     /// step -> ids with a row at that step, in file order
     rows: BTreeMap<u64, Vec<u32>>,
     /// (step, id) -> status
     status: BTreeMap<(u64, u32), String>,
+    _run: TempRun,
 }
 
-fn load(dir: &Path, run: &str) -> Run {
-    let summary: Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
-    let text = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
+/// Reads the run folder `dir` of `run` and checks that its records are whole and that the
+/// run left nothing behind.
+fn load(dir: &Path, run: TempRun) -> Run {
+    let summary = summary(dir);
     let mut rows: BTreeMap<u64, Vec<u32>> = BTreeMap::new();
     let mut status = BTreeMap::new();
-    for line in text.lines().skip(1) {
-        let f: Vec<&str> = line.split(',').collect();
-        let (step, id) = (f[0].parse().unwrap(), f[1].parse().unwrap());
+    for row in trajectory(dir) {
+        let (step, id) = (row.step, row.id);
         rows.entry(step).or_default().push(id);
         assert!(
-            status.insert((step, id), f[6].to_string()).is_none(),
+            status.insert((step, id), row.status).is_none(),
             "duplicated row step {step} id {id}"
         );
     }
@@ -45,41 +46,28 @@ fn load(dir: &Path, run: &str) -> Run {
         sorted.sort_unstable();
         assert_eq!(&sorted, ids, "rows of step {step} out of order");
     }
-    assert!(
-        leftovers(run).is_empty(),
-        "iceoryx2 files left: {:?}",
-        leftovers(run)
-    );
-    assert!(
-        processes_with(&format!("--run {run}")).is_empty(),
-        "processes left"
-    );
+    run.assert_clean();
     Run {
         dir: dir.to_path_buf(),
-        run: run.to_string(),
         summary,
         rows,
         status,
+        _run: run,
     }
 }
 
+/// `tether-world run PRESET ARGS... --deadline-ms 300` as processes, loaded.
 fn faulty(args: &[&str], tag: &str) -> Run {
-    let run = run_name(tag);
-    let dir = temp_dir(tag).join("r");
-    let mut all = vec![
-        "run",
-        "--run",
-        &run,
-        "--out",
-        dir.to_str().unwrap(),
-        "--quiet",
-        "--deadline-ms",
-        "300",
-    ];
-    all.extend_from_slice(args);
-    let o = world(&all);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    load(&dir, &run)
+    let t = TempRun::new(tag);
+    let dir = t.join("r");
+    let (preset, rest) = args.split_first().expect("a preset");
+    t.world(preset)
+        .out(&dir)
+        .quiet()
+        .deadline_ms(300)
+        .args(rest)
+        .succeeds();
+    load(&dir, t)
 }
 
 impl Run {
@@ -101,13 +89,6 @@ impl Run {
 
     fn agents_at(&self, step: u64) -> Vec<u32> {
         self.rows[&step].clone()
-    }
-}
-
-impl Drop for Run {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(self.dir.parent().unwrap());
-        let _ = &self.run;
     }
 }
 
@@ -233,14 +214,15 @@ fn a_corrupt_input_is_never_applied() {
         (f["kind"].as_str(), f["detected_by"].as_str()),
         (Some("invalid_input"), Some("input check"))
     );
-    let text = std::fs::read_to_string(r.dir.join("trajectory.csv")).unwrap();
-    let row = text.lines().find(|l| l.starts_with("40,4,")).unwrap();
+    let rows = trajectory(&r.dir);
+    let row = rows.iter().find(|r| (r.step, r.id) == (40, 4)).unwrap();
     assert!(
-        row.ends_with(",0,0,frozen"),
-        "zero input, not applied: {row}"
+        row.to_line().ends_with(",0,0,frozen"),
+        "zero input, not applied: {row:?}"
     );
     assert!(
-        !text.contains("NaN") && !text.contains("inf"),
+        rows.iter()
+            .all(|r| [r.x, r.y, r.ux, r.uy].iter().all(|v| v.is_finite())),
         "no non-finite number reached the records"
     );
     assert_eq!(r.status[&(41, 4)], "solved");
@@ -248,31 +230,21 @@ fn a_corrupt_input_is_never_applied() {
 
 #[test]
 fn a_sigkill_from_outside_is_detected_the_same_way() {
-    let run = run_name("ext");
-    let root = temp_dir("ext");
-    let dir = root.join("r");
-    let mut w = Command::new(bin("tether-world"))
-        .args([
-            "run",
-            "fig3-13",
-            "--run",
-            &run,
-            "--out",
-            dir.to_str().unwrap(),
-            "--quiet",
-            "--deadline-ms",
-            "300",
-        ])
-        .spawn()
-        .unwrap();
-    let traj = dir.join("trajectory.csv");
-    wait_for_lines(&traj, 5 * 30);
-    let pids = processes_with(&format!("--run {run} --id 3"));
+    let t = TempRun::new("ext");
+    let dir = t.join("r");
+    let mut w = t
+        .world("fig3-13")
+        .out(&dir)
+        .quiet()
+        .deadline_ms(300)
+        .spawn();
+    wait_for_lines(&dir, 5 * 30);
+    let pids = processes_with(&["--run", t.name(), "--id", "3"]);
     assert_eq!(pids.len(), 1, "agent 3's process");
     // SAFETY: SIGKILL to agent 3 of our own run, as a person would with kill -9.
     unsafe { libc::kill(pids[0] as libc::pid_t, libc::SIGKILL) };
     assert!(w.wait().unwrap().success());
-    let r = load(&dir, &run);
+    let r = load(&dir, t);
     let dead: Vec<&Value> = r.faults().into_iter().filter(|f| f["agent"] == 3).collect();
     assert_eq!(dead.len(), 1);
     assert_eq!(
@@ -282,7 +254,6 @@ fn a_sigkill_from_outside_is_detected_the_same_way() {
     let step = dead[0]["step"].as_u64().unwrap();
     assert!(step >= 29, "detected at the step it died ({step})");
     assert_eq!(r.status[&(step, 3)], "frozen");
-    let _ = std::fs::remove_dir_all(root);
 }
 
 #[test]
@@ -377,9 +348,9 @@ fn fault_flags_are_checked() {
             "need --mode processes",
         ),
     ] {
-        let o = world(&args);
+        let o = WorldCmd::new(&args).output();
         assert_ne!(o.status.code(), Some(0), "{args:?}");
-        let err = String::from_utf8_lossy(&o.stderr);
+        let err = stderr(&o);
         assert!(err.contains(needle), "{args:?}: {err}");
         assert!(!err.contains("panicked"));
     }

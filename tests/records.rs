@@ -1,36 +1,15 @@
 //! Reproducible runs: `world.json`, `replay`, `check` and `--dump-problems`.
 
 use serde_json::Value;
-use std::path::Path;
-use tether_tests::{leftovers, run_name, temp_dir, world};
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn json(path: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
+use tether_tests::{json, stdout, summary, trajectory, write_trajectory, TempRun, WorldCmd};
 
 #[test]
 fn every_preset_replays_byte_identically_and_checks_out_in_both_modes() {
-    let root = temp_dir("replay");
     for preset in ["fig3-12", "fig3-13", "fig3-14", "ch2-open"] {
         for mode in ["processes", "inprocess"] {
-            let run = run_name("rp");
-            let dir = root.join(format!("{preset}-{mode}"));
-            let o = world(&[
-                "run",
-                preset,
-                "--mode",
-                mode,
-                "--run",
-                &run,
-                "--out",
-                s(&dir),
-                "--quiet",
-            ]);
-            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            let t = TempRun::new("rp");
+            let dir = t.join(format!("{preset}-{mode}"));
+            t.world(preset).mode(mode).out(&dir).quiet().succeeds();
             let w = json(&dir.join("world.json"));
             for key in [
                 "params",
@@ -49,75 +28,42 @@ fn every_preset_replays_byte_identically_and_checks_out_in_both_modes() {
             assert_eq!(w["run"]["mode"], mode);
             assert_eq!(w["initial"][0]["id"], 1);
             assert!(w["tether"]["command"].as_array().unwrap().len() > 1);
-            let again = root.join(format!("{preset}-{mode}-again"));
-            let o = world(&["replay", s(&dir), "--out", s(&again)]);
-            assert_eq!(
-                o.status.code(),
-                Some(0),
-                "{preset} {mode}: {}{}",
-                String::from_utf8_lossy(&o.stdout),
-                String::from_utf8_lossy(&o.stderr)
-            );
-            assert!(String::from_utf8_lossy(&o.stdout).starts_with("identical"));
+            let again = t.join(format!("{preset}-{mode}-again"));
+            let o = WorldCmd::new(["replay"]).arg(&dir).out(&again).succeeds();
+            assert!(stdout(&o).starts_with("identical"));
             assert_eq!(
                 json(&again.join("world.json"))["run"]["mode"],
                 mode,
                 "same mode unless told"
             );
-            let o = world(&["check", s(&dir)]);
-            assert_eq!(
-                o.status.code(),
-                Some(0),
-                "{preset} {mode}: {}",
-                String::from_utf8_lossy(&o.stdout)
-            );
-            assert!(leftovers(&run).is_empty());
+            WorldCmd::new(["check"]).arg(&dir).succeeds();
+            t.assert_clean();
         }
     }
-    let _ = std::fs::remove_dir_all(root);
 }
 
 #[test]
 fn check_catches_a_tampered_trajectory_and_replay_a_changed_one() {
-    let root = temp_dir("tamper");
-    let dir = root.join("r");
-    assert!(world(&[
-        "run",
-        "fig3-12",
-        "--mode",
-        "inprocess",
-        "--out",
-        s(&dir),
-        "--quiet"
-    ])
-    .status
-    .success());
-    let path = dir.join("trajectory.csv");
-    let text = std::fs::read_to_string(&path).unwrap();
+    let t = TempRun::new("tamper");
+    let dir = t.join("r");
+    WorldCmd::run("fig3-12")
+        .inprocess()
+        .out(&dir)
+        .quiet()
+        .succeeds();
     // Move agent 2 at step 40 onto agent 3: a collision the summary does not have.
-    let three = text
-        .lines()
-        .find(|l| l.starts_with("40,3,"))
-        .unwrap()
-        .to_string();
-    let f3: Vec<&str> = three.split(',').collect();
-    let tampered: String = text
-        .lines()
-        .map(|l| {
-            if l.starts_with("40,2,") {
-                let f: Vec<&str> = l.split(',').collect();
-                format!("40,2,{},{},{},{},{}", f3[2], f3[3], f[4], f[5], f[6])
-            } else {
-                l.to_string()
-            }
-        })
-        .collect::<Vec<_>>()
-        .join("\n")
-        + "\n";
-    std::fs::write(&path, tampered).unwrap();
-    let o = world(&["check", s(&dir)]);
+    let mut rows = trajectory(&dir);
+    let at = |rows: &[tether_tests::TrajectoryRow], id: u32| {
+        rows.iter()
+            .position(|r| (r.step, r.id) == (40, id))
+            .expect("a row of step 40")
+    };
+    let (two, three) = (at(&rows, 2), at(&rows, 3));
+    (rows[two].x, rows[two].y) = (rows[three].x, rows[three].y);
+    write_trajectory(&dir, &rows);
+    let o = WorldCmd::new(["check"]).arg(&dir).output();
     assert_eq!(o.status.code(), Some(1));
-    let out = String::from_utf8_lossy(&o.stdout);
+    let out = stdout(&o);
     assert!(
         out.contains("DISAGREES collisions") && out.contains("DISAGREES min_agent_distance"),
         "{out}"
@@ -127,40 +73,36 @@ fn check_catches_a_tampered_trajectory_and_replay_a_changed_one() {
         "a collision ends the run at step 40: {out}"
     );
     // The replay of the tampered run differs from it, and says where.
-    let o = world(&["replay", s(&dir), "--out", s(&root.join("again"))]);
+    let o = WorldCmd::new(["replay"])
+        .arg(&dir)
+        .out(t.join("again"))
+        .output();
     assert_eq!(o.status.code(), Some(1));
-    let out = String::from_utf8_lossy(&o.stdout);
+    let out = stdout(&o);
     assert!(
         out.contains("DIFFERENT") && out.contains(&format!("line {}", 1 + 40 * 5 + 2)),
         "{out}"
     );
     // Bad input to check and replay: a clear error, exit 2.
-    let o = world(&["check", s(&root.join("nothing-here"))]);
+    let o = WorldCmd::new(["check"])
+        .arg(t.join("nothing-here"))
+        .output();
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("world.json"));
-    let _ = std::fs::remove_dir_all(root);
+    assert!(tether_tests::stderr(&o).contains("world.json"));
 }
 
 #[test]
 fn problems_jsonl_has_one_line_per_follower_step_with_what_the_format_names() {
-    let root = temp_dir("dump");
+    let t = TempRun::new("dump");
     for mode in ["processes", "inprocess"] {
-        let dir = root.join(mode);
-        let run = run_name("dump");
-        let o = world(&[
-            "run",
-            "fig3-13",
-            "--mode",
-            mode,
-            "--run",
-            &run,
-            "--out",
-            s(&dir),
-            "--dump-problems",
-            "--quiet",
-        ]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let summary = json(&dir.join("summary.json"));
+        let dir = t.join(mode);
+        t.world("fig3-13")
+            .mode(mode)
+            .out(&dir)
+            .arg("--dump-problems")
+            .quiet()
+            .succeeds();
+        let summary = summary(&dir);
         let steps = summary["steps"].as_u64().unwrap();
         let text = std::fs::read_to_string(dir.join("problems.jsonl")).unwrap();
         let lines: Vec<Value> = text
@@ -216,11 +158,11 @@ fn problems_jsonl_has_one_line_per_follower_step_with_what_the_format_names() {
             .filter(|e| e.file_name().to_string_lossy().starts_with("problems-"))
             .count();
         assert_eq!(parts, 0, "the agents' own files are merged away");
-        assert!(leftovers(&run).is_empty());
+        t.assert_clean();
     }
     // The dump is the same whichever mode made it, timings aside.
     let strip = |mode: &str| -> Vec<Value> {
-        std::fs::read_to_string(root.join(mode).join("problems.jsonl"))
+        std::fs::read_to_string(t.join(mode).join("problems.jsonl"))
             .unwrap()
             .lines()
             .map(|l| {
@@ -231,5 +173,4 @@ fn problems_jsonl_has_one_line_per_follower_step_with_what_the_format_names() {
             .collect()
     };
     assert!(strip("processes") == strip("inprocess"));
-    let _ = std::fs::remove_dir_all(root);
 }

@@ -1,120 +1,75 @@
-//! Helpers for the whole-system tests: where the binaries are, unique run names and
-//! folders, and checks that a run left nothing behind.
+//! # tether-tests: the test kit
+//!
+//! What the tests of every tether crate share, so that each piece of setup lives in one place:
+//!
+//! - [`WorldCmd`]: the `tether-world` command line with a clean environment, built flag by
+//!   flag; [`agent_cmd`] and [`leader_cmd`] for agents started by hand;
+//! - [`TempRun`]: a unique run name and folder that checks, when dropped, that the run left
+//!   no process and no iceoryx2 file behind;
+//! - [`trajectory`] and the other readers of a run folder ([`records`]);
+//! - [`Rng`]: one seeded random generator for random trials;
+//! - the output checks of the command-line tests ([`describe`], [`assert_one_line_failure`]).
+//!
+//! The kit depends on no tether library crate (only on the binaries and the files they
+//! write), so `tether-world` and `tether-agent` can take it as a dev-dependency.
+
+pub mod cmd;
+pub mod records;
+pub mod rng;
+pub mod run;
+
+pub use cmd::{
+    agent_cmd, assert_no_panic, assert_one_line_failure, bin, counts, describe, leader_cmd, lines,
+    stderr, stdout, wait_for_exit, WorldCmd,
+};
+pub use records::{
+    json, outcome, summary, trajectory, trajectory_bytes, wait_for_lines, write_trajectory,
+    TrajectoryRow, TRAJECTORY_HEADER,
+};
+pub use rng::Rng;
+pub use run::{iceoryx_files, processes_with, run_name, TempRun};
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-use std::sync::atomic::{AtomicU32, Ordering};
 
-/// A binary of the workspace, from the same profile as the running test (cargo builds the
-/// binaries of every package whose integration tests it builds: agent, leader, world).
-pub fn bin(name: &str) -> PathBuf {
-    let exe = std::env::current_exe().expect("the test executable has a path");
-    // target/<profile>/deps/<test>-<hash>
-    let dir = exe
+/// The presets shipped in `world/scenarios/`.
+pub const PRESETS: [&str; 6] = [
+    "default",
+    "fig3-12",
+    "fig3-13",
+    "fig3-14",
+    "ch2-open",
+    "open-wide",
+];
+
+/// The outcome names of `summary.json` (DESIGN decisions 6-7).
+pub const OUTCOMES: [&str; 6] = [
+    "reached",
+    "collision",
+    "disconnected",
+    "deadlock",
+    "timeout",
+    "interrupted",
+];
+
+/// The workspace root (the folder above `tests/`).
+pub fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
         .parent()
-        .and_then(Path::parent)
-        .expect("target/<profile>");
-    let path = dir.join(name);
-    assert!(
-        path.exists(),
-        "{} is not built: run the tests with `cargo test --workspace`",
-        path.display()
-    );
-    path
+        .expect("tests/ lies inside the workspace")
+        .to_path_buf()
 }
 
-static COUNTER: AtomicU32 = AtomicU32::new(0);
-
-/// A run name no other test or process uses.
-pub fn run_name(tag: &str) -> String {
-    format!(
-        "t{}{}{}",
-        tag,
-        std::process::id(),
-        COUNTER.fetch_add(1, Ordering::Relaxed)
-    )
+/// A scenario fixture of the world's tests, `world/tests/fixtures/NAME`.
+pub fn fixture(name: &str) -> PathBuf {
+    workspace_root()
+        .join("world")
+        .join("tests")
+        .join("fixtures")
+        .join(name)
 }
 
-/// A fresh, empty folder under the temp dir.
-pub fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("tether-test-{}", run_name(tag)));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
-
-/// `tether-world` with these arguments, to completion.
-pub fn world(args: &[&str]) -> Output {
-    Command::new(bin("tether-world"))
-        .args(args)
-        .output()
-        .expect("tether-world starts")
-}
-
-/// iceoryx2 files of run `run` still on disk (`/dev/shm` and `/tmp/iceoryx2`).
-pub fn leftovers(run: &str) -> Vec<PathBuf> {
-    let prefix = format!("tether_{run}_");
-    let mut found = Vec::new();
-    fn walk(dir: &Path, prefix: &str, found: &mut Vec<PathBuf>) {
-        let Ok(entries) = std::fs::read_dir(dir) else {
-            return;
-        };
-        for e in entries.flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                walk(&p, prefix, found);
-            } else if e.file_name().to_string_lossy().starts_with(prefix) {
-                found.push(p);
-            }
-        }
-    }
-    walk(Path::new("/dev/shm"), &prefix, &mut found);
-    walk(Path::new("/tmp/iceoryx2"), &prefix, &mut found);
-    found
-}
-
-/// Processes whose command line mentions `needle` (e.g. `--run NAME`).
-pub fn processes_with(needle: &str) -> Vec<u32> {
-    let mut pids = Vec::new();
-    let Ok(entries) = std::fs::read_dir("/proc") else {
-        return pids;
-    };
-    for e in entries.flatten() {
-        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else {
-            continue;
-        };
-        if pid == std::process::id() {
-            continue;
-        }
-        let Ok(cmd) = std::fs::read(e.path().join("cmdline")) else {
-            continue;
-        };
-        let cmd = String::from_utf8_lossy(&cmd).replace('\0', " ");
-        // zombies have an empty command line: they are reaped or not ours
-        if cmd.contains(needle) && !cmd.contains("cargo") {
-            pids.push(pid);
-        }
-    }
-    pids
-}
-
-/// The `outcome` of a run folder's summary.
-pub fn outcome(dir: &Path) -> String {
-    let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary.json");
-    let v: serde_json::Value = serde_json::from_str(&text).expect("summary is JSON");
-    v["outcome"].as_str().expect("outcome").to_string()
-}
-
-/// Waits (sleeping 10 ms between looks, 60 s at most) until the run writing `trajectory`
-/// has at least `lines` lines: the run is under way.
-pub fn wait_for_lines(trajectory: &Path, lines: usize) {
-    let until = std::time::Instant::now() + std::time::Duration::from_secs(60);
-    while std::fs::read_to_string(trajectory)
-        .map(|t| t.lines().count())
-        .unwrap_or(0)
-        < lines
-    {
-        assert!(std::time::Instant::now() < until, "the run never got going");
-        std::thread::sleep(std::time::Duration::from_millis(10));
-    }
+/// A path as a command-line argument (the temp dir and the workspace have UTF-8 paths).
+pub fn s(p: &Path) -> &str {
+    p.to_str()
+        .unwrap_or_else(|| panic!("{}: not a UTF-8 path", p.display()))
 }
