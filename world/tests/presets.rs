@@ -7,11 +7,12 @@
 //!
 //! One test per preset, so that the test harness runs them in parallel.
 
-mod common;
-
-use common::*;
 use serde_json::Value;
 use std::path::Path;
+use tether_tests::{
+    assert_no_panic, describe, stderr, summary, trajectory, TempRun, TrajectoryRow, WorldCmd,
+    OUTCOMES,
+};
 
 /// Chapter 3's (and chapter 2's) D_c and D_o.
 const D_C: f64 = 0.3;
@@ -31,20 +32,9 @@ const LITERAL: [&str; 2] = [
 
 /// A finished run: its folder (removed on drop), summary and trajectory rows.
 struct Run {
-    dir: TempDir,
+    dir: TempRun,
     summary: Value,
-    rows: Vec<Row>,
-}
-
-#[derive(Debug, Clone, PartialEq)]
-struct Row {
-    step: u64,
-    id: usize,
-    x: f64,
-    y: f64,
-    ux: f64,
-    uy: f64,
-    status: String,
+    rows: Vec<TrajectoryRow>,
 }
 
 fn f(v: &Value, key: &str) -> f64 {
@@ -62,61 +52,27 @@ fn u(v: &Value, key: &str) -> u64 {
 /// `tether-world run PRESET --update UPDATE [--set SET] --quiet` into a fresh folder, then
 /// every check that holds for any run.
 fn run(preset: &str, update: &str, set: Option<&str>) -> Run {
-    let dir = TempDir::new(&format!("{preset}-{update}"));
+    let dir = TempRun::new(&format!("{preset}-{update}"));
     let out = dir.join("run");
-    let out_s = out.to_str().unwrap();
-    let mut args = vec![
-        "run",
-        preset,
-        "--mode",
-        "inprocess",
-        "--update",
-        update,
-        "--out",
-        out_s,
-        "--quiet",
-    ];
-    if let Some(set) = set {
-        args.extend(["--set", set]);
-    }
-    let context = format!("{args:?}");
-    let o = run_in(dir.path(), &args);
+    let cmd = WorldCmd::run(preset)
+        .inprocess()
+        .update(update)
+        .out(&out)
+        .quiet()
+        .cwd(dir.dir());
+    let cmd = match set {
+        Some(set) => cmd.set(set),
+        None => cmd,
+    };
+    let context = cmd.line();
+    let o = cmd.output();
     assert_eq!(o.status.code(), Some(0), "{context}\n{}", describe(&o));
     assert_no_panic(&stderr(&o), &context);
     let summary = summary(&out);
-    let rows = trajectory(&out, &context);
+    let rows = trajectory(&out);
     let r = Run { dir, summary, rows };
     check(&r, &out, update, &context);
     r
-}
-
-fn trajectory(dir: &Path, context: &str) -> Vec<Row> {
-    let text = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
-    let mut lines = text.lines();
-    assert_eq!(
-        lines.next(),
-        Some("step,id,x,y,ux,uy,status"),
-        "{context}: trajectory.csv header"
-    );
-    lines
-        .map(|l| {
-            let c: Vec<&str> = l.split(',').collect();
-            assert_eq!(c.len(), 7, "{context}: trajectory row {l:?}");
-            let num = |k: usize| -> f64 {
-                c[k].parse()
-                    .unwrap_or_else(|_| panic!("{context}: trajectory row {l:?}"))
-            };
-            Row {
-                step: c[0].parse().expect("step"),
-                id: c[1].parse().expect("id"),
-                x: num(2),
-                y: num(3),
-                ux: num(4),
-                uy: num(5),
-                status: c[6].to_string(),
-            }
-        })
-        .collect()
 }
 
 /// What holds for every run: the summary's fields, the trajectory's shape and dynamics, and
@@ -186,9 +142,9 @@ fn check(r: &Run, dir: &Path, update: &str, context: &str) {
     assert_eq!(rows.len(), (steps as usize + 1) * n, "{context}: rows");
     for (k, row) in rows.iter().enumerate() {
         assert_eq!(row.step, (k / n) as u64, "{context}: row {k}");
-        assert_eq!(row.id, k % n + 1, "{context}: row {k}");
+        assert_eq!(row.id as usize, k % n + 1, "{context}: row {k}");
         let last = row.step == steps;
-        let allowed: &[&str] = if row.id == n {
+        let allowed: &[&str] = if row.id as usize == n {
             &LEADER_STATUSES
         } else {
             &FOLLOWER_STATUSES
@@ -218,7 +174,7 @@ fn check(r: &Run, dir: &Path, update: &str, context: &str) {
     // the leader moves at most u_N per step; nobody jumps
     let leader_max = rows
         .iter()
-        .filter(|r| r.id == n)
+        .filter(|r| r.id as usize == n)
         .map(|r| r.ux.hypot(r.uy))
         .fold(0.0, f64::max);
     assert!(

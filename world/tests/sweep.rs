@@ -1,37 +1,23 @@
 //! `sweep` and `plot-sweep` on the reduced thesis sweep, resumption, and bad sweep files.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn world(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tether-world"))
-        .args(args)
-        .output()
-        .expect("tether-world runs")
-}
-
-fn temp(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tether-sweep-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use tether_tests::{stderr, stdout, TempRun, WorldCmd};
 
 fn ci_sweep() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/ci.toml")
 }
 
+/// `tether-world sweep sweeps/ci.toml --out OUT`.
+fn ci(out: &Path) -> WorldCmd {
+    WorldCmd::new(["sweep"]).arg(ci_sweep()).out(out)
+}
+
 #[test]
 fn the_ci_sweep_runs_resumes_and_plots() {
-    let out = temp("ci");
-    let o = world(&[
-        "sweep",
-        ci_sweep().to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(String::from_utf8_lossy(&o.stdout).contains("8 cases: 8 run now, 0 already"));
+    let t = TempRun::new("ci");
+    let out = t.dir().to_path_buf();
+    let o = ci(&out).succeeds();
+    assert!(stdout(&o).contains("8 cases: 8 run now, 0 already"));
     let results = out.join("results.csv");
     let text = std::fs::read_to_string(&results).unwrap();
     let mut lines = text.lines();
@@ -65,31 +51,20 @@ fn the_ci_sweep_runs_resumes_and_plots() {
     assert!(rows.iter().any(|r| r[4] == "gradient") && rows.iter().any(|r| r[4] == "mpc"));
 
     // Rerunning skips every case; a lost row is run again.
-    let o = world(&[
-        "sweep",
-        ci_sweep().to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(String::from_utf8_lossy(&o.stdout).contains("0 run now, 8 already"));
+    let o = ci(&out).output();
+    assert!(stdout(&o).contains("0 run now, 8 already"));
     let cut: String = text.lines().take(8).map(|l| format!("{l}\n")).collect();
     std::fs::write(&results, cut).unwrap();
-    let o = world(&[
-        "sweep",
-        ci_sweep().to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = ci(&out).output();
     assert!(
-        String::from_utf8_lossy(&o.stdout).contains("1 run now, 7 already"),
+        stdout(&o).contains("1 run now, 7 already"),
         "{}",
-        String::from_utf8_lossy(&o.stdout)
+        stdout(&o)
     );
     let again = std::fs::read_to_string(&results).unwrap();
     assert_eq!(again.lines().count(), 9);
 
-    let o = world(&["plot-sweep", out.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    WorldCmd::new(["plot-sweep"]).arg(&out).succeeds();
     for f in ["reached.svg", "steps.svg"] {
         let svg = std::fs::read_to_string(out.join(f)).unwrap();
         assert!(
@@ -99,12 +74,12 @@ fn the_ci_sweep_runs_resumes_and_plots() {
     }
     let table = std::fs::read_to_string(out.join("table31.md")).unwrap();
     assert!(table.starts_with("| φ | 2η | u_N | reached cases | agent 1 |"));
-    let _ = std::fs::remove_dir_all(out);
 }
 
 #[test]
 fn bad_sweep_files_are_refused_with_the_file_and_field() {
-    let dir = temp("bad");
+    let t = TempRun::new("bad");
+    let dir = t.dir();
     let cases = [
         ("unknown-key.toml", "name = \"x\"\nbogus = 1\n", "bogus"),
         (
@@ -143,15 +118,13 @@ fn bad_sweep_files_are_refused_with_the_file_and_field() {
         let path = dir.join(name);
         std::fs::write(&path, text).unwrap();
         let out = dir.join(format!("out-{name}"));
-        let o = world(&[
-            "sweep",
-            path.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ]);
+        let o = WorldCmd::new(["sweep"])
+            .arg(&path)
+            .out(&out)
+            .quiet()
+            .output();
         assert_eq!(o.status.code(), Some(2), "{name}");
-        let err = String::from_utf8_lossy(&o.stderr);
+        let err = stderr(&o);
         assert_eq!(err.trim().lines().count(), 1, "{name}: one line: {err}");
         assert!(
             err.contains(name) && (err.contains(needle) || needle == "malformed"),
@@ -160,5 +133,4 @@ fn bad_sweep_files_are_refused_with_the_file_and_field() {
         assert!(!err.contains("panicked"));
         assert!(!out.exists(), "{name}: nothing written");
     }
-    let _ = std::fs::remove_dir_all(dir);
 }

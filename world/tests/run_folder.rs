@@ -1,0 +1,149 @@
+//! Run folders: every file a run writes, the default folder, and the protection of a folder
+//! that already holds a run (refused without `--force`, left untouched) or cannot be written.
+
+use std::path::Path;
+use std::process::Output;
+use tether_tests::{
+    assert_one_line_failure, describe, fixture, s, stdout, summary, TempRun, WorldCmd,
+};
+
+const RUN_FILES: [&str; 8] = [
+    "world.json",
+    "trajectory.csv",
+    "timing.csv",
+    "events.jsonl",
+    "summary.json",
+    "snapshots.svg",
+    "fiedler.svg",
+    "inputs.svg",
+];
+
+/// `run short.toml --mode inprocess --out OUT --quiet EXTRA...` in `cwd`.
+fn short_run(cwd: &Path, out: &Path, extra: &[&str]) -> Output {
+    WorldCmd::run(fixture("good/short.toml"))
+        .inprocess()
+        .out(out)
+        .quiet()
+        .args(extra)
+        .cwd(cwd)
+        .output()
+}
+
+/// Name and contents of every file in `dir`.
+fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let p = e.unwrap().path();
+            (
+                p.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read(&p).unwrap(),
+            )
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn a_run_writes_every_file_of_its_folder() {
+    let t = TempRun::new("folder");
+    let out = t.join("nested/deeper/run");
+    let o = short_run(t.dir(), &out, &[]);
+    assert!(o.status.success(), "{}", describe(&o));
+    let mut names: Vec<String> = snapshot(&out).into_iter().map(|f| f.0).collect();
+    names.sort();
+    let mut expected: Vec<String> = RUN_FILES.iter().map(|f| f.to_string()).collect();
+    expected.sort();
+    assert_eq!(
+        names, expected,
+        "no stray files (e.g. the write probe) either"
+    );
+    let sum = summary(&out);
+    assert_eq!(sum["outcome"], "timeout");
+    assert_eq!(sum["steps"], 3);
+}
+
+#[test]
+fn a_run_without_out_goes_to_runs_name() {
+    let t = TempRun::new("default-out");
+    let short = fixture("good/short.toml");
+    let o = WorldCmd::new(["run", s(&short), "--mode", "inprocess"])
+        .cwd(t.dir())
+        .output();
+    assert!(o.status.success(), "{}", describe(&o));
+    let dir = t.join("runs/short");
+    assert_eq!(summary(&dir)["scenario"], "short");
+    // without --quiet the closing line names the folder
+    assert!(stdout(&o).contains("runs"), "{}", describe(&o));
+}
+
+#[test]
+fn an_occupied_run_folder_is_refused_without_force_and_left_untouched() {
+    let t = TempRun::new("occupied");
+    let out = t.join("run");
+    let o = short_run(t.dir(), &out, &[]);
+    assert!(o.status.success(), "{}", describe(&o));
+    std::fs::write(out.join("summary.json"), "{\"marker\": true}\n").unwrap();
+    let before = snapshot(&out);
+
+    // a run that would differ, so that any write would show
+    let o = short_run(t.dir(), &out, &["--set", "run.max_steps=1"]);
+    let line = assert_one_line_failure(&o, "run into an occupied folder");
+    assert!(line.contains("--force"), "{line}");
+    assert!(line.contains(s(&out)), "names the folder: {line}");
+    assert_eq!(snapshot(&out), before, "the folder was touched");
+
+    let o = short_run(t.dir(), &out, &["--set", "run.max_steps=1", "--force"]);
+    assert!(o.status.success(), "{}", describe(&o));
+    let sum = summary(&out);
+    assert_eq!(sum["steps"], 1);
+    assert_eq!(sum["outcome"], "timeout");
+}
+
+#[test]
+fn any_one_record_file_marks_a_folder_as_occupied() {
+    let t = TempRun::new("one-file");
+    for file in ["trajectory.csv", "summary.json", "events.jsonl"] {
+        let out = t.join(format!("holds-{file}"));
+        std::fs::create_dir_all(&out).unwrap();
+        std::fs::write(out.join(file), "keep me\n").unwrap();
+        let o = short_run(t.dir(), &out, &[]);
+        let line = assert_one_line_failure(&o, file);
+        assert!(line.contains("--force"), "{line}");
+        assert_eq!(
+            snapshot(&out),
+            vec![(file.to_string(), b"keep me\n".to_vec())]
+        );
+    }
+}
+
+#[test]
+fn an_existing_folder_without_a_run_is_used_and_other_files_are_kept() {
+    let t = TempRun::new("empty-folder");
+    let out = t.join("run");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("notes.txt"), "mine\n").unwrap();
+    let o = short_run(t.dir(), &out, &[]);
+    assert!(o.status.success(), "{}", describe(&o));
+    assert_eq!(std::fs::read(out.join("notes.txt")).unwrap(), b"mine\n");
+    assert_eq!(summary(&out)["steps"], 3);
+}
+
+#[test]
+fn an_unwritable_run_folder_fails_cleanly() {
+    let t = TempRun::new("unwritable");
+    let blocker = t.join("blocker");
+    std::fs::write(&blocker, "a regular file\n").unwrap();
+    for out in [blocker.join("run"), blocker.clone()] {
+        for force in [false, true] {
+            let extra: &[&str] = if force { &["--force"] } else { &[] };
+            let o = short_run(t.dir(), &out, extra);
+            let context = format!("run --out {} (force {force})", out.display());
+            let line = assert_one_line_failure(&o, &context);
+            assert!(line.contains("blocker"), "{context}: {line}");
+        }
+    }
+    assert_eq!(std::fs::read(&blocker).unwrap(), b"a regular file\n");
+    assert_eq!(snapshot(t.dir()).len(), 1);
+}

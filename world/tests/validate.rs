@@ -1,0 +1,217 @@
+//! `tether-world validate` on the shipped scenarios and on every bad fixture, and `run` and
+//! `draw` refusing the same bad files with a one-line error that names the file and field.
+
+use std::path::PathBuf;
+use tether_tests::{
+    assert_no_panic, assert_one_line_failure, counts, describe, fixture, lines, s, stderr, stdout,
+    workspace_root, TempRun, WorldCmd, PRESETS,
+};
+
+/// Every bad fixture under `tests/fixtures/bad/`, with what its one-line error must contain
+/// (besides the file name): the offending field, and the value or the line where useful.
+const BAD: &[(&str, &[&str])] = &[
+    (
+        "unknown-key.toml",
+        &["bad/unknown-key.toml:5:", "corridor", "bogus"],
+    ),
+    ("unknown-param.toml", &["bad/unknown-param.toml:7:", "d_cc"]),
+    ("unknown-top-level.toml", &["colour"]),
+    ("unknown-table.toml", &["obstacles"]),
+    (
+        "wrong-type.toml",
+        &["bad/wrong-type.toml:3:", "first_length", "one"],
+    ),
+    ("wrong-type-param.toml", &["agents", "2.5"]),
+    ("wrong-type-turn.toml", &["turns", "angle", "steep"]),
+    ("unknown-preset.toml", &["preset", "chapter9"]),
+    ("unknown-formation.toml", &["kind", "circle"]),
+    ("negative-width.toml", &["half_width", "-0.2"]),
+    ("zero-width.toml", &["half_width", "d_o"]),
+    ("dc-above-dn.toml", &["d_c", "1.5"]),
+    ("nan-width.toml", &["half_width", "nan"]),
+    ("inf-length.toml", &["first_length", "inf"]),
+    ("inf-speed.toml", &["leader_speed", "inf"]),
+    ("nan-param.toml", &["d_n", "nan"]),
+    ("nan-position.toml", &["positions[1]"]),
+    ("malformed.toml", &["bad/malformed.toml:2:"]),
+    ("malformed-value.toml", &["bad/malformed-value.toml:3:"]),
+    ("missing-corridor.toml", &["corridor", "missing"]),
+    ("missing-first-length.toml", &["first_length", "missing"]),
+    ("missing-half-width.toml", &["half_width", "missing"]),
+    ("missing-positions.toml", &["positions", "missing"]),
+    ("too-few-agents.toml", &["agents", "1"]),
+    ("position-count.toml", &["positions", "2", "3"]),
+    (
+        "formation-collision.toml",
+        &["formation", "agents 1 and 2", "d_c"],
+    ),
+    ("formation-obstacle.toml", &["formation", "agent 2", "d_o"]),
+    ("formation-disconnected.toml", &["formation", "connected"]),
+    ("spacing-gaps.toml", &["obstacle_spacing", "0.2"]),
+    ("turn-angle.toml", &["turns[0].angle", "200"]),
+    ("max-steps-zero.toml", &["max_steps"]),
+    ("line-spacing.toml", &["formation.spacing", "1.5"]),
+];
+
+fn bad(name: &str) -> PathBuf {
+    fixture(&format!("bad/{name}"))
+}
+
+fn assert_mentions(line: &str, needles: &[&str], context: &str) {
+    let lower = line.to_lowercase();
+    for n in needles {
+        assert!(
+            lower.contains(&n.to_lowercase()),
+            "{context}: the message should mention {n:?}: {line}"
+        );
+    }
+}
+
+/// The files of `world/scenarios/`, sorted.
+fn shipped() -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> =
+        std::fs::read_dir(workspace_root().join("world").join("scenarios"))
+            .expect("world/scenarios")
+            .map(|e| e.expect("dir entry").path())
+            .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+            .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn validate_accepts_every_shipped_scenario() {
+    let t = TempRun::new("validate-shipped");
+    let files = shipped();
+    let mut stems: Vec<String> = files
+        .iter()
+        .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
+        .collect();
+    stems.sort();
+    let mut presets: Vec<String> = PRESETS.iter().map(|p| p.to_string()).collect();
+    presets.sort();
+    assert_eq!(stems, presets, "world/scenarios/*.toml and the preset list");
+    let o = WorldCmd::validate(&files).cwd(t.dir()).output();
+    assert_eq!(o.status.code(), Some(0), "{}", describe(&o));
+    let out = stdout(&o);
+    let l = lines(&out);
+    assert_eq!(l.len(), files.len(), "one line per file\n{}", describe(&o));
+    for (line, file) in l.iter().zip(&files) {
+        assert!(
+            line.starts_with(&format!("ok {}", file.display())),
+            "{line}"
+        );
+    }
+    assert_no_panic(&stderr(&o), "validate");
+}
+
+#[test]
+fn validate_accepts_preset_names_and_good_fixtures() {
+    let t = TempRun::new("validate-names");
+    let given = fixture("good/given-ok.toml");
+    let short = fixture("good/short.toml");
+    let o = WorldCmd::validate(PRESETS)
+        .args([&given, &short])
+        .cwd(t.dir())
+        .output();
+    assert_eq!(o.status.code(), Some(0), "{}", describe(&o));
+    assert_eq!(lines(&stdout(&o)).len(), PRESETS.len() + 2);
+    assert_eq!(counts(s(&given)).0, 3);
+}
+
+#[test]
+fn every_bad_fixture_has_an_expectation() {
+    let mut on_disk: Vec<String> = std::fs::read_dir(fixture("bad"))
+        .expect("tests/fixtures/bad")
+        .map(|e| {
+            e.expect("dir entry")
+                .file_name()
+                .to_string_lossy()
+                .into_owned()
+        })
+        .collect();
+    on_disk.sort();
+    let mut listed: Vec<String> = BAD.iter().map(|b| b.0.to_string()).collect();
+    listed.sort();
+    assert_eq!(on_disk, listed);
+}
+
+#[test]
+fn validate_rejects_each_bad_file_with_one_line_naming_file_and_field() {
+    let t = TempRun::new("validate-bad");
+    for (name, needles) in BAD {
+        let path = bad(name);
+        let o = WorldCmd::validate([&path]).cwd(t.dir()).output();
+        let context = format!("validate {name}");
+        assert_eq!(o.status.code(), Some(1), "{context}\n{}", describe(&o));
+        // validate reports on stdout, one line per file; nothing else may be printed
+        let all = format!("{}{}", stdout(&o), stderr(&o));
+        assert_no_panic(&all, &context);
+        let l = lines(&all);
+        assert_eq!(l.len(), 1, "{context}: one line\n{}", describe(&o));
+        assert!(l[0].starts_with("error "), "{context}: {}", l[0]);
+        assert_mentions(l[0], &[name], &context);
+        assert_mentions(l[0], needles, &context);
+    }
+}
+
+#[test]
+fn run_and_draw_reject_each_bad_file_and_leave_nothing_behind() {
+    let t = TempRun::new("run-bad");
+    for (name, needles) in BAD {
+        let path = bad(name);
+        let out = t.join(format!("run-{name}"));
+        let o = WorldCmd::run(&path).out(&out).quiet().cwd(t.dir()).output();
+        let context = format!("run {name}");
+        let line = assert_one_line_failure(&o, &context);
+        assert_mentions(&line, &[name], &context);
+        assert_mentions(&line, needles, &context);
+        assert!(!out.exists(), "{context}: left {} behind", out.display());
+
+        let svg = t.join(format!("draw-{name}.svg"));
+        let o = WorldCmd::draw(&path).out(&svg).cwd(t.dir()).output();
+        let context = format!("draw {name}");
+        let line = assert_one_line_failure(&o, &context);
+        assert_mentions(&line, &[name], &context);
+        assert!(!svg.exists(), "{context}: wrote {}", svg.display());
+    }
+    // nothing else appeared either (no default `runs/` folder, no `initial.svg`)
+    let left: Vec<_> = std::fs::read_dir(t.dir()).unwrap().collect();
+    assert!(left.is_empty(), "{left:?}");
+}
+
+#[test]
+fn validate_reports_every_file_and_fails_if_any_is_bad() {
+    let t = TempRun::new("validate-mixed");
+    let good = fixture("good/given-ok.toml");
+    let (b1, b2) = (bad("negative-width.toml"), bad("unknown-key.toml"));
+    let o = WorldCmd::validate([&b1, &good, &b2]).cwd(t.dir()).output();
+    assert_eq!(o.status.code(), Some(1), "{}", describe(&o));
+    let out = stdout(&o);
+    let l = lines(&out);
+    assert_eq!(l.len(), 3, "{}", describe(&o));
+    assert!(l[0].starts_with("error ") && l[0].contains("negative-width.toml"));
+    assert!(l[1].starts_with("ok ") && l[1].contains("given-ok.toml"));
+    assert!(l[2].starts_with("error ") && l[2].contains("unknown-key.toml"));
+}
+
+#[test]
+fn missing_file_and_unknown_preset_fail_cleanly() {
+    let t = TempRun::new("missing");
+    let missing = t.join("no-such-file.toml");
+    let o = WorldCmd::validate([&missing]).cwd(t.dir()).output();
+    assert_eq!(o.status.code(), Some(1), "{}", describe(&o));
+    let out = stdout(&o);
+    assert_eq!(lines(&out).len(), 1, "{}", describe(&o));
+    assert!(out.contains("no-such-file.toml"), "{out}");
+
+    let o = WorldCmd::run(&missing).quiet().cwd(t.dir()).output();
+    let line = assert_one_line_failure(&o, "run of a missing file");
+    assert!(line.contains("no-such-file.toml"), "{line}");
+
+    let o = WorldCmd::run("fig3-99").quiet().cwd(t.dir()).output();
+    let line = assert_one_line_failure(&o, "run of an unknown preset");
+    assert!(line.contains("fig3-99"), "{line}");
+    assert!(line.contains("fig3-12"), "the presets are listed: {line}");
+    assert!(!t.join("runs").exists());
+}
