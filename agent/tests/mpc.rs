@@ -4,27 +4,7 @@ use tether_agent::mpc::{Limits, Mpc, Problem, Stage};
 use tether_agent::potential::Link;
 use tether_agent::{Follower, SolverSettings};
 use tether_common::{Circle, Controller, Params, SensedAgent, SolveStatus, UpdateMode, Vec2, View};
-
-/// A small deterministic generator (xorshift64*), so the instances need no extra crate.
-struct Rng(u64);
-
-impl Rng {
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        let x = (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64;
-        lo + (hi - lo) * x
-    }
-
-    fn point(&mut self, r_lo: f64, r_hi: f64) -> Vec2 {
-        let (r, a) = (
-            self.uniform(r_lo, r_hi),
-            self.uniform(0.0, std::f64::consts::TAU),
-        );
-        Vec2::new(r * a.cos(), r * a.sin())
-    }
-}
+use tether_tests::Rng;
 
 /// The best input on a grid over the box, refined twice around the best point, among the
 /// inputs that keep to the same safe set.
@@ -69,23 +49,23 @@ fn brute_force_near(
 fn scp_matches_brute_force_on_small_instances() {
     let params = Params::default();
     let settings = SolverSettings::default();
-    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    let mut rng = Rng::seeded(0x9e37_79b9_7f4a_7c15);
     let (mut compared, mut global) = (0, 0);
     for case in 0..40 {
         let links: Vec<Link> = (0..1 + case % 3)
             .map(|k| Link {
                 id: k as u32 + 2,
-                position: rng.point(0.45, 0.95),
+                position: Vec2::from(rng.polar(0.45, 0.95)),
                 weight: rng.uniform(0.2, 2.0),
             })
             .collect();
         let others = if case % 2 == 0 {
-            vec![rng.point(1.1, 1.9)]
+            vec![Vec2::from(rng.polar(1.1, 1.9))]
         } else {
             vec![]
         };
         let obstacles: Vec<Circle> = if case % 4 >= 2 {
-            let c = rng.point(0.3, 0.6);
+            let c = Vec2::from(rng.polar(0.3, 0.6));
             vec![Circle {
                 center: c,
                 radius: 0.05,
