@@ -9,6 +9,17 @@ use tether_tests::{
     wait_for_exit, wait_for_lines, TempRun, WorldCmd,
 };
 
+/// A `ch2-open` world of `t` waiting (silently, up to `seconds`) for agents started by hand,
+/// writing into `out` of its folder.
+fn waiting_world(t: &TempRun, out: &str, seconds: f64) -> Child {
+    t.world("ch2-open")
+        .attach()
+        .out(t.join(out))
+        .connect_timeout(seconds)
+        .stderr(Stdio::null())
+        .spawn()
+}
+
 #[test]
 fn a_world_waiting_for_agents_names_the_ones_that_never_came() {
     let t = TempRun::new("late");
@@ -136,13 +147,7 @@ fn two_runs_at_once_do_not_interfere_and_a_run_name_is_taken_once() {
 
     // A live world holds its name: a second world with the same --run is refused.
     let t = TempRun::new("taken");
-    let mut first = t
-        .world("ch2-open")
-        .attach()
-        .out(t.join("first"))
-        .connect_timeout(5.0)
-        .stderr(Stdio::null())
-        .spawn();
+    let mut first = waiting_world(&t, "first", 5.0);
     std::thread::sleep(Duration::from_millis(500));
     let o = t.world("ch2-open").out(t.join("second")).quiet().output();
     assert_eq!(o.status.code(), Some(2));
@@ -165,13 +170,7 @@ fn an_agent_with_a_wrong_run_or_id_fails_clearly() {
     assert!(stderr(&o).contains("run name"));
 
     let t = TempRun::new("ids");
-    let mut w = t
-        .world("ch2-open")
-        .attach()
-        .out(t.join("r"))
-        .connect_timeout(4.0)
-        .stderr(Stdio::null())
-        .spawn();
+    let mut w = waiting_world(&t, "r", 4.0);
     for (id, needle) in [(9, "not in run"), (5, "is the leader")] {
         let o = agent_cmd(t.name(), id).output().expect("an agent starts");
         assert_eq!(o.status.code(), Some(1), "id {id}");
@@ -194,13 +193,7 @@ fn cpu_ticks(pid: u32) -> u64 {
 fn a_waiting_agent_and_a_waiting_world_sleep() {
     let t = TempRun::new("idle");
     // The world waits for five agents; only agent 1 comes, then both wait.
-    let mut w = t
-        .world("ch2-open")
-        .attach()
-        .out(t.join("r"))
-        .connect_timeout(6.0)
-        .stderr(Stdio::null())
-        .spawn();
+    let mut w = waiting_world(&t, "r", 6.0);
     let mut agent = agent_cmd(t.name(), 1).spawn().expect("an agent starts");
     std::thread::sleep(Duration::from_millis(1000));
     let (a0, w0) = (cpu_ticks(agent.id()), cpu_ticks(w.id()));

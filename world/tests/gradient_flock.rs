@@ -27,8 +27,8 @@ fn scenario(sets: &[&str]) -> Scenario {
 }
 
 /// Runs the gradient flock of `scenario` in-process to its end, checks every step, and
-/// returns how it ended with the records.
-fn run(scenario: &Scenario, mode: UpdateMode) -> (RunEnd, Vec<StepRecord>) {
+/// returns how it ended and the final positions.
+fn run(scenario: &Scenario, mode: UpdateMode) -> (RunEnd, Vec<Vec2>) {
     let mut flock = InProcess::with(
         scenario,
         mode,
@@ -51,7 +51,8 @@ fn run(scenario: &Scenario, mode: UpdateMode) -> (RunEnd, Vec<StepRecord>) {
         "{mode:?}: only {links} links checked over {} steps",
         memory.steps.len()
     );
-    (end, memory.steps)
+    let last = memory.steps.last().expect("a final state");
+    (end, positions(last))
 }
 
 fn positions(record: &StepRecord) -> Vec<Vec2> {
@@ -158,8 +159,7 @@ fn a_gradient_flock_threads_a_straight_corridor_safely() {
         "leader.target_beyond=5.0",
     ]);
     for mode in MODES {
-        let (end, steps) = run(&s, mode);
-        let last = positions(steps.last().expect("a final state"));
+        let (end, last) = run(&s, mode);
         assert_eq!(
             end.outcome,
             Outcome::Reached,
@@ -185,8 +185,7 @@ fn a_gradient_flock_rounds_a_corner_safely() {
         "run.max_steps=1500",
     ]);
     for mode in MODES {
-        let (end, steps) = run(&s, mode);
-        let last = positions(steps.last().expect("a final state"));
+        let (end, last) = run(&s, mode);
         eprintln!(
             "corner, {mode:?}: {} at step {}",
             end.outcome.as_str(),

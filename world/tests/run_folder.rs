@@ -2,7 +2,6 @@
 //! that already holds a run (refused without `--force`, left untouched) or cannot be written.
 
 use std::path::Path;
-use std::process::Output;
 use tether_tests::{
     assert_one_line_failure, describe, fixture, s, stdout, summary, TempRun, WorldCmd,
 };
@@ -18,15 +17,13 @@ const RUN_FILES: [&str; 8] = [
     "inputs.svg",
 ];
 
-/// `run short.toml --mode inprocess --out OUT --quiet EXTRA...` in `cwd`.
-fn short_run(cwd: &Path, out: &Path, extra: &[&str]) -> Output {
+/// `run short.toml --mode inprocess --out OUT --quiet`, started in the folder of `t`.
+fn short_run(t: &TempRun, out: &Path) -> WorldCmd {
     WorldCmd::run(fixture("good/short.toml"))
         .inprocess()
         .out(out)
         .quiet()
-        .args(extra)
-        .cwd(cwd)
-        .output()
+        .cwd(t.dir())
 }
 
 /// Name and contents of every file in `dir`.
@@ -49,8 +46,7 @@ fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
 fn a_run_writes_every_file_of_its_folder() {
     let t = TempRun::new("folder");
     let out = t.join("nested/deeper/run");
-    let o = short_run(t.dir(), &out, &[]);
-    assert!(o.status.success(), "{}", describe(&o));
+    short_run(&t, &out).succeeds();
     let mut names: Vec<String> = snapshot(&out).into_iter().map(|f| f.0).collect();
     names.sort();
     let mut expected: Vec<String> = RUN_FILES.iter().map(|f| f.to_string()).collect();
@@ -68,9 +64,7 @@ fn a_run_writes_every_file_of_its_folder() {
 fn a_run_without_out_goes_to_runs_name() {
     let t = TempRun::new("default-out");
     let short = fixture("good/short.toml");
-    let o = WorldCmd::new(["run", s(&short), "--mode", "inprocess"])
-        .cwd(t.dir())
-        .output();
+    let o = WorldCmd::run(&short).inprocess().cwd(t.dir()).output();
     assert!(o.status.success(), "{}", describe(&o));
     let dir = t.join("runs/short");
     assert_eq!(summary(&dir)["scenario"], "short");
@@ -82,20 +76,21 @@ fn a_run_without_out_goes_to_runs_name() {
 fn an_occupied_run_folder_is_refused_without_force_and_left_untouched() {
     let t = TempRun::new("occupied");
     let out = t.join("run");
-    let o = short_run(t.dir(), &out, &[]);
-    assert!(o.status.success(), "{}", describe(&o));
+    short_run(&t, &out).succeeds();
     std::fs::write(out.join("summary.json"), "{\"marker\": true}\n").unwrap();
     let before = snapshot(&out);
 
     // a run that would differ, so that any write would show
-    let o = short_run(t.dir(), &out, &["--set", "run.max_steps=1"]);
+    let o = short_run(&t, &out).set("run.max_steps=1").output();
     let line = assert_one_line_failure(&o, "run into an occupied folder");
     assert!(line.contains("--force"), "{line}");
     assert!(line.contains(s(&out)), "names the folder: {line}");
     assert_eq!(snapshot(&out), before, "the folder was touched");
 
-    let o = short_run(t.dir(), &out, &["--set", "run.max_steps=1", "--force"]);
-    assert!(o.status.success(), "{}", describe(&o));
+    short_run(&t, &out)
+        .set("run.max_steps=1")
+        .force()
+        .succeeds();
     let sum = summary(&out);
     assert_eq!(sum["steps"], 1);
     assert_eq!(sum["outcome"], "timeout");
@@ -108,7 +103,7 @@ fn any_one_record_file_marks_a_folder_as_occupied() {
         let out = t.join(format!("holds-{file}"));
         std::fs::create_dir_all(&out).unwrap();
         std::fs::write(out.join(file), "keep me\n").unwrap();
-        let o = short_run(t.dir(), &out, &[]);
+        let o = short_run(&t, &out).output();
         let line = assert_one_line_failure(&o, file);
         assert!(line.contains("--force"), "{line}");
         assert_eq!(
@@ -124,8 +119,7 @@ fn an_existing_folder_without_a_run_is_used_and_other_files_are_kept() {
     let out = t.join("run");
     std::fs::create_dir_all(&out).unwrap();
     std::fs::write(out.join("notes.txt"), "mine\n").unwrap();
-    let o = short_run(t.dir(), &out, &[]);
-    assert!(o.status.success(), "{}", describe(&o));
+    short_run(&t, &out).succeeds();
     assert_eq!(std::fs::read(out.join("notes.txt")).unwrap(), b"mine\n");
     assert_eq!(summary(&out)["steps"], 3);
 }
@@ -137,8 +131,8 @@ fn an_unwritable_run_folder_fails_cleanly() {
     std::fs::write(&blocker, "a regular file\n").unwrap();
     for out in [blocker.join("run"), blocker.clone()] {
         for force in [false, true] {
-            let extra: &[&str] = if force { &["--force"] } else { &[] };
-            let o = short_run(t.dir(), &out, extra);
+            let cmd = short_run(&t, &out);
+            let o = if force { cmd.force() } else { cmd }.output();
             let context = format!("run --out {} (force {force})", out.display());
             let line = assert_one_line_failure(&o, &context);
             assert!(line.contains("blocker"), "{context}: {line}");
