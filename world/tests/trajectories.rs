@@ -4,10 +4,8 @@
 //! single bit of a trajectory fails this test; one that means to must update the table and
 //! say so.
 
-mod common;
-
-use common::{describe, run_in, TempDir};
 use sha2::{Digest, Sha256};
+use tether_tests::{describe, trajectory_bytes, TempRun, WorldCmd};
 
 /// (preset, update, controller, SHA-256 of trajectory.csv).
 const RECORDED: [(&str, &str, &str, &str); 20] = [
@@ -135,27 +133,21 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
 
 /// Runs one case in `mode` and returns the hash of its trajectory, or the reason it failed.
 fn hash(mode: &str, preset: &str, update: &str, controller: &str) -> Result<String, String> {
-    let dir = TempDir::new(&format!("{preset}-{update}-{controller}-{mode}"));
+    let dir = TempRun::new(&format!("{preset}-{update}-{controller}-{mode}"));
     let out = dir.join("run");
-    let args = [
-        "run",
-        preset,
-        "--mode",
-        mode,
-        "--update",
-        update,
-        "--controller",
-        controller,
-        "--out",
-        out.to_str().expect("a UTF-8 temp dir"),
-        "--quiet",
-    ];
-    let o = run_in(dir.path(), &args);
+    let cmd = WorldCmd::run(preset)
+        .mode(mode)
+        .update(update)
+        .controller(controller)
+        .out(&out)
+        .quiet()
+        .cwd(dir.dir());
+    let line = cmd.line();
+    let o = cmd.output();
     if o.status.code() != Some(0) {
-        return Err(format!("{args:?}\n{}", describe(&o)));
+        return Err(format!("{line}\n{}", describe(&o)));
     }
-    let csv = std::fs::read(out.join("trajectory.csv")).map_err(|e| format!("{args:?}: {e}"))?;
-    Ok(format!("{:x}", Sha256::digest(&csv)))
+    Ok(format!("{:x}", Sha256::digest(trajectory_bytes(&out))))
 }
 
 fn check(mode: &str) {
