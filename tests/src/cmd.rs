@@ -359,12 +359,12 @@ mod tests {
         let cmd = WorldCmd::run("fig3-13")
             .inprocess()
             .update("sequential")
-            .out("/tmp/x")
+            .out("runs/x")
             .set("corridor.half_width=0.2")
             .quiet();
         assert_eq!(
             cmd.line(),
-            "tether-world run fig3-13 --mode inprocess --update sequential --out /tmp/x \
+            "tether-world run fig3-13 --mode inprocess --update sequential --out runs/x \
              --set corridor.half_width=0.2 --quiet"
         );
         let cmd = WorldCmd::validate(["a.toml", "b.toml"]).connect_timeout(0.5);
