@@ -31,7 +31,7 @@ fn load(dir: &Path, run: TempRun) -> Run {
         let (step, id) = (row.step, row.id);
         rows.entry(step).or_default().push(id);
         assert!(
-            status.insert((step, id), row.status).is_none(),
+            status.insert((step, id), row.status.as_str().to_string()).is_none(),
             "duplicated row step {step} id {id}"
         );
     }
@@ -217,7 +217,7 @@ fn a_corrupt_input_is_never_applied() {
     let rows = trajectory(&r.dir);
     let row = rows.iter().find(|r| (r.step, r.id) == (40, 4)).unwrap();
     assert!(
-        row.to_line().ends_with(",0,0,frozen"),
+        (row.ux, row.uy, row.status.as_str()) == (0.0, 0.0, "frozen"),
         "zero input, not applied: {row:?}"
     );
     assert!(

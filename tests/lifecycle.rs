@@ -6,7 +6,7 @@ use std::process::{Child, Stdio};
 use std::time::{Duration, Instant};
 use tether_tests::{
     agent_cmd, iceoryx_files, outcome, run_name, stderr, trajectory, trajectory_bytes,
-    wait_for_exit, wait_for_lines, TempRun, WorldCmd,
+    wait_for_exit, wait_for_lines, RowStatus, TempRun, WorldCmd,
 };
 
 /// A `ch2-open` world of `t` waiting (silently, up to `seconds`) for agents started by hand,
@@ -131,7 +131,11 @@ fn ctrl_c_stops_the_whole_flock_and_keeps_what_was_recorded() {
     assert_eq!(outcome(&out), "interrupted");
     let rows = trajectory(&out);
     let last = rows.last().expect("rows");
-    assert_eq!(last.status, "end", "the final state is recorded: {last:?}");
+    assert_eq!(
+        last.status,
+        RowStatus::End,
+        "the final state is recorded: {last:?}"
+    );
     assert!(out.join("snapshots.svg").exists());
 }
 

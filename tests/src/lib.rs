@@ -24,7 +24,7 @@ pub use cmd::{
 };
 pub use records::{
     json, outcome, summary, trajectory, trajectory_bytes, wait_for_lines, write_trajectory,
-    TrajectoryRow, TRAJECTORY_HEADER,
+    RowStatus, TrajectoryRow,
 };
 pub use rng::Rng;
 pub use run::{iceoryx_files, processes_with, run_name, TempRun};

@@ -5,13 +5,13 @@
 //! both ends stays within `D_n` with its line of sight clear by `D_l` after the step: the
 //! four conditions (3.33) the input bounds promise.
 
-use tether_agent::SolverSettings;
 use tether_common::geometry::min_clearance;
-use tether_common::{AgentId, UpdateMode, Vec2};
-use tether_world::engine::{ControllerKind, InProcess, Memory, RunEnd, StepRecord, World};
-use tether_world::outcome::Outcome;
+use tether_common::{AgentId, ControllerKind, Mode, RunPlan, UpdateMode, Vec2};
+use tether_world::flock::InProcess;
 use tether_world::scenario::{load, parse_override, Scenario, Source};
-use tether_world::sensing::Sensors;
+use tether_world::simulation::outcome::Outcome;
+use tether_world::simulation::sensing::Sensors;
+use tether_world::simulation::{Memory, RunEnd, StepRecord, World};
 
 const MODES: [UpdateMode; 2] = [UpdateMode::Sequential, UpdateMode::Simultaneous];
 
@@ -29,14 +29,13 @@ fn scenario(sets: &[&str]) -> Scenario {
 /// Runs the gradient flock of `scenario` in-process to its end, checks every step, and
 /// returns how it ended and the final positions.
 fn run(scenario: &Scenario, mode: UpdateMode) -> (RunEnd, Vec<Vec2>) {
-    let mut flock = InProcess::with(
-        scenario,
-        mode,
-        &SolverSettings::default(),
-        ControllerKind::Gradient,
-        None,
-    )
-    .expect("no problem dump to open");
+    let plan = RunPlan {
+        update: mode,
+        mode: Mode::Inprocess,
+        controller: ControllerKind::Gradient,
+        ..RunPlan::default()
+    };
+    let mut flock = InProcess::new(&scenario.briefing(&plan, None)).expect("the gradient flock");
     let mut memory = Memory::default();
     let end = World::new(scenario, mode).run(&mut flock, &mut memory, &|| false);
     let mut links = 0;

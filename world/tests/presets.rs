@@ -10,8 +10,8 @@
 use serde_json::Value;
 use std::path::Path;
 use tether_tests::{
-    assert_no_panic, describe, stderr, summary, trajectory, TempRun, TrajectoryRow, WorldCmd,
-    OUTCOMES,
+    assert_no_panic, describe, stderr, summary, trajectory, RowStatus, TempRun, TrajectoryRow,
+    WorldCmd, OUTCOMES,
 };
 
 /// Chapter 3's (and chapter 2's) D_c and D_o.
@@ -150,7 +150,7 @@ fn check(r: &Run, dir: &Path, update: &str, context: &str) {
             &FOLLOWER_STATUSES
         };
         assert!(allowed.contains(&row.status.as_str()), "{context}: {row:?}");
-        assert_eq!(row.status == "end", last, "{context}: {row:?}");
+        assert_eq!(row.status == RowStatus::End, last, "{context}: {row:?}");
         if last {
             assert_eq!((row.ux, row.uy), (0.0, 0.0), "{context}: {row:?}");
         }
