@@ -9,7 +9,7 @@
 //! - [`trajectory`]: the rows of `trajectory.csv`, written and read in one place;
 //! - [`view`]: what one agent's sensors give it at one step, and what a controller answers;
 //! - [`wire`]: the same, as fixed-size `#[repr(C)]` messages written in place in shared memory;
-//! - [`ipc`]: service names and the iceoryx2 configuration of one run.
+//! - [`ipc`]: the link layer between the world and its agent processes (iceoryx2 today).
 //!
 //! Agent ids run from 1 to N; the leader is agent N, as in the thesis.
 #![warn(missing_docs)]

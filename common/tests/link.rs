@@ -2,8 +2,11 @@
 //! ends in this process, each with its own node).
 
 use std::time::Duration;
-use tether_common::ipc::{self, AgentLink, RunConfig, WorldLink};
+use std::time::Instant;
+use tether_common::ipc::channel::{self, Channel};
+use tether_common::ipc::{self, AgentLink, Awaited, RunConfig, WorldEnd, WorldLink};
 use tether_common::wire::InputKind;
+use tether_common::plan::Detection;
 use tether_common::{Briefing, Params, RunPlan};
 
 fn config(run: &str) -> RunConfig {
@@ -83,9 +86,16 @@ fn inputs_for_another_step_or_from_another_id_are_never_taken_and_a_second_publi
     });
     let mut alive = |_| true;
     let hello = world
-        .collect(&[1], 0, true, Duration::from_secs(5), &mut alive)
+        .collect(&[1], Awaited::Hello, Duration::from_secs(5), &mut alive)
         .unwrap();
     assert!(hello[0].input.is_some(), "hello");
+    // The transport tells who is alive: agent 1's node, in this process; agent 2 never came,
+    // so it is not known dead (the deadline decides).
+    let one = world.liveness(1);
+    assert!(one.alive && one.pid == Some(std::process::id()), "{one:?}");
+    assert_eq!(one.detected_by, Detection::DeadNodeList);
+    let two = world.liveness(2);
+    assert!(two.alive && two.pid.is_none(), "{two:?}");
     let order = |o: Send| {
         to_agent.send(o).unwrap();
         done.recv().unwrap();
@@ -102,7 +112,12 @@ fn inputs_for_another_step_or_from_another_id_are_never_taken_and_a_second_publi
         x: 0.1,
     });
     let got = world
-        .collect(&[1], 3, false, Duration::from_millis(300), &mut alive)
+        .collect(
+            &[1],
+            Awaited::Input(3),
+            Duration::from_millis(300),
+            &mut alive,
+        )
         .unwrap();
     assert!(
         got[0].input.is_none(),
@@ -121,7 +136,12 @@ fn inputs_for_another_step_or_from_another_id_are_never_taken_and_a_second_publi
         x: 0.07,
     });
     let got = world
-        .collect(&[1], 4, false, Duration::from_millis(300), &mut alive)
+        .collect(
+            &[1],
+            Awaited::Input(4),
+            Duration::from_millis(300),
+            &mut alive,
+        )
         .unwrap();
     assert_eq!(
         got[0]
@@ -143,7 +163,12 @@ fn inputs_for_another_step_or_from_another_id_are_never_taken_and_a_second_publi
         x: f64::NAN,
     });
     let got = world
-        .collect(&[1], 5, false, Duration::from_millis(300), &mut alive)
+        .collect(
+            &[1],
+            Awaited::Input(5),
+            Duration::from_millis(300),
+            &mut alive,
+        )
         .unwrap();
     assert!(got[0]
         .input
@@ -158,13 +183,23 @@ fn inputs_for_another_step_or_from_another_id_are_never_taken_and_a_second_publi
     // ... a bad status code does not.
     order(Send::BadStatus { step: 6 });
     let got = world
-        .collect(&[1], 6, false, Duration::from_millis(300), &mut alive)
+        .collect(
+            &[1],
+            Awaited::Input(6),
+            Duration::from_millis(300),
+            &mut alive,
+        )
         .unwrap();
     assert!(got[0].input.as_ref().unwrap().decision.is_err());
     // The claim is made while the world waits (it hands the configuration to newcomers).
     to_agent.send(Send::Claim).unwrap();
     let _ = world
-        .collect(&[1], 99, false, Duration::from_millis(1500), &mut alive)
+        .collect(
+            &[1],
+            Awaited::Input(99),
+            Duration::from_millis(1500),
+            &mut alive,
+        )
         .unwrap();
     done.recv().unwrap();
     agent.join().expect("the agent thread's checks hold");
@@ -172,5 +207,34 @@ fn inputs_for_another_step_or_from_another_id_are_never_taken_and_a_second_publi
     let e = WorldLink::create(&config(&run)).err().expect("refused");
     assert!(e.to_string().contains("already in use"), "{e}");
     drop(world);
+    ipc::remove_run_files(&run).unwrap();
+}
+
+#[test]
+fn a_channel_carries_a_sample_and_its_ring_wakes_the_sleeping_reader() {
+    let run = format!("chan{}", std::process::id());
+    let cfg = ipc::config(&run).unwrap();
+    let (a, b) = (
+        channel::node(&cfg, Some("writer")).unwrap(),
+        channel::node(&cfg, None).unwrap(),
+    );
+    let made = Channel::<u64>::create(&a, "test/chan", |t| t, |e| e).unwrap();
+    let again = Channel::<u64>::create(&a, "test/chan", |t| t, |e| e).unwrap_err();
+    assert!(
+        again.to_string().starts_with("create service test/chan: "),
+        "{again}"
+    );
+    let opened = Channel::<u64>::open(&b, "test/chan").unwrap();
+    let (tx, rx) = (made.sender().unwrap(), opened.receiver().unwrap());
+    assert!(rx.receive().unwrap().is_none());
+    tx.send_copy(7).unwrap();
+    let t = Instant::now();
+    rx.sleep(Duration::from_secs(5)).unwrap();
+    assert!(t.elapsed() < Duration::from_secs(1), "the ring woke it");
+    assert_eq!(rx.receive().unwrap().map(|s| *s.payload()), Some(7));
+    assert!(rx.receive().unwrap().is_none());
+    let e = Channel::<u64>::open(&b, "test/none").unwrap_err();
+    assert!(e.to_string().starts_with("open service test/none: "), "{e}");
+    drop((tx, rx, made, opened, a, b));
     ipc::remove_run_files(&run).unwrap();
 }

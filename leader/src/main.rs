@@ -23,12 +23,14 @@ fn main() -> ExitCode {
     let args = Args::parse();
     let timeout = Duration::from_secs_f64(args.connect_timeout);
     // The leader's id is N, known only once the run configuration arrives: read it first.
-    let result = ipc::read_config(&args.run, timeout).and_then(|config| {
-        let n = config.briefing.leader();
-        ipc::run_agent(&args.run, n, timeout, |c| {
-            Ok(tether_leader::build(&c.briefing))
-        })
-    });
+    let result = ipc::read_config(&args.run, timeout)
+        .map_err(ipc::AgentError::from)
+        .and_then(|config| {
+            let n = config.briefing.leader();
+            ipc::run_agent(&args.run, n, timeout, |c| {
+                Ok(tether_leader::build(&c.briefing))
+            })
+        });
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -1,7 +1,8 @@
 //! The multi-process flock: every agent is its own process (`tether-agent` for the
-//! followers, `tether-leader` for agent N), talking to the world over iceoryx2
-//! ([`tether_common::ipc`]). [`Processes`] is a [`Flock`], so the world loop is the one the
-//! in-process engine runs, and the trajectory is the same byte for byte.
+//! followers, `tether-leader` for agent N), talking to the world through the link layer's
+//! world end ([`tether_common::ipc::WorldEnd`], iceoryx2 today). [`Processes`] is a
+//! [`Flock`], so the world loop is the one the in-process engine runs, and the trajectory is
+//! the same byte for byte.
 //!
 //! Life cycle: create the run's services and publish its configuration; start the agents
 //! (or, in attach mode, wait for a person to start them); wait until every agent said hello;
@@ -10,17 +11,21 @@
 //!
 //! Faults: `--kill` sends SIGKILL to an agent's process at the start of a step. An agent
 //! that gives no input for a step is a fault of that step: `dead` when its process is gone
-//! (`waitpid` for children, iceoryx2's dead-node list for attached agents), else
-//! `missed_deadline`. A dead agent is then handled by the [`FaultPolicy`]; a late one just
-//! loses its step (its late input is thrown away) and is asked again at the next.
+//! (`waitpid` for children, else whatever the transport tells: iceoryx2's dead-node list),
+//! else `missed_deadline`. A dead agent is then handled by the [`FaultPolicy`]; a late one
+//! just loses its step (its late input is thrown away) and is asked again at the next.
+
+mod children;
 
 use crate::flock::{AgentFault, FaultAction, Flock, Hops, Reply};
 use crate::simulation::Event;
+use children::Children;
 use std::collections::BTreeSet;
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
-use tether_common::ipc::{self, IpcError, Received, RunConfig, WorldLink};
+use std::path::PathBuf;
+use std::time::Duration;
+use tether_common::ipc::{
+    self, Awaited, CreateError, Liveness, Received, RunConfig, StepError, WorldEnd,
+};
 use tether_common::plan::{Detection, FaultKind, FaultPolicy, Injection};
 use tether_common::{AgentId, Briefing, View};
 use thiserror::Error;
@@ -54,9 +59,12 @@ impl Launch {
 /// Why the flock could not be started.
 #[derive(Debug, Error)]
 pub enum StartError {
-    /// iceoryx2 refused.
+    /// The run could not be created (a name in use, a system limit, the transport).
     #[error(transparent)]
-    Ipc(#[from] IpcError),
+    Create(#[from] CreateError),
+    /// Waiting for the agents' hellos failed.
+    #[error(transparent)]
+    Step(#[from] StepError),
     /// More agents than the services are sized for.
     #[error("{0} agents: processes mode supports at most {max}", max = ipc::MAX_AGENTS)]
     TooManyAgents(usize),
@@ -70,9 +78,6 @@ pub enum StartError {
         /// Why.
         source: std::io::Error,
     },
-    /// A system limit too low for this flock.
-    #[error("{0}")]
-    Limit(String),
     /// Some agents never said hello.
     #[error("agents {missing:?} did not connect within {secs:.0} s{hint}")]
     NotConnected {
@@ -89,9 +94,8 @@ pub enum StartError {
 pub struct Processes {
     launch: Launch,
     briefing: Briefing,
-    agents: usize,
-    link: Option<WorldLink>,
-    children: Vec<(AgentId, Child)>,
+    link: Option<Box<dyn WorldEnd>>,
+    children: Children,
     /// Agents whose process died and were frozen or removed.
     dead: BTreeSet<AgentId>,
     /// Messages received that were not the input asked for (never applied).
@@ -102,71 +106,6 @@ pub struct Processes {
     rejoining: BTreeSet<AgentId>,
 }
 
-fn bin_dir(launch: &Launch) -> PathBuf {
-    launch.bin_dir.clone().unwrap_or_else(|| {
-        std::env::current_exe()
-            .ok()
-            .and_then(|p| p.parent().map(Path::to_path_buf))
-            .unwrap_or_else(|| PathBuf::from("."))
-    })
-}
-
-/// Raises the soft limit of open files to the hard limit; returns the limit in force.
-fn raise_fd_limit() -> u64 {
-    let mut lim = libc::rlimit {
-        rlim_cur: 0,
-        rlim_max: 0,
-    };
-    // SAFETY: getrlimit/setrlimit read and write the struct we own.
-    unsafe {
-        if libc::getrlimit(libc::RLIMIT_NOFILE, &mut lim) != 0 {
-            return u64::MAX;
-        }
-        if lim.rlim_cur < lim.rlim_max {
-            let raised = libc::rlimit {
-                rlim_cur: lim.rlim_max,
-                rlim_max: lim.rlim_max,
-            };
-            if libc::setrlimit(libc::RLIMIT_NOFILE, &raised) == 0 {
-                return raised.rlim_cur;
-            }
-        }
-        lim.rlim_cur
-    }
-}
-
-/// Free bytes of the shared-memory file system.
-fn shm_free() -> Option<u64> {
-    let path = std::ffi::CString::new("/dev/shm").expect("no NUL");
-    // SAFETY: statvfs writes into the struct we own; the path is NUL-terminated.
-    unsafe {
-        let mut st: libc::statvfs = std::mem::zeroed();
-        (libc::statvfs(path.as_ptr(), &mut st) == 0)
-            .then(|| st.f_bavail as u64 * st.f_frsize as u64)
-    }
-}
-
-/// Checks that the machine's limits fit a flock of `n`: the world holds about 10 file
-/// descriptors per agent (measured: 68 for 5 agents, 658 for 64) and the run maps about
-/// 20 KB of shared memory per agent (1.4 MB for 64); the margins here are generous.
-pub fn check_limits(n: usize, open_files: u64, shm_free: Option<u64>) -> Result<(), String> {
-    let files = 32 + 12 * n as u64;
-    if open_files < files {
-        return Err(format!(
-            "{n} agents need about {files} open files in the world, the limit is {open_files}: raise it (ulimit -n {files})"
-        ));
-    }
-    let shm = (4 << 20) + (100 << 10) * n as u64;
-    if let Some(free) = shm_free.filter(|&f| f < shm) {
-        return Err(format!(
-            "{n} agents need about {} MB of shared memory, /dev/shm has {} MB free: enlarge it (in docker: --shm-size)",
-            shm >> 20,
-            free >> 20
-        ));
-    }
-    Ok(())
-}
-
 impl Processes {
     /// Creates the run's services, sends every agent `briefing`, and starts (or, in attach
     /// mode, awaits) them.
@@ -175,30 +114,18 @@ impl Processes {
         if n > ipc::MAX_AGENTS {
             return Err(StartError::TooManyAgents(n));
         }
-        for dead in ipc::clean_dead_runs() {
-            tracing::info!(run = %dead, "removed the iceoryx2 files of a dead run");
-        }
-        check_limits(n, raise_fd_limit(), shm_free()).map_err(StartError::Limit)?;
         let config = RunConfig {
             run: launch.run.clone(),
             world_pid: std::process::id(),
             briefing: briefing.clone(),
         };
-        let link = match WorldLink::create(&config) {
-            Ok(link) => link,
-            // A live world holds the name: its files are not ours to remove.
-            Err(e @ IpcError::RunInUse(_)) => return Err(e.into()),
-            Err(e) => {
-                let _ = ipc::remove_run_files(&launch.run);
-                return Err(e.into());
-            }
-        };
+        // cleans dead runs and checks the machine's limits first
+        let link = ipc::open_world(&config)?;
         let mut flock = Self {
             launch: launch.clone(),
             briefing: briefing.clone(),
-            agents: n,
             link: Some(link),
-            children: Vec::new(),
+            children: Children::new(launch, n),
             dead: BTreeSet::new(),
             rejected: 0,
             hops: Vec::new(),
@@ -217,7 +144,7 @@ impl Processes {
             eprintln!("  tether-leader --run {}", launch.run);
         } else {
             for &id in &ids {
-                flock.spawn(id)?;
+                flock.children.spawn(id)?;
             }
         }
         let missing = flock.await_hello(&ids, launch.connect_timeout)?;
@@ -236,47 +163,19 @@ impl Processes {
         Ok(flock)
     }
 
-    /// Starts the process of agent `id`.
-    fn spawn(&mut self, id: AgentId) -> Result<(), StartError> {
-        let leader = id as usize == self.agents;
-        let path = bin_dir(&self.launch).join(if leader {
-            "tether-leader"
-        } else {
-            "tether-agent"
-        });
-        let mut cmd = Command::new(&path);
-        cmd.args(["--run", &self.launch.run]);
-        if !leader {
-            cmd.args(["--id", &id.to_string()]);
-        }
-        // Its own process group: a Ctrl-C on the terminal reaches the world only, which then
-        // stops the flock in order.
-        std::os::unix::process::CommandExt::process_group(&mut cmd, 0);
-        let child = cmd
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .spawn()
-            .map_err(|source| StartError::Spawn {
-                path: path.display().to_string(),
-                source,
-            })?;
-        self.children.retain(|(i, _)| *i != id);
-        self.children.push((id, child));
-        Ok(())
-    }
-
     /// Waits for a hello from each of `ids`; returns those that never came.
     fn await_hello(
         &mut self,
         ids: &[AgentId],
         timeout: Duration,
-    ) -> Result<Vec<AgentId>, IpcError> {
+    ) -> Result<Vec<AgentId>, StepError> {
         let (link, children) = (
-            self.link.as_ref().expect("the link lives until shutdown"),
+            self.link.as_deref().expect("the link lives until shutdown"),
             &mut self.children,
         );
-        let mut alive = |id: AgentId| child_alive(children, id).unwrap_or(true);
-        let got = link.collect(ids, 0, true, timeout, &mut alive)?;
+        // (an attached agent counts as alive until the timeout)
+        let mut alive = |id: AgentId| children.liveness(id).is_none_or(|l| l.alive);
+        let got = link.collect(ids, Awaited::Hello, timeout, &mut alive)?;
         Ok(ids
             .iter()
             .zip(&got)
@@ -285,33 +184,19 @@ impl Processes {
             .collect())
     }
 
-    fn link(&self) -> &WorldLink {
-        self.link.as_ref().expect("the link lives until shutdown")
+    fn link(&self) -> &dyn WorldEnd {
+        self.link.as_deref().expect("the link lives until shutdown")
     }
 
-    /// Whether agent `id`'s process is alive, and how that is known.
-    fn liveness(&mut self, id: AgentId) -> (bool, Detection) {
-        match child_alive(&mut self.children, id) {
-            Some(alive) => (alive, Detection::Waitpid),
-            None => (
-                self.link().agent_node(id).is_none_or(|(alive, _)| alive),
-                Detection::DeadNodeList,
-            ),
-        }
+    /// Whether agent `id`'s process is alive, how that is known, and its pid while it is.
+    fn liveness(&mut self, id: AgentId) -> Liveness {
+        let link = self.link.as_deref().expect("the link lives until shutdown");
+        liveness(&mut self.children, link, id)
     }
 
-    /// SIGKILLs agent `id` (a child, or an attached agent found by its iceoryx2 node).
+    /// SIGKILLs agent `id` (a child, or an attached agent whose pid the transport knows).
     fn kill(&mut self, id: AgentId) {
-        let pid = match self.children.iter_mut().find(|(i, _)| *i == id) {
-            // never signal a child already reaped: its pid may belong to another process now
-            Some((_, child)) => matches!(child.try_wait(), Ok(None)).then(|| child.id()),
-            None => self
-                .link()
-                .agent_node(id)
-                .filter(|(alive, _)| *alive)
-                .map(|(_, pid)| pid),
-        };
-        if let Some(pid) = pid {
+        if let Some(pid) = self.liveness(id).pid {
             tracing::info!(agent = id, pid, "injected kill");
             // SAFETY: kill(2) on a pid we started or found as this run's agent.
             unsafe { libc::kill(pid as libc::pid_t, libc::SIGKILL) };
@@ -321,6 +206,7 @@ impl Processes {
     /// Handles agent `id`, found dead at `step`, by the policy; returns its fault.
     fn bury(&mut self, id: AgentId, step: u64, detected_by: Detection) -> AgentFault {
         let detail = self
+            .children
             .exit_status(id)
             .unwrap_or_else(|| "its process is gone".into());
         let action = match self.briefing.plan.on_fault {
@@ -332,16 +218,20 @@ impl Processes {
             self.dead.insert(id);
             return AgentFault::new(FaultKind::Dead, detail, detected_by, action);
         }
-        let restarted = self.spawn(id).map_err(|e| e.to_string()).and_then(|()| {
-            let missing = self
-                .await_hello(&[id], self.launch.connect_timeout)
-                .map_err(|e| e.to_string())?;
-            if missing.is_empty() {
-                Ok(())
-            } else {
-                Err("the new process did not connect".into())
-            }
-        });
+        let restarted = self
+            .children
+            .spawn(id)
+            .map_err(|e| e.to_string())
+            .and_then(|()| {
+                let missing = self
+                    .await_hello(&[id], self.launch.connect_timeout)
+                    .map_err(|e| e.to_string())?;
+                if missing.is_empty() {
+                    Ok(())
+                } else {
+                    Err("the new process did not connect".into())
+                }
+            });
         match restarted {
             Ok(()) => {
                 self.rejoining.insert(id);
@@ -365,52 +255,21 @@ impl Processes {
         }
     }
 
-    fn exit_status(&mut self, id: AgentId) -> Option<String> {
-        let (_, child) = self.children.iter_mut().find(|(i, _)| *i == id)?;
-        match child.try_wait() {
-            Ok(Some(status)) => Some(format!("process exited ({status})")),
-            _ => None,
-        }
-    }
-
-    /// Stops every agent, reaps the children and removes the run's iceoryx2 files. Called by
-    /// `Drop` too; safe to call twice.
+    /// Stops every agent, reaps the children and closes the link (which removes the
+    /// transport's files of the run). Called by `Drop` too; safe to call twice.
     pub fn shutdown(&mut self) {
         let Some(link) = self.link.take() else { return };
         for id in 1..=link.agents() as AgentId {
             let _ = link.send_stop(id);
         }
-        let until = Instant::now() + Duration::from_secs(2);
-        for (id, child) in &mut self.children {
-            loop {
-                match child.try_wait() {
-                    Ok(Some(_)) => break,
-                    Ok(None) if Instant::now() < until => {
-                        std::thread::sleep(Duration::from_millis(10))
-                    }
-                    _ => {
-                        tracing::warn!(agent = *id, "did not stop in time: killed");
-                        let _ = child.kill();
-                        let _ = child.wait();
-                        break;
-                    }
-                }
-            }
-        }
-        drop(link);
-        match ipc::remove_run_files(&self.launch.run) {
-            Ok(n) => {
-                tracing::debug!(files = n, run = %self.launch.run, "removed the run's iceoryx2 files")
-            }
-            Err(e) => tracing::warn!(error = %e, "could not remove the run's iceoryx2 files"),
-        }
+        self.children.reap(Duration::from_secs(2));
+        link.close();
     }
 }
 
-/// Whether child `id` is alive; `None` if it is not a child (attached).
-fn child_alive(children: &mut [(AgentId, Child)], id: AgentId) -> Option<bool> {
-    let (_, child) = children.iter_mut().find(|(i, _)| *i == id)?;
-    Some(matches!(child.try_wait(), Ok(None)))
+/// Whether agent `id` is alive: by `waitpid` if it is a child, else by the transport.
+fn liveness(children: &mut Children, link: &dyn WorldEnd, id: AgentId) -> Liveness {
+    children.liveness(id).unwrap_or_else(|| link.liveness(id))
 }
 
 impl Drop for Processes {
@@ -485,14 +344,12 @@ impl Flock for Processes {
         let got = {
             let _collect = tracing::trace_span!("collect_inputs", step).entered();
             let (link, children) = (
-                self.link.as_ref().expect("the link lives until shutdown"),
+                self.link.as_deref().expect("the link lives until shutdown"),
                 &mut self.children,
             );
-            let mut alive = |id: AgentId| match child_alive(children, id) {
-                Some(a) => a,
-                None => link.agent_node(id).is_none_or(|(a, _)| a),
-            };
-            link.collect(&ids, step, false, self.briefing.plan.deadline(), &mut alive)
+            let mut alive = |id: AgentId| liveness(children, link, id).alive;
+            let deadline = self.briefing.plan.deadline();
+            link.collect(&ids, Awaited::Input(step), deadline, &mut alive)
         };
         let got = match got {
             Ok(g) => g,
@@ -500,7 +357,7 @@ impl Flock for Processes {
                 let fault = AgentFault::new(
                     FaultKind::Ipc,
                     e.to_string(),
-                    Detection::Iceoryx2,
+                    e.detected_by(),
                     FaultAction::Skip,
                 );
                 return views.iter().map(|_| Err(fault.clone())).collect();
@@ -549,8 +406,12 @@ impl Flock for Processes {
                     FaultAction::Skip,
                 )),
                 None => match self.liveness(id) {
-                    (false, how) => Err(self.bury(id, step, how)),
-                    (true, _) => Err(AgentFault::new(
+                    Liveness {
+                        alive: false,
+                        detected_by,
+                        ..
+                    } => Err(self.bury(id, step, detected_by)),
+                    Liveness { alive: true, .. } => Err(AgentFault::new(
                         FaultKind::MissedDeadline,
                         format!(
                             "no input within {} ms",
@@ -571,25 +432,5 @@ impl Flock for Processes {
                     .unwrap_or_else(|| Err(AgentFault::frozen()))
             })
             .collect()
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn limits_name_what_to_raise() {
-        assert!(check_limits(5, 1024, Some(64 << 20)).is_ok());
-        let e = check_limits(64, 256, Some(64 << 20)).unwrap_err();
-        assert!(
-            e.contains("ulimit -n 800") && e.contains("limit is 256"),
-            "{e}"
-        );
-        let e = check_limits(64, 4096, Some(2 << 20)).unwrap_err();
-        assert!(
-            e.contains("/dev/shm has 2 MB free") && e.contains("--shm-size"),
-            "{e}"
-        );
     }
 }

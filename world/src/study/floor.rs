@@ -3,102 +3,65 @@
 //! event notification, the receiver asleep on a listener). `tether-world bench` measures it
 //! beside the flock; the child side is the hidden subcommand `tether-world pong`.
 
-use iceoryx2::port::listener::Listener;
-use iceoryx2::port::notifier::Notifier;
-use iceoryx2::port::publisher::Publisher;
-use iceoryx2::port::subscriber::Subscriber;
-use iceoryx2::prelude::*;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 use tether_common::ipc as run_ipc;
+use tether_common::ipc::channel::{self, Channel, ChannelError, Ipc, Receiver, Sender};
 
 /// The end of the exchange.
 const STOP: u64 = u64::MAX;
 
+/// One side of the exchange: sends on one channel, receives on the other. Its channels are
+/// kept so that they live as long as their ports.
 struct End {
-    publisher: Publisher<ipc::Service, u64, ()>,
-    notifier: Notifier<ipc::Service>,
-    subscriber: Subscriber<ipc::Service, u64, ()>,
-    listener: Listener<ipc::Service>,
-    _services: Vec<Box<dyn std::any::Any>>,
-    _node: Node<ipc::Service>,
+    out: Sender<u64>,
+    inp: Receiver<u64>,
+    _channels: (Channel<u64>, Channel<u64>),
+    _node: iceoryx2::prelude::Node<Ipc>,
 }
 
-fn err<E: std::fmt::Debug>(what: &'static str) -> impl FnOnce(E) -> String {
-    move |e| format!("ping-pong: {what}: {e:?}")
+fn err(e: ChannelError) -> String {
+    format!("ping-pong: {e}")
 }
 
-/// One side: publishes on `out`, listens on `inp`.
+/// One side: publishes on `out`, listens on `inp`; `create` makes both channels (with
+/// iceoryx2's default limits), else they are opened.
 fn end(run: &str, out: &str, inp: &str, create: bool) -> Result<End, String> {
     let cfg = run_ipc::config(run).map_err(|e| e.to_string())?;
-    let node = NodeBuilder::new()
-        .config(&cfg)
-        .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<ipc::Service>()
-        .map_err(err("node"))?;
-    let name = |n: &str| ServiceName::new(n).map_err(err("service name"));
-    let pubsub = |n: &str| -> Result<_, String> {
-        let b = node.service_builder(&name(n)?).publish_subscribe::<u64>();
+    let node = channel::node(&cfg, None).map_err(err)?;
+    let make = |name: &str| {
         if create {
-            b.create().map_err(err("create pub-sub"))
+            Channel::create(&node, name, |b| b, |b| b)
         } else {
-            b.open().map_err(err("open pub-sub"))
+            Channel::open(&node, name)
         }
     };
-    let event = |n: &str| -> Result<_, String> {
-        let b = node.service_builder(&name(n)?).event();
-        if create {
-            b.create().map_err(err("create event"))
-        } else {
-            b.open().map_err(err("open event"))
-        }
-    };
-    let (out_ps, out_ev, in_ps, in_ev) = (pubsub(out)?, event(out)?, pubsub(inp)?, event(inp)?);
+    let (out_ch, in_ch) = (make(out).map_err(err)?, make(inp).map_err(err)?);
     Ok(End {
-        publisher: out_ps
-            .publisher_builder()
-            .create()
-            .map_err(err("publisher"))?,
-        notifier: out_ev
-            .notifier_builder()
-            .create()
-            .map_err(err("notifier"))?,
-        subscriber: in_ps
-            .subscriber_builder()
-            .create()
-            .map_err(err("subscriber"))?,
-        listener: in_ev.listener_builder().create().map_err(err("listener"))?,
-        _services: vec![
-            Box::new(out_ps),
-            Box::new(out_ev),
-            Box::new(in_ps),
-            Box::new(in_ev),
-        ],
+        out: out_ch.sender().map_err(err)?,
+        inp: in_ch.receiver().map_err(err)?,
+        _channels: (out_ch, in_ch),
         _node: node,
     })
 }
 
 impl End {
     fn send(&self, v: u64) -> Result<(), String> {
-        self.publisher.send_copy(v).map_err(err("send"))?;
-        self.notifier.notify().map_err(err("notify"))?;
-        Ok(())
+        self.out.send_copy(v).map_err(err)
     }
 
     /// Sleeps on the listener until a sample arrives (or `timeout`).
     fn receive(&self, timeout: Duration) -> Result<Option<u64>, String> {
         let until = Instant::now() + timeout;
         loop {
-            if let Some(s) = self.subscriber.receive().map_err(err("receive"))? {
+            if let Some(s) = self.inp.receive().map_err(err)? {
                 return Ok(Some(*s.payload()));
             }
             let now = Instant::now();
             if now >= until {
                 return Ok(None);
             }
-            self.listener
-                .timed_wait(|_| {}, until - now)
-                .map_err(err("wait"))?;
+            self.inp.sleep(until - now).map_err(err)?;
         }
     }
 }

@@ -1,0 +1,136 @@
+//! Dead-run cleanup: the iceoryx2 files a run leaves on the machine (`/dev/shm/<prefix>*`
+//! and files under iceoryx2's root path), removed when no process of the run is alive: at
+//! the end of a run, by an agent that found no world, and at the next world's start for
+//! runs whose world was killed.
+
+use super::channel::Ipc;
+use super::names::{config, prefix};
+use iceoryx2::prelude::*;
+use std::path::Path;
+use std::time::Duration;
+
+/// Whether any node of the run of `cfg` may still be alive. A node that cannot be told
+/// apart, or a node list that fails (nodes come and go while it is read), counts as alive:
+/// a run's files are removed only when it is certainly dead.
+fn has_live_node(cfg: &Config) -> bool {
+    let mut alive = false;
+    let listed = Node::<Ipc>::list(cfg, |state| {
+        alive |= !matches!(state, NodeState::Dead(_));
+        CallbackProgression::Continue
+    });
+    alive || listed.is_err()
+}
+
+/// Removes the files of run `run` when no live node uses it any more (an agent that found
+/// no world leaves nothing behind).
+pub(crate) fn tidy_if_unused(run: &str, cfg: &Config) {
+    if !has_live_node(cfg) {
+        let _ = remove_run_files(run);
+    }
+}
+
+/// Removes the iceoryx2 files of every tether run on this machine that has no live process
+/// any more (a world killed with SIGKILL, say): returns the runs cleaned. Runs with a live
+/// node are left alone.
+pub fn clean_dead_runs() -> Vec<String> {
+    let Ok(entries) = std::fs::read_dir("/dev/shm") else {
+        return Vec::new();
+    };
+    // run -> how long ago its newest file was made: a run whose files are younger than a
+    // second may be starting (files made, node not yet listed), so it is left alone
+    let mut newest: std::collections::BTreeMap<String, Duration> =
+        std::collections::BTreeMap::new();
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let Some(run) = name
+            .strip_prefix("tether_")
+            .and_then(|r| r.split('_').next())
+        else {
+            continue;
+        };
+        let age = e
+            .metadata()
+            .and_then(|m| m.modified())
+            .ok()
+            .and_then(|t| t.elapsed().ok())
+            .unwrap_or_default();
+        let slot = newest.entry(run.to_string()).or_insert(age);
+        *slot = (*slot).min(age);
+    }
+    let mut runs: Vec<String> = newest
+        .into_iter()
+        .filter(|(_, age)| *age > Duration::from_secs(1))
+        .map(|(run, _)| run)
+        .collect();
+    runs.retain(|run| {
+        let Ok(cfg) = config(run) else { return false };
+        !has_live_node(&cfg) && remove_run_files(run).is_ok()
+    });
+    runs
+}
+
+/// Removes every file iceoryx2 left for run `run` (`/dev/shm/<prefix>*` and files under its
+/// root path starting with the prefix): returns how many. Call only when no process of the
+/// run is alive.
+pub fn remove_run_files(run: &str) -> std::io::Result<usize> {
+    let prefix = prefix(run);
+    let root = std::path::PathBuf::from(
+        config(run)
+            .map(|c| c.global.root_path().to_string())
+            .unwrap_or_else(|_| "/tmp/iceoryx2/".into()),
+    );
+    let mut removed = 0;
+    sweep(Path::new("/dev/shm"), &prefix, &mut removed, false)?;
+    sweep(&root, &prefix, &mut removed, true)?;
+    Ok(removed)
+}
+
+/// Removes the files of `dir` whose names start with `prefix` (and, with `recurse`, of its
+/// folders), counting them in `removed`. A folder that cannot be read is skipped.
+fn sweep(dir: &Path, prefix: &str, removed: &mut usize, recurse: bool) -> std::io::Result<()> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Ok(());
+    };
+    for e in entries.flatten() {
+        let path = e.path();
+        let name = e.file_name();
+        if e.file_type().map(|t| t.is_dir()).unwrap_or(false) {
+            if recurse {
+                sweep(&path, prefix, removed, true)?;
+            }
+        } else if name.to_string_lossy().starts_with(prefix) && std::fs::remove_file(&path).is_ok()
+        {
+            *removed += 1;
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_runs_files_are_removed_and_no_other_runs() {
+        let run = format!("cleanup{}", std::process::id());
+        let dir = std::env::temp_dir().join(format!("tether-sweep-{run}"));
+        std::fs::create_dir_all(dir.join("nested")).unwrap();
+        let mine = prefix(&run);
+        for f in [
+            dir.join(format!("{mine}a")),
+            dir.join("nested").join(format!("{mine}b")),
+            dir.join(format!("tether_other{}_c", std::process::id())),
+        ] {
+            std::fs::write(f, b"x").unwrap();
+        }
+        let mut removed = 0;
+        sweep(&dir, &mine, &mut removed, false).unwrap();
+        assert_eq!(removed, 1, "only the top folder without recursion");
+        sweep(&dir, &mine, &mut removed, true).unwrap();
+        assert_eq!(removed, 2);
+        assert!(dir
+            .join(format!("tether_other{}_c", std::process::id()))
+            .exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

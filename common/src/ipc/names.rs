@@ -1,0 +1,78 @@
+//! What a run is called on the machine: its iceoryx2 prefix and configuration, its service
+//! names and its node names. Every run has its own prefix (`tether_<run>_`), so two runs
+//! never see each other's services.
+
+use crate::view::AgentId;
+use iceoryx2::config::Config;
+use iceoryx2::prelude::{FileName, SemanticString};
+use thiserror::Error;
+
+/// The world's inbox event service: every agent's input wakes the world through it.
+pub const INBOX: &str = "tether/world/inbox";
+/// The run configuration service (publish-subscribe, history of one).
+pub const CONFIG: &str = "tether/config";
+/// The world's node name.
+pub(crate) const WORLD_NODE: &str = "tether-world";
+/// The node name of a process that only reads the configuration (the leader learning N).
+pub(crate) const PROBE_NODE: &str = "tether-probe";
+
+/// A run name iceoryx2 cannot use as a prefix.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[error("run name {0:?}: use 1-32 characters out of A-Z a-z 0-9 -")]
+pub struct RunNameError(pub String);
+
+/// The iceoryx2 prefix of a run.
+pub fn prefix(run: &str) -> String {
+    format!("tether_{run}_")
+}
+
+/// The isolated iceoryx2 configuration of run `run`.
+pub fn config(run: &str) -> Result<Config, RunNameError> {
+    // no `_`: it ends the run's name inside the prefix, so a dead run's files can be told apart
+    let ok = !run.is_empty()
+        && run.len() <= 32
+        && run.chars().all(|c| c.is_ascii_alphanumeric() || c == '-');
+    if !ok {
+        return Err(RunNameError(run.to_string()));
+    }
+    let mut c = Config::default();
+    c.global.prefix =
+        FileName::new(prefix(run).as_bytes()).map_err(|_| RunNameError(run.to_string()))?;
+    Ok(c)
+}
+
+/// The view service of agent `id` (publish-subscribe world to agent, and the event service
+/// of the same name that wakes it).
+pub fn view_service(id: AgentId) -> String {
+    format!("tether/agent/{id}/view")
+}
+
+/// The input service of agent `id` (publish-subscribe agent to world, at most one
+/// publisher; its wake-up goes to [`INBOX`]).
+pub fn input_service(id: AgentId) -> String {
+    format!("tether/agent/{id}/input")
+}
+
+/// The node name of agent `id`, by which the world finds it in iceoryx2's node list.
+pub(crate) fn agent_node(id: AgentId) -> String {
+    format!("tether-agent-{id}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn run_names_are_checked_and_prefixed() {
+        assert_eq!(prefix("r1"), "tether_r1_");
+        assert!(config("good-name-7").is_ok());
+        for bad in ["", "with_underscore", "bad/name", &"x".repeat(33)] {
+            let e = config(bad).unwrap_err();
+            assert_eq!(e, RunNameError(bad.to_string()));
+            assert!(e.to_string().starts_with("run name "), "{e}");
+        }
+        assert_eq!(view_service(3), "tether/agent/3/view");
+        assert_eq!(input_service(3), "tether/agent/3/input");
+        assert_eq!(agent_node(3), "tether-agent-3");
+    }
+}

@@ -1,0 +1,140 @@
+//! The life of an agent process, whatever the transport: connect, build the controller from
+//! the run configuration, wrap it with the run's planned faults ([`FaultInjector`]), and
+//! serve views until the world says stop.
+
+use super::agent_link::AgentLink;
+use super::error::{AgentError, ServeError};
+use super::faults::FaultInjector;
+use super::run_config::RunConfig;
+use super::transport::{monotonic_ns, AgentEnd, Order, Stamps};
+use crate::view::{AgentId, Controller};
+use std::time::Duration;
+
+/// How an agent's service loop ended.
+#[derive(Debug, PartialEq, Eq)]
+pub enum Ending {
+    /// The world said stop.
+    Stopped,
+}
+
+/// Serves the world's views on `end` until it says stop: each view is handed to
+/// `controller`, and its decision sent back with the agent's timestamps (taken, solve
+/// start, solve end). Returns an error if the world disappears or a message is corrupt.
+pub fn serve(
+    end: &mut dyn AgentEnd,
+    controller: &mut dyn Controller,
+) -> Result<Ending, ServeError> {
+    loop {
+        let (view, received_ns) = match end.next_order()? {
+            Order::Stop => return Ok(Ending::Stopped),
+            Order::Decide { view, received_ns } => (view, received_ns),
+        };
+        let solve_start_ns = monotonic_ns();
+        let decision = {
+            let _solve =
+                tracing::debug_span!("solve", agent = end.id(), step = view.step).entered();
+            controller.decide(&view)
+        };
+        let solve_end_ns = monotonic_ns();
+        let stamps = Stamps {
+            received_ns,
+            solve_start_ns,
+            solve_end_ns,
+        };
+        end.answer(view.step, &decision, stamps)?;
+    }
+}
+
+/// The whole life of an agent process: connect to run `run` as agent `id`, build its
+/// controller from the run configuration with `make`, and serve views until the world says
+/// stop. Returns why it ended if it was not a stop.
+pub fn run_agent(
+    run: &str,
+    id: AgentId,
+    timeout: Duration,
+    make: impl FnOnce(&RunConfig) -> Result<Box<dyn Controller>, String>,
+) -> Result<(), AgentError> {
+    let (mut link, config) = AgentLink::connect(run, id, timeout)?;
+    let controller = make(&config).map_err(AgentError::Controller)?;
+    tracing::info!(run, id, "connected");
+    let plans = config.briefing.plan.faults_of(id);
+    let mut controller = FaultInjector::new(id, plans, controller);
+    serve(&mut link, &mut controller)?;
+    tracing::info!(run, id, "stopped by the world");
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::view::{Decision, View};
+    use std::collections::VecDeque;
+
+    /// A scripted world: hands out `orders`, records the answers.
+    struct Script {
+        orders: VecDeque<Result<Order, ServeError>>,
+        answers: Vec<(u64, Decision, Stamps)>,
+    }
+
+    impl AgentEnd for Script {
+        fn id(&self) -> AgentId {
+            2
+        }
+        fn next_order(&mut self) -> Result<Order, ServeError> {
+            self.orders.pop_front().expect("the script ran out")
+        }
+        fn answer(&mut self, step: u64, d: &Decision, stamps: Stamps) -> Result<(), ServeError> {
+            self.answers.push((step, d.clone(), stamps));
+            Ok(())
+        }
+    }
+
+    struct StepX;
+
+    impl Controller for StepX {
+        fn decide(&mut self, view: &View) -> Decision {
+            Decision {
+                input: crate::Vec2::new(view.step as f64, 0.0),
+                ..Decision::default()
+            }
+        }
+    }
+
+    fn decide(step: u64, received_ns: u64) -> Result<Order, ServeError> {
+        Ok(Order::Decide {
+            view: View {
+                agent: 2,
+                step,
+                ..View::default()
+            },
+            received_ns,
+        })
+    }
+
+    #[test]
+    fn every_view_is_answered_in_order_with_its_stamps_until_stop() {
+        let mut end = Script {
+            orders: [decide(4, 11), decide(5, 12), Ok(Order::Stop)].into(),
+            answers: Vec::new(),
+        };
+        assert_eq!(serve(&mut end, &mut StepX).unwrap(), Ending::Stopped);
+        let steps: Vec<u64> = end.answers.iter().map(|a| a.0).collect();
+        assert_eq!(steps, [4, 5]);
+        for (step, d, s) in &end.answers {
+            assert_eq!(d.input.x, *step as f64);
+            assert_eq!(s.received_ns, 7 + step);
+            assert!(s.received_ns <= s.solve_start_ns && s.solve_start_ns <= s.solve_end_ns);
+        }
+    }
+
+    #[test]
+    fn a_gone_world_ends_the_loop_with_its_error() {
+        let mut end = Script {
+            orders: [decide(1, 1), Err(ServeError::WorldGone(42))].into(),
+            answers: Vec::new(),
+        };
+        let e = serve(&mut end, &mut StepX).unwrap_err();
+        assert_eq!(e.to_string(), "the world process 42 is gone");
+        assert_eq!(end.answers.len(), 1);
+    }
+}

@@ -1,0 +1,136 @@
+//! The seam between the lockstep protocol and what carries it. The world's engine talks to
+//! a [`WorldEnd`], the agent runtime to an [`AgentEnd`]; iceoryx2 (one host, shared memory)
+//! is one implementation of each ([`super::WorldLink`], [`super::AgentLink`]), and another
+//! transport is another implementation, with nothing above the seam changed.
+//!
+//! Liveness is part of the seam: the world asks its end whether an agent it did not start
+//! is alive, and gets the answer with what told it ([`Liveness::detected_by`]).
+
+use super::error::{ServeError, StepError};
+use crate::plan::Detection;
+use crate::view::{AgentId, Decision, View};
+use crate::wire::WireError;
+use std::time::Duration;
+
+/// Monotonic clock (`CLOCK_MONOTONIC`, shared by every process of the machine), in ns: the
+/// hop timestamps of every message.
+pub fn monotonic_ns() -> u64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes into the timespec we own; CLOCK_MONOTONIC always exists.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
+/// An input as the world received it: the message, copied out of the transport after
+/// validation, and when it arrived.
+#[derive(Debug, Clone)]
+pub struct Received {
+    /// The decision, or why it does not decode.
+    pub decision: Result<Decision, WireError>,
+    /// The message's timestamps: agent received, solve start, solve end, agent sent (ns).
+    pub agent_ns: [u64; 4],
+    /// When the world took it (ns).
+    pub received_ns: u64,
+}
+
+/// What the world gets back for one agent in one wait.
+#[derive(Debug, Clone, Default)]
+pub struct Inbox {
+    /// The input for the step asked, if it came.
+    pub input: Option<Received>,
+    /// Messages that were not an input for the step asked (another step, a wrong id, a
+    /// hello): never applied, only counted.
+    pub rejected: u64,
+}
+
+/// What the world waits for from its agents.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Awaited {
+    /// The hello an agent sends once connected.
+    Hello,
+    /// The decision for this step.
+    Input(u64),
+}
+
+/// What a transport knows of whether an agent is alive.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Liveness {
+    /// Whether it may be alive (an agent the transport knows nothing of counts as alive:
+    /// the deadline decides).
+    pub alive: bool,
+    /// Its process id on this machine, if it is alive there (what a kill is sent to).
+    pub pid: Option<u32>,
+    /// What told, as a fault's `detected_by`.
+    pub detected_by: Detection,
+}
+
+/// The world's end of a run, whatever the transport.
+pub trait WorldEnd {
+    /// N.
+    fn agents(&self) -> usize;
+
+    /// Sends `view` to its agent (`view.agent`) and wakes it; returns the send time (ns).
+    fn send_view(&self, view: &View) -> Result<u64, StepError>;
+
+    /// Tells agent `id` to exit.
+    fn send_stop(&self, id: AgentId) -> Result<(), StepError>;
+
+    /// Waits until each agent of `ids` has sent what is `awaited`, or `deadline` has
+    /// passed, or every one still missing is dead by `alive`. Sleeps between arrivals (no
+    /// spinning); one [`Inbox`] per id, in the order of `ids`.
+    fn collect(
+        &self,
+        ids: &[AgentId],
+        awaited: Awaited,
+        deadline: Duration,
+        alive: &mut dyn FnMut(AgentId) -> bool,
+    ) -> Result<Vec<Inbox>, StepError>;
+
+    /// Whether agent `id` (one the world did not start) is alive, by the transport.
+    fn liveness(&self, id: AgentId) -> Liveness;
+
+    /// Ends the run: closes the transport and removes whatever it left on the machine.
+    fn close(self: Box<Self>);
+}
+
+/// What the world asked an agent.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Order {
+    /// Decide this view; it arrived at `received_ns`.
+    Decide {
+        /// The view.
+        view: View,
+        /// When the agent took it (ns).
+        received_ns: u64,
+    },
+    /// Exit.
+    Stop,
+}
+
+/// The timestamps an agent adds to its answer (ns).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Stamps {
+    /// When it took the view.
+    pub received_ns: u64,
+    /// When its controller started.
+    pub solve_start_ns: u64,
+    /// When its controller ended.
+    pub solve_end_ns: u64,
+}
+
+/// An agent's end of a run, whatever the transport.
+pub trait AgentEnd {
+    /// This agent's id.
+    fn id(&self) -> AgentId;
+
+    /// Waits (sleeping) for the world's next order. Fails when the world is gone (the
+    /// transport checks while waiting; iceoryx2's end every [`super::WORLD_CHECK`]) or a
+    /// view is malformed.
+    fn next_order(&mut self) -> Result<Order, ServeError>;
+
+    /// Sends `decision` for `step`, with `stamps` and the send time, and wakes the world.
+    fn answer(&mut self, step: u64, decision: &Decision, stamps: Stamps) -> Result<(), ServeError>;
+}
