@@ -5,8 +5,8 @@ use std::time::Duration;
 use std::time::Instant;
 use tether_common::ipc::channel::{self, Channel};
 use tether_common::ipc::{self, AgentLink, Awaited, RunConfig, WorldEnd, WorldLink};
-use tether_common::wire::InputKind;
 use tether_common::plan::Detection;
+use tether_common::wire::InputKind;
 use tether_common::{Briefing, Params, RunPlan};
 
 fn config(run: &str) -> RunConfig {
@@ -203,6 +203,15 @@ fn inputs_for_another_step_or_from_another_id_are_never_taken_and_a_second_publi
         .unwrap();
     done.recv().unwrap();
     agent.join().expect("the agent thread's checks hold");
+    // An id the run does not have is an error, not a panic.
+    for id in [0, 3] {
+        let e = world.send_stop(id).unwrap_err();
+        assert!(e.to_string().contains("not in this run"), "{e}");
+    }
+    let e = world
+        .collect(&[3], Awaited::Input(1), Duration::ZERO, &mut alive)
+        .unwrap_err();
+    assert!(e.to_string().contains("ids are 1..=2"), "{e}");
     // A second world cannot take the run's name while this one lives.
     let e = WorldLink::create(&config(&run)).err().expect("refused");
     assert!(e.to_string().contains("already in use"), "{e}");

@@ -102,6 +102,14 @@ pub enum ServeError {
 /// Why the world could not send a view or a stop, or collect inputs.
 #[derive(Debug, Error)]
 pub enum StepError {
+    /// An agent id the run does not have.
+    #[error("agent {id} is not in this run, whose ids are 1..={agents}")]
+    NoSuchAgent {
+        /// The id.
+        id: AgentId,
+        /// N.
+        agents: usize,
+    },
     /// A view that does not fit its message.
     #[error(transparent)]
     Wire(#[from] WireError),
@@ -114,7 +122,7 @@ impl StepError {
     /// What detected it, as a fault's `detected_by`.
     pub fn detected_by(&self) -> Detection {
         match self {
-            Self::Wire(_) | Self::Iceoryx2(_) => Detection::Iceoryx2,
+            Self::NoSuchAgent { .. } | Self::Wire(_) | Self::Iceoryx2(_) => Detection::Iceoryx2,
         }
     }
 }

@@ -9,7 +9,7 @@
 //! (attach mode) still gets it.
 
 use super::channel::{
-    node, Channel, ChannelError, Event, Iceoryx2Error, Inlet, Ipc, Outlet, Sender, Sleeper, Topic,
+    node, Channel, Event, Iceoryx2Error, Inlet, Ipc, Outlet, Sender, Sleeper, Topic,
 };
 use super::cleanup::{clean_dead_runs, remove_run_files};
 use super::error::{CreateError, StepError};
@@ -130,15 +130,22 @@ impl WorldLink {
         })
     }
 
-    fn ports(&self, id: AgentId) -> &AgentPorts {
-        &self.agents[id as usize - 1]
+    fn ports(&self, id: AgentId) -> Result<&AgentPorts, StepError> {
+        (id as usize)
+            .checked_sub(1)
+            .and_then(|i| self.agents.get(i))
+            .ok_or(StepError::NoSuchAgent {
+                id,
+                agents: self.agents.len(),
+            })
     }
 
     /// Drains agent `id`'s input service: what is `awaited`, if there, and how many other
     /// messages were thrown away.
-    fn drain(&self, id: AgentId, awaited: Awaited) -> Result<Inbox, ChannelError> {
+    fn drain(&self, id: AgentId, awaited: Awaited) -> Result<Inbox, StepError> {
         let mut out = Inbox::default();
-        while let Some(sample) = self.ports(id).input.receive()? {
+        let input = &self.ports(id)?.input;
+        while let Some(sample) = input.receive()? {
             let m: &InputMsg = sample.payload();
             let wanted = match awaited {
                 Awaited::Hello => m.kind == InputKind::Hello as u32,
@@ -187,7 +194,7 @@ impl WorldEnd for WorldLink {
 
     fn send_view(&self, view: &View) -> Result<u64, StepError> {
         let mut sent = 0;
-        self.ports(view.agent).view.send(|m: &mut ViewMsg| {
+        self.ports(view.agent)?.view.send(|m: &mut ViewMsg| {
             m.fill(view, ViewKind::Decide)?;
             sent = monotonic_ns();
             m.sent_ns = sent;
@@ -197,7 +204,7 @@ impl WorldEnd for WorldLink {
     }
 
     fn send_stop(&self, id: AgentId) -> Result<(), StepError> {
-        self.ports(id).view.send(|m: &mut ViewMsg| {
+        self.ports(id)?.view.send(|m: &mut ViewMsg| {
             m.agent = id;
             m.kind = ViewKind::Stop as u32;
             Ok::<(), StepError>(())
