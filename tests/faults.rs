@@ -31,7 +31,9 @@ fn load(dir: &Path, run: TempRun) -> Run {
         let (step, id) = (row.step, row.id);
         rows.entry(step).or_default().push(id);
         assert!(
-            status.insert((step, id), row.status.as_str().to_string()).is_none(),
+            status
+                .insert((step, id), row.status.as_str().to_string())
+                .is_none(),
             "duplicated row step {step} id {id}"
         );
     }
