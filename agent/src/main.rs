@@ -4,31 +4,26 @@
 
 use clap::Parser;
 use std::process::ExitCode;
-use std::time::Duration;
 use tether_common::ipc;
 
 /// A tether follower process.
 #[derive(Debug, Parser)]
 #[command(name = "tether-agent", version, about)]
 struct Args {
-    /// The run to join (the world's `--run`).
-    #[arg(long)]
-    run: String,
+    #[command(flatten)]
+    join: ipc::JoinArgs,
     /// This follower's id, 1..N-1.
     #[arg(long)]
     id: u32,
-    /// How long to wait for the world's services (s).
-    #[arg(long, default_value_t = 10.0)]
-    connect_timeout: f64,
 }
 
 fn main() -> ExitCode {
     ipc::init_logging();
     let args = Args::parse();
-    let timeout = Duration::from_secs_f64(args.connect_timeout);
-    let result = ipc::run_agent(&args.run, args.id, timeout, |config| {
+    let timeout = args.join.timeout();
+    let result = ipc::run_agent(&args.join.run, args.id, timeout, |config| {
         tether_agent::build(args.id, &config.briefing)
-            .map_err(|e| format!("run {:?}: {e}", args.run))
+            .map_err(|e| format!("run {:?}: {e}", args.join.run))
     });
     match result {
         Ok(()) => ExitCode::SUCCESS,

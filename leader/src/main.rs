@@ -3,25 +3,20 @@
 
 use clap::Parser;
 use std::process::ExitCode;
-use std::time::Duration;
 use tether_common::ipc;
 
 /// The tether leader process.
 #[derive(Debug, Parser)]
 #[command(name = "tether-leader", version, about)]
 struct Args {
-    /// The run to join (the world's `--run`).
-    #[arg(long)]
-    run: String,
-    /// How long to wait for the world's services (s).
-    #[arg(long, default_value_t = 10.0)]
-    connect_timeout: f64,
+    #[command(flatten)]
+    join: ipc::JoinArgs,
 }
 
 fn main() -> ExitCode {
     ipc::init_logging();
-    let args = Args::parse();
-    let timeout = Duration::from_secs_f64(args.connect_timeout);
+    let Args { join: args } = Args::parse();
+    let timeout = args.timeout();
     // The leader's id is N, known only once the run configuration arrives: read it first.
     let result = ipc::read_config(&args.run, timeout)
         .map_err(ipc::AgentError::from)

@@ -37,6 +37,8 @@ pub use limits::{check_limits, MAX_AGENTS};
 pub use logging::init_logging;
 pub use names::{config, input_service, prefix, view_service, RunNameError, CONFIG, INBOX};
 pub use run_config::RunConfig;
+#[cfg(feature = "clap")]
+pub use runtime::JoinArgs;
 pub use runtime::{run_agent, serve, Ending};
 pub use transport::{
     monotonic_ns, AgentEnd, Awaited, Inbox, Liveness, Order, Received, Stamps, WorldEnd,

@@ -45,6 +45,26 @@ pub fn serve(
     }
 }
 
+/// The flags with which an agent process (`tether-agent`, `tether-leader`) joins a run.
+#[cfg(feature = "clap")]
+#[derive(Debug, Clone, clap::Args)]
+pub struct JoinArgs {
+    /// The run to join (the world's `--run`).
+    #[arg(long)]
+    pub run: String,
+    /// How long to wait for the world's services (s).
+    #[arg(long, default_value_t = 10.0)]
+    pub connect_timeout: f64,
+}
+
+#[cfg(feature = "clap")]
+impl JoinArgs {
+    /// `--connect-timeout` as a duration.
+    pub fn timeout(&self) -> Duration {
+        Duration::from_secs_f64(self.connect_timeout)
+    }
+}
+
 /// The whole life of an agent process: connect to run `run` as agent `id`, build its
 /// controller from the run configuration with `make`, and serve views until the world says
 /// stop. Returns why it ended if it was not a stop.

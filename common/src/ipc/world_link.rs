@@ -213,15 +213,15 @@ impl WorldEnd for WorldLink {
 
     fn collect(
         &self,
-        ids: &[AgentId],
+        wanted: &[AgentId],
         awaited: Awaited,
-        deadline: Duration,
+        within: Duration,
         alive: &mut dyn FnMut(AgentId) -> bool,
     ) -> Result<Vec<Inbox>, StepError> {
-        let until = Instant::now() + deadline;
-        let mut got: Vec<Inbox> = vec![Inbox::default(); ids.len()];
+        let until = Instant::now() + within;
+        let mut got: Vec<Inbox> = vec![Inbox::default(); wanted.len()];
         loop {
-            for (slot, &id) in got.iter_mut().zip(ids) {
+            for (slot, &id) in got.iter_mut().zip(wanted) {
                 let more = self.drain(id, awaited)?;
                 slot.rejected += more.rejected;
                 if slot.input.is_none() {
@@ -234,7 +234,7 @@ impl WorldEnd for WorldLink {
             // Done when every agent answered or is dead (no use waiting for the dead).
             let waiting = got
                 .iter()
-                .zip(ids)
+                .zip(wanted)
                 .any(|(g, &id)| g.input.is_none() && alive(id));
             if !waiting || now >= until {
                 return Ok(got);
