@@ -19,17 +19,9 @@ struct Args {
 
 fn main() -> ExitCode {
     ipc::init_logging();
-    let args = Args::parse();
-    let timeout = args.join.timeout();
-    let result = ipc::run_agent(&args.join.run, args.id, timeout, |config| {
-        tether_agent::build(args.id, &config.briefing)
-            .map_err(|e| format!("run {:?}: {e}", args.join.run))
+    let Args { join, id } = Args::parse();
+    let ended = ipc::run_agent(&join.run, id, join.timeout(), |config| {
+        tether_agent::build(id, &config.briefing).map_err(|e| format!("run {:?}: {e}", join.run))
     });
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("tether-agent {}: {e}", args.id);
-            ExitCode::FAILURE
-        }
-    }
+    ipc::exit_code(&format!("tether-agent {id}"), ended)
 }

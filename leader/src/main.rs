@@ -15,22 +15,9 @@ struct Args {
 
 fn main() -> ExitCode {
     ipc::init_logging();
-    let Args { join: args } = Args::parse();
-    let timeout = args.timeout();
-    // The leader's id is N, known only once the run configuration arrives: read it first.
-    let result = ipc::read_config(&args.run, timeout)
-        .map_err(ipc::AgentError::from)
-        .and_then(|config| {
-            let n = config.briefing.leader();
-            ipc::run_agent(&args.run, n, timeout, |c| {
-                Ok(tether_leader::build(&c.briefing))
-            })
-        });
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("tether-leader: {e}");
-            ExitCode::FAILURE
-        }
-    }
+    let Args { join } = Args::parse();
+    let ended = ipc::run_leader(&join.run, join.timeout(), |c| {
+        Ok(tether_leader::build(&c.briefing))
+    });
+    ipc::exit_code("tether-leader", ended)
 }

@@ -39,7 +39,7 @@ pub use names::{config, input_service, prefix, view_service, RunNameError, CONFI
 pub use run_config::RunConfig;
 #[cfg(feature = "clap")]
 pub use runtime::JoinArgs;
-pub use runtime::{run_agent, serve, Ending};
+pub use runtime::{exit_code, run_agent, run_leader, serve, Ending};
 pub use transport::{
     monotonic_ns, AgentEnd, Awaited, Inbox, Liveness, Order, Received, Stamps, WorldEnd,
 };

@@ -2,7 +2,7 @@
 //! the run configuration, wrap it with the run's planned faults ([`FaultInjector`]), and
 //! serve views until the world says stop.
 
-use super::agent_link::AgentLink;
+use super::agent_link::{read_config, AgentLink};
 use super::error::{AgentError, ServeError};
 use super::faults::FaultInjector;
 use super::run_config::RunConfig;
@@ -82,6 +82,28 @@ pub fn run_agent(
     serve(&mut link, &mut controller)?;
     tracing::info!(run, id, "stopped by the world");
     Ok(())
+}
+
+/// The whole life of the leader's process: its id is N, which only the run configuration
+/// tells, so it reads the configuration first, then lives as [`run_agent`] does.
+pub fn run_leader(
+    run: &str,
+    timeout: Duration,
+    make: impl FnOnce(&RunConfig) -> Result<Box<dyn Controller>, String>,
+) -> Result<(), AgentError> {
+    let n = read_config(run, timeout)?.briefing.leader();
+    run_agent(run, n, timeout, make)
+}
+
+/// An agent process's exit: success, or its error on stderr behind `who` and failure.
+pub fn exit_code(who: &str, ended: Result<(), AgentError>) -> std::process::ExitCode {
+    match ended {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("{who}: {e}");
+            std::process::ExitCode::FAILURE
+        }
+    }
 }
 
 #[cfg(test)]
