@@ -61,15 +61,38 @@ fn a_run_writes_every_file_of_its_folder() {
 }
 
 #[test]
-fn a_run_without_out_goes_to_runs_name() {
+fn a_run_without_out_goes_to_a_new_numbered_folder_of_runs_name() {
     let t = TempRun::new("default-out");
     let short = fixture("good/short.toml");
+    // an old run folder at `runs/short` itself is left alone: runs go into new folders in it
+    let base = t.join("runs/short");
+    std::fs::create_dir_all(&base).unwrap();
+    std::fs::write(base.join("summary.json"), "{\"marker\": true}\n").unwrap();
     let o = WorldCmd::run(&short).inprocess().cwd(t.dir()).output();
     assert!(o.status.success(), "{}", describe(&o));
-    let dir = t.join("runs/short");
+    let dir = base.join("001");
     assert_eq!(summary(&dir)["scenario"], "short");
+    assert_eq!(
+        std::fs::read_to_string(base.join("summary.json")).unwrap(),
+        "{\"marker\": true}\n"
+    );
     // without --quiet the closing line names the folder
-    assert!(stdout(&o).contains("runs"), "{}", describe(&o));
+    assert!(stdout(&o).contains("runs/short/001"), "{}", describe(&o));
+}
+
+#[test]
+fn a_default_folder_that_cannot_be_made_is_named_in_one_line() {
+    let t = TempRun::new("default-blocked");
+    // `runs` is a file, so `runs/short` cannot be made
+    std::fs::write(t.join("runs"), "not a folder\n").unwrap();
+    let o = WorldCmd::run(fixture("good/short.toml"))
+        .inprocess()
+        .quiet()
+        .cwd(t.dir())
+        .output();
+    let line = assert_one_line_failure(&o, "run with runs/ a file");
+    assert_eq!(o.status.code(), Some(2), "{}", describe(&o));
+    assert!(line.contains("runs/short"), "names the folder: {line}");
 }
 
 #[test]

@@ -78,7 +78,7 @@ pub enum ControllerKind {
     /// The thesis's weighted-potential MPC; the leader moves at u_N regardless.
     #[default]
     Mpc,
-    /// The gradient controller of the thesis's reference \[2\], with its input bounds; the
+    /// The gradient controller of the thesis's reference 2, with its input bounds; the
     /// leader obeys the same bounds.
     Gradient,
 }

@@ -3,6 +3,8 @@
 
 use super::RunArgs;
 use crate::scenario::Scenario;
+use crate::simulation::outcome::Outcome;
+use clap::builder::{PossibleValuesParser, TypedValueParser};
 use tether_common::plan::{FaultPlan, Kill, PlannedFault};
 
 /// The kills and the agents' own faults that the flags ask for (ids are checked by
@@ -76,4 +78,24 @@ pub(super) fn parse_chaos(arg: &str) -> Result<(u64, f64), String> {
         ));
     }
     Ok((seed, rate))
+}
+
+/// Every outcome a run can end with, in the order `--help` lists them.
+const OUTCOMES: [Outcome; 6] = [
+    Outcome::Reached,
+    Outcome::Collision,
+    Outcome::Disconnected,
+    Outcome::Deadlock,
+    Outcome::Timeout,
+    Outcome::Interrupted,
+];
+
+/// The parser of `--expect OUTCOME`: one of the outcome names of the records.
+pub(super) fn outcome_parser() -> impl TypedValueParser<Value = Outcome> {
+    PossibleValuesParser::new(OUTCOMES.map(Outcome::as_str)).try_map(|name: String| {
+        OUTCOMES
+            .into_iter()
+            .find(|o| o.as_str() == name)
+            .ok_or_else(|| format!("{name:?} is not an outcome"))
+    })
 }

@@ -7,8 +7,9 @@ pub use run::{execute, run, Output};
 
 use crate::scenario::{self, Override, Scenario, Source};
 use crate::simulation::metrics::GroundTruth;
+use crate::simulation::outcome::Outcome;
 use clap::{Parser, Subcommand};
-use flags::{parse_at, parse_chaos, parse_stall};
+use flags::{outcome_parser, parse_at, parse_chaos, parse_stall};
 use std::path::{Path, PathBuf};
 use tether_common::plan::FaultPolicy;
 use tether_common::{ControllerKind, Mode, SolverSettings, UpdateMode};
@@ -125,7 +126,8 @@ pub struct RunArgs {
     /// Scenario file or preset name (default, fig3-12, fig3-13, fig3-14, ch2-open, open-wide).
     #[arg(default_value = "default")]
     pub scenario: String,
-    /// Run folder. Default: `runs/<scenario name>`.
+    /// Run folder. Default: a new `runs/<scenario name>/<counter>` (001, 002, ...), with
+    /// `runs/<scenario name>/latest` pointing at the newest.
     #[arg(long, short)]
     pub out: Option<PathBuf>,
     /// Override a scenario field, e.g. `--set corridor.half_width=0.2` (validated like the file).
@@ -171,8 +173,8 @@ pub struct RunArgs {
     /// What happens to an agent whose process died.
     #[arg(long, value_enum, default_value_t = FaultPolicy::Freeze)]
     pub on_fault: FaultPolicy,
-    /// The controller: the thesis's MPC, or the gradient controller of its reference \[2\]
-    /// (whose leader obeys the same input bounds).
+    /// The controller: the thesis's MPC, or the gradient controller of the thesis's
+    /// reference 2 (whose leader obeys the same input bounds).
     #[arg(long, value_enum, default_value_t = ControllerKind::Mpc)]
     pub controller: ControllerKind,
     /// Every follower writes each MPC problem it solves to `problems.jsonl` in the run
@@ -188,10 +190,15 @@ pub struct RunArgs {
     /// No progress and no closing summary on the terminal.
     #[arg(long, short)]
     pub quiet: bool,
+    /// The outcome the run should end with: any other exits with code 3 (after the run
+    /// folder is written as usual).
+    #[arg(long, value_name = "OUTCOME", value_parser = outcome_parser())]
+    pub expect: Option<Outcome>,
 }
 
 /// Runs the command line; returns the exit code: 0 done, 1 a replay or check that found a
-/// difference, 2 an error (printed on stderr).
+/// difference, 2 an error (printed on stderr), 3 a run whose outcome is not the one
+/// `--expect` named.
 pub fn main() -> i32 {
     tether_common::ipc::init_logging();
     match dispatch(Cli::parse().command) {
@@ -207,7 +214,22 @@ pub fn main() -> i32 {
 fn dispatch(command: Command) -> Result<i32, String> {
     match command {
         Command::Validate { files } => Ok(validate(&files)),
-        Command::Run(args) => run::run(&args).map(|_| 0),
+        Command::Run(args) => {
+            let (summary, dir) = run::run(&args)?;
+            match args.expect {
+                Some(want) if want != summary.outcome => {
+                    eprintln!(
+                        "tether-world: expected outcome {}, the run ended {} at step {} ({})",
+                        want.as_str(),
+                        summary.outcome.as_str(),
+                        summary.steps,
+                        dir.display()
+                    );
+                    Ok(3)
+                }
+                _ => Ok(0),
+            }
+        }
         Command::Draw {
             scenario,
             out,

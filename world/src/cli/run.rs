@@ -5,7 +5,7 @@ use super::flags::fault_schedule;
 use super::{load, RunArgs};
 use crate::flock::processes::{Launch, Processes};
 use crate::flock::{Flock, InProcess};
-use crate::record::{self, RunFolder};
+use crate::record::{self, run_folder, RunFolder};
 use crate::scenario::Scenario;
 use crate::simulation::{Event, Sink, StepRecord, World};
 use std::path::{Path, PathBuf};
@@ -14,22 +14,43 @@ use std::sync::Arc;
 use std::time::Duration;
 use tether_common::{trajectory, Mode, RunPlan, SolverSettings};
 
-/// Runs `args`, writes the run folder and returns the summary. Ctrl-C stops the run
-/// between two steps; what was recorded is kept and the outcome is `interrupted`.
-pub fn run(args: &RunArgs) -> Result<crate::record::summary::Summary, String> {
+/// Runs `args`, writes the run folder and returns the summary and the folder. Ctrl-C stops
+/// the run between two steps; what was recorded is kept and the outcome is `interrupted`.
+/// Without `--out` the folder is a new `runs/<name>/<counter>/` and `runs/<name>/latest`
+/// points at it once the run is written; a run that fails before writing anything leaves no
+/// empty numbered folder behind.
+pub fn run(args: &RunArgs) -> Result<(crate::record::summary::Summary, PathBuf), String> {
     let scenario = load(&args.scenario, &args.overrides)?;
     let plan = args.plan(&scenario)?;
+    let numbered = args.out.is_none();
+    let dir = match &args.out {
+        Some(out) => out.clone(),
+        None => {
+            run_folder::fresh(&Path::new("runs").join(&scenario.name)).map_err(|e| e.to_string())?
+        }
+    };
     let output = Output {
-        dir: args
-            .out
-            .clone()
-            .unwrap_or_else(|| PathBuf::from("runs").join(&scenario.name)),
+        dir: dir.clone(),
         force: args.force,
         quiet: args.quiet,
         profile: args.profile,
         trace: args.trace.clone(),
     };
-    execute(&scenario, &plan, &args.launch(), &output)
+    match execute(&scenario, &plan, &args.launch(), &output) {
+        Ok(summary) => {
+            if numbered {
+                run_folder::link_latest(&dir).map_err(|e| e.to_string())?;
+            }
+            Ok((summary, dir))
+        }
+        Err(e) => {
+            if numbered {
+                // removes the folder only if the run wrote nothing into it
+                let _ = std::fs::remove_dir(&dir);
+            }
+            Err(e)
+        }
+    }
 }
 
 /// Where a run writes and what it shows: nothing of it is recorded in `world.json`, since

@@ -157,10 +157,21 @@ pub fn check(dir: &Path) -> Result<Report, String> {
     } else {
         close(min_obstacle, number("min_obstacle_distance"))
     };
+    // a run without obstacles has no obstacle distance: `none` on both sides, not `inf`
+    // recomputed beside `null` in the summary
+    let recomputed_obstacle = if scenario.obstacles.is_empty() {
+        "none".to_string()
+    } else {
+        min_obstacle.to_string()
+    };
+    let summary_obstacle = match &summary["min_obstacle_distance"] {
+        serde_json::Value::Null => "none".to_string(),
+        v => v.to_string(),
+    };
     fact(
         "min_obstacle_distance",
-        min_obstacle.to_string(),
-        summary["min_obstacle_distance"].to_string(),
+        recomputed_obstacle,
+        summary_obstacle,
         obstacle_ok,
     );
     fact(

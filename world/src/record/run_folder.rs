@@ -63,6 +63,59 @@ pub fn prepare(dir: &Path, force: bool) -> Result<(), RunFolderError> {
     Ok(())
 }
 
+/// The link in a scenario's folder of numbered runs that points at the newest.
+pub const LATEST: &str = "latest";
+
+/// Creates the next numbered run folder in `base` (`001`, `002`, ...: one more than the
+/// highest number there) and returns it. `base` is created if missing; the new folder is
+/// created exclusively, so a run never writes into a folder it did not make, even beside
+/// another run starting at the same time.
+pub fn fresh(base: &Path) -> Result<PathBuf, RunFolderError> {
+    let io = |p: &Path| {
+        let p = p.to_path_buf();
+        move |e| RunFolderError::Io(p, e)
+    };
+    std::fs::create_dir_all(base).map_err(io(base))?;
+    let highest = std::fs::read_dir(base)
+        .map_err(io(base))?
+        .flatten()
+        .filter_map(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let digits = !name.is_empty() && name.bytes().all(|b| b.is_ascii_digit());
+            digits.then(|| name.parse::<u64>().ok()).flatten()
+        })
+        .max()
+        .unwrap_or(0);
+    let mut n = highest + 1;
+    loop {
+        let dir = base.join(format!("{n:03}"));
+        match std::fs::create_dir(&dir) {
+            Ok(()) => return Ok(dir),
+            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => n += 1,
+            Err(e) => return Err(RunFolderError::Io(dir, e)),
+        }
+    }
+}
+
+/// Points `<dir's parent>/latest` at `dir` (a relative symlink), replacing the link there
+/// in one rename so that it never dangles.
+pub fn link_latest(dir: &Path) -> Result<(), RunFolderError> {
+    let (Some(base), Some(name)) = (dir.parent(), dir.file_name()) else {
+        return Err(RunFolderError::Io(
+            dir.to_path_buf(),
+            io::Error::other("a numbered run folder has a parent"),
+        ));
+    };
+    let link = base.join(LATEST);
+    let temp = base.join(format!(".{LATEST}-{}", std::process::id()));
+    let _ = std::fs::remove_file(&temp);
+    std::os::unix::fs::symlink(name, &temp).map_err(|e| RunFolderError::Io(temp.clone(), e))?;
+    std::fs::rename(&temp, &link).map_err(|e| {
+        let _ = std::fs::remove_file(&temp);
+        RunFolderError::Io(link, e)
+    })
+}
+
 /// Merges the followers' own problem dumps (`problems-<id>.jsonl`) into `problems.jsonl`,
 /// ordered by step, then agent, and removes them.
 pub fn merge_problems(dir: &Path) -> Result<(), RunFolderError> {
