@@ -27,7 +27,11 @@ const BAD: &[(&str, &[&str])] = &[
     ("unknown-formation.toml", &["kind", "circle"]),
     ("negative-width.toml", &["half_width", "-0.2"]),
     ("zero-width.toml", &["half_width", "d_o"]),
-    ("dc-above-dn.toml", &["d_c", "1.5"]),
+    // an ordering error, with the line of the field the file writes
+    (
+        "dc-above-dn.toml",
+        &["bad/dc-above-dn.toml:7:", "d_c", "1.5"],
+    ),
     ("nan-width.toml", &["half_width", "nan"]),
     ("inf-length.toml", &["first_length", "inf"]),
     ("inf-speed.toml", &["leader_speed", "inf"]),
@@ -48,7 +52,27 @@ const BAD: &[(&str, &[&str])] = &[
     ("formation-obstacle.toml", &["formation", "agent 2", "d_o"]),
     ("formation-disconnected.toml", &["formation", "connected"]),
     ("spacing-gaps.toml", &["obstacle_spacing", "0.2"]),
-    ("turn-angle.toml", &["turns[0].angle", "200"]),
+    (
+        "turn-angle.toml",
+        &["bad/turn-angle.toml:5:", "turns[0].angle", "200"],
+    ),
+    (
+        "turn-170.toml",
+        &[
+            "bad/turn-170.toml:10:",
+            "corridor.turns[1]:",
+            "angle = 170",
+            "cross the path",
+        ],
+    ),
+    (
+        "turn-spiral.toml",
+        &[
+            "bad/turn-spiral.toml:9:",
+            "corridor.turns[2]:",
+            "cross the path",
+        ],
+    ),
     ("max-steps-zero.toml", &["max_steps"]),
     ("line-spacing.toml", &["formation.spacing", "1.5"]),
 ];
@@ -214,4 +238,77 @@ fn missing_file_and_unknown_preset_fail_cleanly() {
     assert!(line.contains("fig3-99"), "{line}");
     assert!(line.contains("fig3-12"), "the presets are listed: {line}");
     assert!(!t.join("runs").exists());
+}
+
+#[test]
+fn a_90_degree_turn_validates_and_a_170_degree_one_is_refused_by_run_too() {
+    let t = TempRun::new("validate-turns");
+    let good = fixture("good/turn-90.toml");
+    let o = WorldCmd::validate([&good]).cwd(t.dir()).output();
+    assert_eq!(o.status.code(), Some(0), "{}", describe(&o));
+    assert!(stdout(&o).starts_with("ok "), "{}", describe(&o));
+    // the same corridor turned further: refused, naming the turn, the angle and the line
+    let out = t.join("run-170");
+    let o = WorldCmd::run(bad("turn-170.toml"))
+        .out(&out)
+        .quiet()
+        .cwd(t.dir())
+        .output();
+    assert_eq!(o.status.code(), Some(2), "{}", describe(&o));
+    let line = assert_one_line_failure(&o, "run turn-170");
+    assert_mentions(
+        &line,
+        &["turn-170.toml:10:", "corridor.turns[1]", "170"],
+        "run",
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn every_case_of_the_shipped_sweeps_validates() {
+    use tether_world::study::sweep;
+    let dir = workspace_root().join("world").join("sweeps");
+    let mut total = 0;
+    for entry in std::fs::read_dir(&dir).expect("world/sweeps") {
+        let path = entry.expect("dir entry").path();
+        let file = sweep::read(&path).unwrap_or_else(|e| panic!("{e}"));
+        let cases =
+            sweep::cases(&file, &path.display().to_string()).unwrap_or_else(|e| panic!("{e}"));
+        assert!(!cases.is_empty(), "{}", path.display());
+        for case in &cases {
+            let scenario = sweep::scenario_of(case, &file).unwrap_or_else(|e| panic!("{e}"));
+            assert!(!scenario.obstacles.is_empty(), "{}", scenario.name);
+        }
+        total += cases.len();
+    }
+    assert!(total >= 900, "{total} cases");
+}
+
+#[test]
+fn a_field_error_has_the_line_the_file_writes_and_none_for_a_set_value() {
+    use tether_world::scenario::{load_str, parse_override};
+    let text = std::fs::read_to_string(fixture("good/turn-90.toml")).expect("fixture");
+    let sharp = text.replace("angle = 90", "angle = 170");
+    let e = load_str(&sharp, "t.toml", "t", &[])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("t.toml:6: corridor.turns[0]: angle = 170"),
+        "{e}"
+    );
+    // the same turn from --set: the file's line 6 does not hold it
+    let o = parse_override("corridor.turns=[{angle=170}]").expect("override");
+    let e = load_str(&text, "t.toml", "t", &[o])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("t.toml: corridor.turns[0]: angle = 170"),
+        "{e}"
+    );
+    // an ordering error written as a dotted key at the top level
+    let order = format!("params.d_r = 0.2\n{text}");
+    let e = load_str(&order, "t.toml", "t", &[])
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("t.toml:1: params.d_c:"), "{e}");
 }

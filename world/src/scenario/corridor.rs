@@ -2,6 +2,7 @@
 //! offset from it by `+-(eta + r)` with mitred corners, each wall lined with circles of
 //! radius `r` at a centre spacing of at most `s` (overlapping, so no gap).
 
+use tether_common::geometry::point_segment_distance;
 use tether_common::{Circle, Vec2};
 
 /// The centre line: the entrance at the origin heading along +x, a first straight of
@@ -78,10 +79,118 @@ pub fn walls(centre: &[Vec2], half_width: f64, radius: f64, spacing: f64) -> Vec
     circles
 }
 
+/// Why a corridor's walls cannot be built around its centre line: the turn at fault and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WallFault {
+    /// Index of the turn at fault in the scenario's `turns`.
+    pub turn: usize,
+    /// What is wrong, with the values.
+    pub reason: String,
+}
+
+/// Whether the walls `circles` (from [`walls`]) around `centre` (from [`centre_line`], built
+/// from `angles` in degrees) keep clear of the path and of each other. Two rules:
+///
+/// 1. At a turn of angle `phi` the inner wall's mitre point lies `(eta + r) tan(|phi|/2)`
+///    back along both legs from the turn's vertex, and the outer one as far forward. On each
+///    side a leg's wall therefore runs from its start set back (or forward) by the first
+///    turn to its end set back by the next; when the two set-backs exceed the leg's length
+///    the wall segment runs backwards, the mitred wall folds over itself and its circles
+///    land on the path (a 170-degree turn with eta + r = 0.3 sets back 3.4 m). Refused,
+///    naming the later turn that makes the set-back too long.
+/// 2. Every wall circle's surface keeps at least `eta` from every leg of the centre line,
+///    as it does from its own leg by construction. This catches walls that cross a leg
+///    other than their own, or each other, further away (a spiral that comes back on
+///    itself), which the local rule 1 cannot see. Refused, naming the later of the circle's
+///    own leg and the leg it comes too close to.
+///
+/// The rules only read the geometry: every accepted corridor is built as before.
+pub fn check_walls(
+    centre: &[Vec2],
+    angles: &[f64],
+    half_width: f64,
+    circles: &[Circle],
+) -> Result<(), WallFault> {
+    let Some(radius) = circles.first().map(|c| c.radius) else {
+        return Ok(());
+    };
+    let offset = half_width + radius;
+    let legs: Vec<f64> = centre.windows(2).map(|w| (w[1] - w[0]).norm()).collect();
+    // signed set-back of a turn on the left wall (positive: the wall is shortened there)
+    let setback = |k: usize| offset * (angles[k].to_radians().abs() / 2.0).tan();
+    let side = |k: usize, left: bool| {
+        if (angles[k] > 0.0) == left {
+            setback(k)
+        } else {
+            -setback(k)
+        }
+    };
+    for (j, &length) in legs.iter().enumerate() {
+        // leg j runs from turn j-1 (none for the first straight) to turn j (none for the last)
+        for left in [true, false] {
+            let start = if j > 0 { side(j - 1, left) } else { 0.0 };
+            let end = if j < angles.len() { side(j, left) } else { 0.0 };
+            if start + end > length {
+                let turn = if end > 0.0 { j } else { j - 1 };
+                return Err(WallFault {
+                    turn,
+                    reason: format!(
+                        "the turn's inner wall is set back (half_width + obstacle_radius) * tan(|angle|/2) = {:.3} m along each leg, and {} needs {:.3} m of its {:.3} m: the walls would cross the path",
+                        setback(turn),
+                        leg_name(j),
+                        start + end,
+                        length
+                    ),
+                });
+            }
+        }
+    }
+    let walls = [
+        offset_polyline(centre, offset),
+        offset_polyline(centre, -offset),
+    ];
+    let nearest = |line: &[Vec2], p: Vec2| {
+        line.windows(2)
+            .map(|w| point_segment_distance(p, w[0], w[1]))
+            .enumerate()
+            .fold((0, f64::MAX), |a, b| if b.1 < a.1 { b } else { a })
+    };
+    for c in circles {
+        let (leg, d) = nearest(centre, c.center);
+        let tolerance = 1e-9 * (1.0 + c.center.norm());
+        if d - c.radius < half_width - tolerance {
+            let own = walls
+                .iter()
+                .map(|w| nearest(w, c.center))
+                .fold((0, f64::MAX), |a, b| if b.1 < a.1 { b } else { a })
+                .0;
+            return Err(WallFault {
+                turn: leg.max(own).saturating_sub(1),
+                reason: format!(
+                    "a wall circle at ({:.3}, {:.3}) comes {:.3} m from the centre line of {}, closer than half_width = {half_width}: the walls cross the path",
+                    c.center.x,
+                    c.center.y,
+                    d - c.radius,
+                    leg_name(leg)
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+fn leg_name(j: usize) -> String {
+    if j == 0 {
+        "the first straight".into()
+    } else {
+        format!("the leg after turns[{}]", j - 1)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use tether_common::geometry::{point_segment_distance, surface_distance};
+    use tether_common::geometry::surface_distance;
 
     #[test]
     fn centre_line_turns_left_then_right() {
@@ -140,6 +249,51 @@ mod tests {
         assert!(
             nearest >= eta - 1e-12 && nearest <= between + 1e-12,
             "{nearest}"
+        );
+    }
+
+    fn check(first: f64, turns: &[(f64, f64)], eta: f64) -> Result<(), WallFault> {
+        let centre = centre_line(first, turns);
+        let angles: Vec<f64> = turns.iter().map(|t| t.0).collect();
+        check_walls(&centre, &angles, eta, &walls(&centre, eta, 0.05, 0.08))
+    }
+
+    #[test]
+    fn sharp_turns_are_refused_at_the_turn_whose_mitre_does_not_fit() {
+        // eta + r = 0.35: a 90-degree turn sets back 0.35 m, a 170-degree one 4.0 m
+        assert_eq!(check(1.0, &[(90.0, 2.5), (-90.0, 2.5)], 0.3), Ok(()));
+        assert_eq!(check(0.34, &[(90.0, 2.5)], 0.3).unwrap_err().turn, 0);
+        assert_eq!(
+            check(1.0, &[(30.0, 2.5), (170.0, 2.5)], 0.3)
+                .unwrap_err()
+                .turn,
+            1
+        );
+        assert_eq!(check(5.0, &[(-170.0, 5.0)], 0.3).unwrap_err().turn, 0);
+        // two left turns share the middle leg's left wall: 0.7 m needed
+        assert_eq!(
+            check(1.0, &[(90.0, 0.69), (90.0, 2.0)], 0.3)
+                .unwrap_err()
+                .turn,
+            1
+        );
+        assert_eq!(check(1.0, &[(90.0, 0.71), (90.0, 2.0)], 0.3), Ok(()));
+        // a left then a right turn set back opposite walls: a short middle leg is fine
+        assert_eq!(check(1.0, &[(90.0, 0.4), (-90.0, 2.0)], 0.3), Ok(()));
+        let fault = check(1.0, &[(170.0, 2.5)], 0.3).unwrap_err();
+        assert!(fault.reason.contains("cross the path"), "{}", fault.reason);
+    }
+
+    #[test]
+    fn a_path_that_comes_back_across_itself_is_refused_at_its_later_leg() {
+        // each turn fits its legs, but the leg after the third turn crosses the first straight
+        let fault = check(1.0, &[(90.0, 0.8), (90.0, 0.8), (90.0, 2.0)], 0.225).unwrap_err();
+        assert_eq!(fault.turn, 2, "{}", fault.reason);
+        assert!(fault.reason.contains("wall circle"), "{}", fault.reason);
+        // a wider loop that stops short of the first straight's walls is fine
+        assert_eq!(
+            check(1.0, &[(90.0, 1.5), (90.0, 1.5), (90.0, 0.5)], 0.225),
+            Ok(())
         );
     }
 }

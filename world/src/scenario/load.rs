@@ -1,11 +1,12 @@
 //! Reading, overriding, resolving and validating scenario files.
 
 use super::corridor;
+use super::error::ScenarioError;
 use super::file::{Preset, ScenarioFile};
 use super::formation::{self, FormationError};
+use super::lines::field_line;
 use super::{ExitLine, Scenario};
 use crate::simulation::metrics::GroundTruth;
-use std::fmt;
 use std::path::{Path, PathBuf};
 use tether_common::{Params, Vec2};
 
@@ -86,82 +87,6 @@ pub fn parse_override(arg: &str) -> Result<Override, String> {
         value,
     })
 }
-
-/// A scenario that cannot be used, in one line naming the file, and the line, field and
-/// value where known.
-#[derive(Debug, Clone, PartialEq)]
-pub enum ScenarioError {
-    /// The file cannot be read.
-    Io {
-        /// The path that could not be read.
-        file: String,
-        /// The OS error.
-        message: String,
-    },
-    /// No preset of that name.
-    UnknownPreset(String),
-    /// Malformed TOML, an unknown key, a wrong type or a missing field.
-    Parse {
-        /// The file (its path, or `preset:NAME`) that does not parse.
-        file: String,
-        /// 1-based line, if known.
-        line: Option<usize>,
-        /// What is wrong (names the field).
-        message: String,
-    },
-    /// A `--set` that does not fit the format.
-    Override {
-        /// The file it was applied to.
-        file: String,
-        /// The dotted key of the `--set`.
-        key: String,
-        /// What is wrong.
-        message: String,
-    },
-    /// A value that parses but breaks an assumption.
-    Invalid {
-        /// The file (its path, or `preset:NAME`) the value was resolved from.
-        file: String,
-        /// The field (dotted).
-        field: String,
-        /// What is wrong, with the value.
-        message: String,
-    },
-}
-
-impl fmt::Display for ScenarioError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::Io { file, message } => write!(f, "{file}: cannot read: {message}"),
-            Self::UnknownPreset(name) => {
-                let names: Vec<_> = presets().iter().map(|p| p.0).collect();
-                write!(
-                    f,
-                    "{name}: no such scenario file or preset (presets: {})",
-                    names.join(", ")
-                )
-            }
-            Self::Parse {
-                file,
-                line: Some(line),
-                message,
-            } => write!(f, "{file}:{line}: {message}"),
-            Self::Parse {
-                file,
-                line: None,
-                message,
-            } => write!(f, "{file}: {message}"),
-            Self::Override { file, key, message } => write!(f, "{file}: --set {key}: {message}"),
-            Self::Invalid {
-                file,
-                field,
-                message,
-            } => write!(f, "{file}: {field}: {message}"),
-        }
-    }
-}
-
-impl std::error::Error for ScenarioError {}
 
 /// Reads, overrides, resolves and validates a scenario.
 pub fn load(source: &Source, overrides: &[Override]) -> Result<Scenario, ScenarioError> {
@@ -254,7 +179,52 @@ pub fn load_str(
                     message: one_line(e.message()),
                 }
             })?;
-    resolve(file, label, stem)
+    resolve(file, label, stem).map_err(|e| with_line(e, text, overrides))
+}
+
+/// An [`ScenarioError::Invalid`] with the line of its field in `text`, unless a `--set`
+/// gave the value. An ordering of parameters (`params.d_c = 1.5 must be below params.d_r
+/// = 0.7`) takes the line of the first of its fields the file writes.
+fn with_line(e: ScenarioError, text: &str, overrides: &[Override]) -> ScenarioError {
+    let ScenarioError::Invalid {
+        file,
+        line: None,
+        field,
+        message,
+    } = e
+    else {
+        return e;
+    };
+    let mut fields: Vec<&str> = message
+        .split_whitespace()
+        .filter(|w| w.starts_with("params."))
+        .map(|w| w.trim_end_matches([':', ',']))
+        .collect();
+    if fields.is_empty() {
+        fields.push(&field);
+    }
+    // `a.b` lies under `a` and under itself; `a.b[1]` under `a.b`
+    let under = |inner: &str, outer: &str| {
+        inner
+            .strip_prefix(outer)
+            .is_some_and(|rest| rest.is_empty() || rest.starts_with('.') || rest.starts_with('['))
+    };
+    let overridden = fields.iter().any(|f| {
+        overrides
+            .iter()
+            .any(|o| under(f, &o.key) || under(&o.key, f))
+    });
+    let line = if overridden {
+        None
+    } else {
+        field_line(text, &fields)
+    };
+    ScenarioError::Invalid {
+        file,
+        line,
+        field,
+        message,
+    }
 }
 
 fn one_line(s: &str) -> String {
@@ -313,6 +283,7 @@ fn set(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), Str
 fn invalid(file: &str, field: &str, message: impl Into<String>) -> ScenarioError {
     ScenarioError::Invalid {
         file: file.into(),
+        line: None,
         field: field.into(),
         message: message.into(),
     }
@@ -423,7 +394,16 @@ fn resolve(file: ScenarioFile, label: &str, stem: &str) -> Result<Scenario, Scen
                 format!("the walls would need {circles:.3e} circles, at most {MAX_WALL_CIRCLES:.0}: shorten or narrow the corridor, or space the circles wider"),
             ));
         }
-        corridor::walls(&centre, eta, c.obstacle_radius, c.obstacle_spacing)
+        let circles = corridor::walls(&centre, eta, c.obstacle_radius, c.obstacle_spacing);
+        let angles: Vec<f64> = turns.iter().map(|t| t.0).collect();
+        corridor::check_walls(&centre, &angles, eta, &circles).map_err(|f| {
+            invalid(
+                label,
+                &format!("corridor.turns[{}]", f.turn),
+                format!("angle = {}: {}", turns[f.turn].0, f.reason),
+            )
+        })?;
+        circles
     } else {
         Vec::new()
     };

@@ -4,11 +4,14 @@
 //! the line and the field.
 
 pub mod corridor;
+mod error;
 pub mod file;
 pub mod formation;
+mod lines;
 mod load;
 
-pub use load::{load, load_str, parse_override, presets, Override, ScenarioError, Source};
+pub use error::ScenarioError;
+pub use load::{load, load_str, parse_override, presets, Override, Source};
 
 use serde::Serialize;
 use std::path::PathBuf;
