@@ -269,7 +269,9 @@ mod tests {
                 .turn,
             1
         );
-        assert_eq!(check(5.0, &[(-170.0, 5.0)], 0.3).unwrap_err().turn, 0);
+        // a hairpin fits when both legs are longer than its 4.0 m set-back
+        assert_eq!(check(5.0, &[(-170.0, 3.9)], 0.3).unwrap_err().turn, 0);
+        assert_eq!(check(5.0, &[(-170.0, 4.1)], 0.3), Ok(()));
         // two left turns share the middle leg's left wall: 0.7 m needed
         assert_eq!(
             check(1.0, &[(90.0, 0.69), (90.0, 2.0)], 0.3)
