@@ -1,6 +1,8 @@
 //! An agent's end of a run over iceoryx2 ([`AgentLink`], an [`AgentEnd`]): it opens the
-//! services the world made, reads the run configuration, says hello, then takes views from
-//! its view channel and answers on its input topic, ringing the world's inbox.
+//! services the world made and reads the run configuration ([`AgentLink::join`]), says hello
+//! once its controller is built ([`AgentLink::hello`]), then takes views from its view
+//! channel and answers on its input topic, ringing the world's inbox. The world counts an
+//! agent only by its hello, so an agent whose controller was refused is never counted.
 //!
 //! Nothing here spins: every wait is a blocking wait on an event with a timeout, except
 //! reading the configuration, which sleeps between attempts.
@@ -32,9 +34,22 @@ pub struct AgentLink {
 }
 
 impl AgentLink {
-    /// Connects agent `id` to run `run`, waiting up to `timeout` for the world's services,
-    /// says hello, and returns the run configuration.
+    /// Connects agent `id` to run `run` and says hello at once ([`Self::join`] then
+    /// [`Self::hello`]): for tools and tests that need no controller.
     pub fn connect(
+        run: &str,
+        id: AgentId,
+        timeout: Duration,
+    ) -> Result<(Self, RunConfig), ConnectError> {
+        let (link, run_config) = Self::join(run, id, timeout)?;
+        link.hello()?;
+        Ok((link, run_config))
+    }
+
+    /// Joins run `run` as agent `id`, waiting up to `timeout` for the world's services, and
+    /// returns the run configuration, without saying hello: the world does not count this
+    /// agent until [`Self::hello`].
+    pub fn join(
         run: &str,
         id: AgentId,
         timeout: Duration,
@@ -72,13 +87,18 @@ impl AgentLink {
             _services: (config_topic, view, input, inbox),
             _node: node,
         };
-        link.input.send(|m: &mut InputMsg| {
+        Ok((link, run_config))
+    }
+
+    /// Tells the world this agent is ready to serve: call it once the controller is built.
+    pub fn hello(&self) -> Result<(), ChannelError> {
+        let id = self.id;
+        self.input.send(|m: &mut InputMsg| {
             m.agent = id;
             m.kind = InputKind::Hello as u32;
             m.sent_ns = monotonic_ns();
             Ok::<(), ChannelError>(())
-        })?;
-        Ok((link, run_config))
+        })
     }
 
     /// Publishes an input message exactly as `fill` writes it, bypassing the controller: for

@@ -65,17 +65,20 @@ impl JoinArgs {
     }
 }
 
-/// The whole life of an agent process: connect to run `run` as agent `id`, build its
-/// controller from the run configuration with `make`, and serve views until the world says
-/// stop. Returns why it ended if it was not a stop.
+/// The whole life of an agent process: join run `run` as agent `id`, build its controller
+/// from the run configuration with `make`, say hello, and serve views until the world says
+/// stop. Returns why it ended if it was not a stop. An agent whose controller `make` refuses
+/// (the leader's id given to `tether-agent`, say) exits without a hello, so the world never
+/// counts it and keeps waiting for that id.
 pub fn run_agent(
     run: &str,
     id: AgentId,
     timeout: Duration,
     make: impl FnOnce(&RunConfig) -> Result<Box<dyn Controller>, String>,
 ) -> Result<(), AgentError> {
-    let (mut link, config) = AgentLink::connect(run, id, timeout)?;
+    let (mut link, config) = AgentLink::join(run, id, timeout)?;
     let controller = make(&config).map_err(AgentError::Controller)?;
+    link.hello().map_err(super::error::ConnectError::from)?;
     tracing::info!(run, id, "connected");
     let plans = config.briefing.plan.faults_of(id);
     let mut controller = FaultInjector::new(id, plans, controller);

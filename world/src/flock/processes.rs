@@ -138,10 +138,9 @@ impl Processes {
                 "tether-world: run {:?} waits for its agents; start them with",
                 launch.run
             );
-            for &id in &ids[..n - 1] {
-                eprintln!("  tether-agent --run {} --id {id}", launch.run);
+            for &id in &ids {
+                eprintln!("  {}", flock.children.command_line(id));
             }
-            eprintln!("  tether-leader --run {}", launch.run);
         } else {
             for &id in &ids {
                 flock.children.spawn(id)?;

@@ -28,29 +28,50 @@ impl Children {
         }
     }
 
-    /// Where `tether-agent` and `tether-leader` are: as given, else beside this executable.
+    /// Where `tether-agent` and `tether-leader` are: as given (made absolute against the
+    /// current directory), else beside this executable.
     fn bin_dir(&self) -> PathBuf {
-        self.bin_dir.clone().unwrap_or_else(|| {
+        let dir = self.bin_dir.clone().unwrap_or_else(|| {
             std::env::current_exe()
                 .ok()
                 .and_then(|p| p.parent().map(Path::to_path_buf))
                 .unwrap_or_else(|| PathBuf::from("."))
-        })
+        });
+        std::path::absolute(&dir).unwrap_or(dir)
     }
 
-    /// Starts the process of agent `id` (replacing a previous child of that id).
-    pub(super) fn spawn(&mut self, id: AgentId) -> Result<(), StartError> {
+    /// The program and arguments that run agent `id`: `tether-leader --run R` for the
+    /// leader (id N), `tether-agent --run R --id ID` for a follower.
+    fn program(&self, id: AgentId) -> (PathBuf, Vec<String>) {
         let leader = id as usize == self.agents;
         let path = self.bin_dir().join(if leader {
             "tether-leader"
         } else {
             "tether-agent"
         });
-        let mut cmd = Command::new(&path);
-        cmd.args(["--run", &self.run]);
+        let mut args = vec!["--run".to_string(), self.run.clone()];
         if !leader {
-            cmd.args(["--id", &id.to_string()]);
+            args.extend(["--id".to_string(), id.to_string()]);
         }
+        (path, args)
+    }
+
+    /// The shell command that starts agent `id` by hand, as attach mode prints it: the
+    /// binary's absolute path, then its flags, each quoted for a POSIX shell if it needs it.
+    pub(super) fn command_line(&self, id: AgentId) -> String {
+        let (path, args) = self.program(id);
+        std::iter::once(path.display().to_string())
+            .chain(args)
+            .map(|word| shell_quote(&word))
+            .collect::<Vec<_>>()
+            .join(" ")
+    }
+
+    /// Starts the process of agent `id` (replacing a previous child of that id).
+    pub(super) fn spawn(&mut self, id: AgentId) -> Result<(), StartError> {
+        let (path, args) = self.program(id);
+        let mut cmd = Command::new(&path);
+        cmd.args(&args);
         // Its own process group: a Ctrl-C on the terminal reaches the world only, which then
         // stops the flock in order.
         std::os::unix::process::CommandExt::process_group(&mut cmd, 0);
@@ -109,5 +130,54 @@ impl Children {
                 }
             }
         }
+    }
+}
+
+/// `word` as one word for a POSIX shell: as is if it has only safe characters, else in
+/// single quotes (a quote inside written `'\''`).
+fn shell_quote(word: &str) -> String {
+    let safe = |c: char| c.is_ascii_alphanumeric() || "/._-+=:,@%".contains(c);
+    if !word.is_empty() && word.chars().all(safe) {
+        word.to_string()
+    } else {
+        format!("'{}'", word.replace('\'', r"'\''"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn plain_words_stay_and_others_are_single_quoted() {
+        assert_eq!(
+            shell_quote("/opt/bin/tether-agent"),
+            "/opt/bin/tether-agent"
+        );
+        assert_eq!(shell_quote("a b"), "'a b'");
+        assert_eq!(shell_quote("it's"), r"'it'\''s'");
+        assert_eq!(shell_quote(""), "''");
+    }
+
+    #[test]
+    fn attach_commands_name_absolute_binaries_and_the_run() {
+        let mut launch = Launch::new("demo13");
+        launch.bin_dir = Some(PathBuf::from("some dir"));
+        let c = Children::new(&launch, 5);
+        let dir = std::env::current_dir().unwrap().join("some dir");
+        let bin = |name: &str| shell_quote(&dir.join(name).display().to_string());
+        assert!(
+            bin("tether-agent").starts_with("'/"),
+            "{}",
+            bin("tether-agent")
+        );
+        assert_eq!(
+            c.command_line(2),
+            format!("{} --run demo13 --id 2", bin("tether-agent"))
+        );
+        assert_eq!(
+            c.command_line(5),
+            format!("{} --run demo13", bin("tether-leader"))
+        );
     }
 }
