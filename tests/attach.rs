@@ -27,7 +27,8 @@ fn a_leader_started_as_a_follower_is_refused_and_the_world_never_starts() {
         .output()
         .expect("tether-agent runs");
     assert!(!mistake.status.success(), "tether-agent --id 5 is refused");
-    assert!(stderr(&mistake).contains('5'), "{}", stderr(&mistake));
+    let refusal = stderr(&mistake);
+    assert!(refusal.contains("id 5 is the leader"), "{refusal}");
     let mut followers: Vec<Child> = (1..=4)
         .map(|id| agent_cmd(t.name(), id).spawn().expect("a follower starts"))
         .collect();
@@ -97,7 +98,10 @@ fn the_printed_commands_start_with_an_absolute_binary_and_run_as_printed() {
     let _ = err.read_to_string(&mut rest);
     assert!(status.success(), "{rest}");
     let rows = trajectory(&out);
-    assert!(!rows.is_empty() && rows.len() % 5 == 0, "every step has every agent");
+    assert!(
+        !rows.is_empty() && rows.len() % 5 == 0,
+        "every step has every agent"
+    );
     for a in &mut agents {
         let st = wait_for_exit(a, Duration::from_secs(10)).expect("agents stop when told");
         assert!(st.success(), "a pasted agent command exits 0 at the end");
