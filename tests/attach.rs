@@ -99,7 +99,7 @@ fn the_printed_commands_start_with_an_absolute_binary_and_run_as_printed() {
     assert!(status.success(), "{rest}");
     let rows = trajectory(&out);
     assert!(
-        !rows.is_empty() && rows.len() % 5 == 0,
+        !rows.is_empty() && rows.len().is_multiple_of(5),
         "every step has every agent"
     );
     for a in &mut agents {
