@@ -6,7 +6,7 @@ use std::io::{BufRead, BufReader, Read};
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
-use tether_tests::{agent_cmd, stderr, trajectory, wait_for_exit, TempRun};
+use tether_tests::{agent_cmd, assert_all_exit, stderr, trajectory, wait_for_exit, TempRun};
 
 #[test]
 fn a_leader_started_as_a_follower_is_refused_and_the_world_never_starts() {
@@ -37,26 +37,18 @@ fn a_leader_started_as_a_follower_is_refused_and_the_world_never_starts() {
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("agents [5] did not connect"), "{err}");
     assert!(!out.exists(), "no run folder for a run that never started");
-    for f in &mut followers {
-        assert!(
-            wait_for_exit(f, Duration::from_secs(5)).is_some(),
-            "the followers of a run that never started exit"
-        );
-    }
+    assert_all_exit(
+        &mut followers,
+        Duration::from_secs(5),
+        "the followers of a run that never started",
+    );
 }
 
 #[test]
 fn the_printed_commands_start_with_an_absolute_binary_and_run_as_printed() {
     let t = TempRun::new("printed");
     let out = t.join("run");
-    let mut w = t
-        .world("ch2-open")
-        .attach()
-        .out(&out)
-        .quiet()
-        .connect_timeout(30.0)
-        .stderr(Stdio::piped())
-        .spawn();
+    let mut w = t.attached_world("ch2-open", &out);
     let mut err = BufReader::new(w.stderr.take().expect("piped stderr"));
     let mut printed = Vec::new();
     let mut line = String::new();

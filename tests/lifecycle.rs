@@ -5,8 +5,8 @@ use std::io::Read;
 use std::process::{Child, Stdio};
 use std::time::{Duration, Instant};
 use tether_tests::{
-    agent_cmd, iceoryx_files, outcome, run_name, stderr, trajectory, trajectory_bytes,
-    wait_for_exit, wait_for_lines, RowStatus, TempRun, WorldCmd,
+    agent_cmd, assert_all_exit, iceoryx_files, outcome, run_name, stderr, trajectory,
+    trajectory_bytes, wait_for_exit, wait_for_lines, RowStatus, TempRun, WorldCmd,
 };
 
 /// A `ch2-open` world of `t` waiting (silently, up to `seconds`) for agents started by hand,
@@ -46,12 +46,7 @@ fn a_world_waiting_for_agents_names_the_ones_that_never_came() {
         started.elapsed().as_secs_f64()
     );
     assert!(!out.exists(), "no run folder for a run that never started");
-    for c in &mut a {
-        assert!(
-            wait_for_exit(c, Duration::from_secs(5)).is_some(),
-            "agents of a failed run exit"
-        );
-    }
+    assert_all_exit(&mut a, Duration::from_secs(5), "the agents of a failed run");
 }
 
 #[test]

@@ -51,14 +51,7 @@ fn processes_and_inprocess_write_the_same_trajectory_for_every_preset_and_update
 fn attached_agents_started_by_hand_run_the_same_flock() {
     let t = TempRun::new("attach");
     let out = t.join("attached");
-    let mut w = t
-        .world("ch2-open")
-        .attach()
-        .out(&out)
-        .quiet()
-        .connect_timeout(30.0)
-        .stderr(Stdio::piped())
-        .spawn();
+    let mut w = t.attached_world("ch2-open", &out);
     let mut agents = t.start_agents(5);
     let status = wait_for_exit(&mut w, Duration::from_secs(120)).expect("the world finishes");
     assert!(status.success());

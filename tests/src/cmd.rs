@@ -271,6 +271,17 @@ pub fn wait_for_exit(child: &mut Child, limit: Duration) -> Option<ExitStatus> {
     }
 }
 
+/// Asserts that every one of `children` exits within `limit` (by itself: a run that never
+/// started, or whose world is gone); `what` says who they are in the failure message.
+pub fn assert_all_exit(children: &mut [Child], limit: Duration, what: &str) {
+    for c in children {
+        assert!(
+            wait_for_exit(c, limit).is_some(),
+            "{what} did not exit within {limit:?}"
+        );
+    }
+}
+
 /// stdout as text.
 pub fn stdout(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()

@@ -19,8 +19,8 @@ pub mod rng;
 pub mod run;
 
 pub use cmd::{
-    agent_cmd, assert_no_panic, assert_one_line_failure, bin, counts, describe, leader_cmd, lines,
-    stderr, stdout, wait_for_exit, WorldCmd,
+    agent_cmd, assert_all_exit, assert_no_panic, assert_one_line_failure, bin, counts, describe,
+    leader_cmd, lines, stderr, stdout, wait_for_exit, WorldCmd,
 };
 pub use records::{
     json, outcome, summary, trajectory, trajectory_bytes, wait_for_lines, write_trajectory,

@@ -122,6 +122,18 @@ impl TempRun {
         WorldCmd::run(scenario).run_name(&self.name).cwd(&self.dir)
     }
 
+    /// A world of `scenario` in attach mode writing into `out`, quiet, waiting up to 30 s
+    /// for its agents, its stderr piped (where it prints the agents' commands), started.
+    pub fn attached_world(&self, scenario: &str, out: &Path) -> Child {
+        self.world(scenario)
+            .attach()
+            .out(out)
+            .quiet()
+            .connect_timeout(30.0)
+            .stderr(Stdio::piped())
+            .spawn()
+    }
+
     /// Starts the `n` agents of the run by hand (attach mode): followers 1..N-1, then the
     /// leader N. Agent 1's stderr is piped (a test reads it); the others' go to the test's
     /// output, where a failure to connect shows.
