@@ -21,7 +21,7 @@ use tether_common::{trajectory, Mode, RunPlan, SolverSettings};
 /// empty numbered folder behind.
 pub fn run(args: &RunArgs) -> Result<(crate::record::summary::Summary, PathBuf), String> {
     let scenario = load(&args.scenario, &args.overrides)?;
-    let plan = args.plan(&scenario)?;
+    let plan = args.plan(&scenario);
     let numbered = args.out.is_none();
     let dir = match &args.out {
         Some(out) => out.clone(),
@@ -70,11 +70,11 @@ pub struct Output {
 }
 
 impl RunArgs {
-    /// The run plan these flags ask for on `scenario` (whose size and step limit the fault
-    /// flags are checked against and `--chaos` draws over), validated.
-    pub fn plan(&self, scenario: &Scenario) -> Result<RunPlan, String> {
+    /// The run plan these flags ask for on `scenario` (whose agents and step limit `--chaos`
+    /// draws over); [`execute`] validates it.
+    pub fn plan(&self, scenario: &Scenario) -> RunPlan {
         let (kills, faults) = fault_schedule(self, scenario);
-        let plan = RunPlan {
+        RunPlan {
             update: self.update,
             mode: self.mode,
             deadline_ms: self.deadline_ms,
@@ -84,10 +84,7 @@ impl RunArgs {
             dump_problems: self.dump_problems,
             controller: self.controller,
             solver: SolverSettings::default(),
-        };
-        plan.validate(scenario.agents())
-            .map_err(|e| e.to_string())?;
-        Ok(plan)
+        }
     }
 
     /// How this sitting hosts the agent processes.
