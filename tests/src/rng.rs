@@ -15,6 +15,16 @@ impl Rng {
         Self(ChaCha8Rng::seed_from_u64(seed))
     }
 
+    /// 64 uniform random bits (as `f64::from_bits` they cover NaN, infinities and subnormals).
+    pub fn bits(&mut self) -> u64 {
+        self.0.random::<u64>()
+    }
+
+    /// A uniform byte.
+    pub fn byte(&mut self) -> u8 {
+        self.0.random::<u8>()
+    }
+
     /// Uniform in `[0, 1)`.
     pub fn f64(&mut self) -> f64 {
         self.0.random::<f64>()

@@ -1,59 +1,107 @@
 //! Fuzzing the scenario parser: mutated preset files and random `--set` overrides load to a
-//! scenario or to a one-line error naming the file, never a panic. Bounded by proptest's case
-//! count (default here 500 per test): `PROPTEST_CASES=20000 cargo test --release -p
-//! tether-world --test fuzz_scenario`.
+//! scenario or to a one-line error naming the file, never a panic. Seeded trials (the kit's
+//! ChaCha8), so a failure names its trial and reruns the same: 500 by default,
+//! `TETHER_FUZZ_CASES=20000 cargo test --release -p tether-world --test fuzz_scenario`
+//! for more.
 
-use proptest::prelude::*;
+use tether_tests::Rng;
 use tether_world::scenario::{load_str, parse_override, presets, Source};
 
-fn preset_text() -> impl Strategy<Value = (String, String)> {
-    let all: Vec<(String, String)> = presets()
-        .iter()
-        .map(|(n, t)| (n.to_string(), t.to_string()))
-        .collect();
-    proptest::sample::select(all)
+/// How many trials each test runs (`TETHER_FUZZ_CASES`, default 500).
+fn trials() -> u64 {
+    std::env::var("TETHER_FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(500)
 }
 
-proptest! {
-    #![proptest_config(ProptestConfig::with_cases(500))]
-
-    #[test]
-    fn mutated_presets_load_or_fail_with_one_line(
-        (name, text) in preset_text(),
-        edits in proptest::collection::vec((any::<proptest::sample::Index>(), any::<u8>(), 0u8..4), 1..6),
-    ) {
-        let mut bytes = text.into_bytes();
-        for (at, byte, op) in edits {
-            if bytes.is_empty() { break; }
-            let i = at.index(bytes.len());
-            match op {
-                0 => bytes[i] = byte,                               // overwrite
-                1 => { bytes.remove(i); }                           // delete
-                2 => bytes.insert(i, b"-=.[]\"0123456789en\n"[byte as usize % 19]), // insert TOML-ish
-                _ => { let end = (i + 1 + byte as usize % 40).min(bytes.len()); bytes.drain(i..end); } // cut
+/// Applies 1 to 5 random edits to `bytes`: overwrite, delete, insert a TOML-ish byte, cut.
+fn mutate(bytes: &mut Vec<u8>, rng: &mut Rng) {
+    for _ in 0..1 + rng.below(5) {
+        if bytes.is_empty() {
+            break;
+        }
+        let i = rng.below(bytes.len());
+        let byte = rng.byte();
+        match rng.below(4) {
+            0 => bytes[i] = byte,
+            1 => {
+                bytes.remove(i);
+            }
+            2 => bytes.insert(i, b"-=.[]\"0123456789en\n"[byte as usize % 19]),
+            _ => {
+                let end = (i + 1 + byte as usize % 40).min(bytes.len());
+                bytes.drain(i..end);
             }
         }
+    }
+}
+
+#[test]
+fn mutated_presets_load_or_fail_with_one_line() {
+    let all = presets();
+    for trial in 0..trials() {
+        let mut rng = Rng::seeded(trial);
+        let (name, text) = all[rng.below(all.len())];
+        let mut bytes = text.as_bytes().to_vec();
+        mutate(&mut bytes, &mut rng);
         let text = String::from_utf8_lossy(&bytes).into_owned();
         let label = format!("{name}-mutated.toml");
-        if let Err(e) = load_str(&text, &label, &name, &[]) {
+        if let Err(e) = load_str(&text, &label, name, &[]) {
             let msg = e.to_string();
-            prop_assert!(!msg.contains('\n'), "one line: {msg}");
-            prop_assert!(msg.contains(&label), "names the file: {msg}");
+            assert!(!msg.contains('\n'), "trial {trial}: one line: {msg}");
+            assert!(msg.contains(&label), "trial {trial}: names the file: {msg}");
         }
     }
+}
 
-    #[test]
-    fn random_overrides_load_or_fail_with_one_line(
-        key in proptest::sample::select(vec!["params.d_c", "params.d_n", "params.agents", "params.c1", "params.r", "params.horizon", "corridor.half_width", "corridor.turns", "corridor.first_length", "formation.kind", "run.max_steps", "goal.radius", "leader.target_beyond", "seed", "nonsense.key"]),
-        value in proptest::sample::select(vec!["0", "-1", "1e308", "nan", "inf", "\"text\"", "[]", "[[1.0, 2.0], [3.0]]", "0.35", "3", "true", "{ angle = 30.0 }", "[{ angle = 400.0 }]", "1.5"]),
-    ) {
-        let arg = format!("{key}={value}");
-        match parse_override(&arg) {
-            Err(e) => prop_assert!(!e.contains('\n')),
-            Ok(o) => {
-                if let Err(e) = tether_world::scenario::load(&Source::from_arg("fig3-13"), &[o]) {
-                    let msg = e.to_string();
-                    prop_assert!(!msg.contains('\n'), "one line: {msg}");
+#[test]
+fn random_overrides_load_or_fail_with_one_line() {
+    let keys = [
+        "params.d_c",
+        "params.d_n",
+        "params.agents",
+        "params.c1",
+        "params.r",
+        "params.horizon",
+        "corridor.half_width",
+        "corridor.turns",
+        "corridor.first_length",
+        "formation.kind",
+        "run.max_steps",
+        "goal.radius",
+        "leader.target_beyond",
+        "seed",
+        "nonsense.key",
+    ];
+    let values = [
+        "0",
+        "-1",
+        "1e308",
+        "nan",
+        "inf",
+        "\"text\"",
+        "[]",
+        "[[1.0, 2.0], [3.0]]",
+        "0.35",
+        "3",
+        "true",
+        "{ angle = 30.0 }",
+        "[{ angle = 400.0 }]",
+        "1.5",
+    ];
+    // Every pair once: the product is small enough to be exhaustive.
+    for key in keys {
+        for value in values {
+            let arg = format!("{key}={value}");
+            match parse_override(&arg) {
+                Err(e) => assert!(!e.contains('\n'), "{arg}: one line: {e}"),
+                Ok(o) => {
+                    if let Err(e) = tether_world::scenario::load(&Source::from_arg("fig3-13"), &[o])
+                    {
+                        let msg = e.to_string();
+                        assert!(!msg.contains('\n'), "{arg}: one line: {msg}");
+                    }
                 }
             }
         }
