@@ -27,7 +27,7 @@ pub use records::{
     RowStatus, TrajectoryRow,
 };
 pub use rng::Rng;
-pub use run::{iceoryx_files, processes_with, run_name, TempRun};
+pub use run::{iceoryx_files, processes_with, run_name, shm_prefix, uid, TempRun};
 
 use std::path::{Path, PathBuf};
 

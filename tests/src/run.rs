@@ -23,9 +23,21 @@ pub fn run_name(tag: &str) -> String {
     )
 }
 
-/// The iceoryx2 files of run `run` still on disk (under `/dev/shm` and `/tmp/iceoryx2`).
+/// This user's id, as the iceoryx2 prefix and root path of its runs hold it.
+pub fn uid() -> u32 {
+    // SAFETY: geteuid takes nothing and cannot fail.
+    unsafe { libc::geteuid() }
+}
+
+/// The prefix of run `run`'s shared-memory files: `tether_<uid>_<run>_`.
+pub fn shm_prefix(run: &str) -> String {
+    format!("tether_{}_{run}_", uid())
+}
+
+/// The iceoryx2 files of run `run` still on disk (under `/dev/shm` and this user's root
+/// path `/tmp/tether-<uid>/`).
 pub fn iceoryx_files(run: &str) -> Vec<PathBuf> {
-    let prefix = format!("tether_{run}_");
+    let prefix = shm_prefix(run);
     let mut found = Vec::new();
     fn walk(dir: &Path, prefix: &str, found: &mut Vec<PathBuf>) {
         let Ok(entries) = std::fs::read_dir(dir) else {
@@ -41,7 +53,11 @@ pub fn iceoryx_files(run: &str) -> Vec<PathBuf> {
         }
     }
     walk(Path::new("/dev/shm"), &prefix, &mut found);
-    walk(Path::new("/tmp/iceoryx2"), &prefix, &mut found);
+    walk(
+        Path::new(&format!("/tmp/tether-{}", uid())),
+        &prefix,
+        &mut found,
+    );
     found
 }
 
@@ -136,11 +152,14 @@ impl TempRun {
 
     /// Starts the `n` agents of the run by hand (attach mode): followers 1..N-1, then the
     /// leader N. Agent 1's stderr is piped (a test reads it); the others' go to the test's
-    /// output, where a failure to connect shows.
+    /// output, where a failure to connect shows. Each waits up to 30 s for the world, as
+    /// [`TempRun::attached_world`] waits for them: a world slow to start on a loaded machine
+    /// must not outlast the agents' own 10 s default.
     pub fn start_agents(&self, n: u32) -> Vec<Child> {
         let mut agents: Vec<Child> = (1..n)
             .map(|id| {
                 agent_cmd(&self.name, id)
+                    .args(["--connect-timeout", "30"])
                     .stderr(if id == 1 {
                         Stdio::piped()
                     } else {
@@ -152,6 +171,7 @@ impl TempRun {
             .collect();
         agents.push(
             leader_cmd(&self.name)
+                .args(["--connect-timeout", "30"])
                 .spawn()
                 .unwrap_or_else(|e| panic!("tether-leader: cannot start: {e}")),
         );
@@ -219,7 +239,7 @@ mod tests {
     fn a_run_with_a_file_left_panics_when_dropped_and_keeps_its_folder() {
         let t = TempRun::new("leftfile");
         let dir = t.dir().to_path_buf();
-        let file = PathBuf::from(format!("/dev/shm/tether_{}_left", t.name()));
+        let file = PathBuf::from(format!("/dev/shm/{}left", shm_prefix(t.name())));
         std::fs::write(&file, b"").expect("a file in /dev/shm");
         let dropped = catch_unwind(AssertUnwindSafe(move || drop(t)));
         let _ = std::fs::remove_file(&file);

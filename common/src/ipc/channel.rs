@@ -37,7 +37,8 @@ pub type EventBuilder = iceoryx2::service::builder::event::Builder<Ipc>;
 
 macro_rules! iceoryx2_errors {
     ($($(#[$doc:meta])* $variant:ident($ty:ty),)*) => {
-        /// iceoryx2's own error, by the kind of call that returned it.
+        /// iceoryx2's own error, by the kind of call that returned it (and tether's check
+        /// of the run's private files, which comes before the first call).
         #[derive(Debug)]
         pub enum Iceoryx2Error {
             $($(#[$doc])* $variant($ty),)*
@@ -63,6 +64,9 @@ macro_rules! iceoryx2_errors {
 iceoryx2_errors! {
     /// A name iceoryx2 does not take as a service name.
     ServiceName(ServiceNameError),
+    /// Not iceoryx2's but tether's own check before a node is made: the run's files are not
+    /// private to this user (see [`super::private`]).
+    Private(super::private::PrivateError),
     /// A name iceoryx2 does not take as a node name.
     NodeName(SemanticStringError),
     /// No node.
@@ -135,18 +139,26 @@ fn failed<E: Into<Iceoryx2Error>>(
 }
 
 /// Creates a node on the run configuration `cfg`, named `name` (the world finds agents by
-/// it) or anonymous, with iceoryx2's signal handling off (a Ctrl-C stays the process's own).
+/// it) or anonymous, with iceoryx2's signal handling off (a Ctrl-C stays the process's own),
+/// in this user's private root; the run's shared-memory files are sealed to 0600 after it.
 pub fn node(cfg: &Config, name: Option<&str>) -> Result<Node<Ipc>, ChannelError> {
+    let who = name.unwrap_or("(anonymous)");
+    let prefix = String::from_utf8_lossy(cfg.global.prefix.as_bytes()).into_owned();
+    super::private::ensure_root()
+        .and_then(|_| super::private::check_shared(&prefix))
+        .map_err(failed("private files", who))?;
     let mut builder = NodeBuilder::new();
     if let Some(name) = name {
         let node_name = NodeName::new(name).map_err(failed("node name", name))?;
         builder = builder.name(&node_name);
     }
-    builder
+    let node = builder
         .config(cfg)
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<Ipc>()
-        .map_err(failed("create node", name.unwrap_or("(anonymous)")))
+        .map_err(failed("create node", who))?;
+    super::private::seal(&prefix).map_err(failed("private files", who))?;
+    Ok(node)
 }
 
 fn service_name(name: &str) -> Result<ServiceName, ChannelError> {

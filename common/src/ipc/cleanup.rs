@@ -1,11 +1,13 @@
 //! Dead-run cleanup: the iceoryx2 files a run leaves on the machine (`/dev/shm/<prefix>*`
-//! and files under iceoryx2's root path), removed when no process of the run is alive: at
+//! and files under the user's root path), removed when no process of the run is alive: at
 //! the end of a run, by an agent that found no world, and at the next world's start for
 //! runs whose world was killed.
 
 use super::channel::Ipc;
 use super::names::{config, prefix};
+use super::private::{root, uid, SHM};
 use iceoryx2::prelude::*;
+use std::os::unix::fs::MetadataExt;
 use std::path::Path;
 use std::time::Duration;
 
@@ -29,13 +31,14 @@ pub(crate) fn tidy_if_unused(run: &str, cfg: &Config) {
     }
 }
 
-/// Removes the iceoryx2 files of every tether run on this machine that has no live process
+/// Removes the iceoryx2 files of every tether run of this user that has no live process
 /// any more (a world killed with SIGKILL, say): returns the runs cleaned. Runs with a live
-/// node are left alone.
+/// node, and other users' runs, are left alone.
 pub fn clean_dead_runs() -> Vec<String> {
-    let Ok(entries) = std::fs::read_dir("/dev/shm") else {
+    let Ok(entries) = std::fs::read_dir(SHM) else {
         return Vec::new();
     };
+    let mine = format!("tether_{}_", uid());
     // run -> how long ago its newest file was made: a run whose files are younger than a
     // second may be starting (files made, node not yet listed), so it is left alone
     let mut newest: std::collections::BTreeMap<String, Duration> =
@@ -43,7 +46,7 @@ pub fn clean_dead_runs() -> Vec<String> {
     for e in entries.flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
         let Some(run) = name
-            .strip_prefix("tether_")
+            .strip_prefix(mine.as_str())
             .and_then(|r| r.split('_').next())
         else {
             continue;
@@ -74,19 +77,16 @@ pub fn clean_dead_runs() -> Vec<String> {
 /// run is alive.
 pub fn remove_run_files(run: &str) -> std::io::Result<usize> {
     let prefix = prefix(run);
-    let root = std::path::PathBuf::from(
-        config(run)
-            .map(|c| c.global.root_path().to_string())
-            .unwrap_or_else(|_| "/tmp/iceoryx2/".into()),
-    );
     let mut removed = 0;
-    sweep(Path::new("/dev/shm"), &prefix, &mut removed, false)?;
-    sweep(&root, &prefix, &mut removed, true)?;
+    sweep(Path::new(SHM), &prefix, &mut removed, false)?;
+    sweep(&root(), &prefix, &mut removed, true)?;
     Ok(removed)
 }
 
 /// Removes the files of `dir` whose names start with `prefix` (and, with `recurse`, of its
-/// folders), counting them in `removed`. A folder that cannot be read is skipped.
+/// folders), counting them in `removed`. A folder that cannot be read is skipped, and a file
+/// of another user is left alone (root could remove it; a planted file is refused by
+/// [`super::private::check_shared`] instead, naming it).
 fn sweep(dir: &Path, prefix: &str, removed: &mut usize, recurse: bool) -> std::io::Result<()> {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return Ok(());
@@ -98,7 +98,9 @@ fn sweep(dir: &Path, prefix: &str, removed: &mut usize, recurse: bool) -> std::i
             if recurse {
                 sweep(&path, prefix, removed, true)?;
             }
-        } else if name.to_string_lossy().starts_with(prefix) && std::fs::remove_file(&path).is_ok()
+        } else if name.to_string_lossy().starts_with(prefix)
+            && e.metadata().is_ok_and(|m| m.uid() == uid())
+            && std::fs::remove_file(&path).is_ok()
         {
             *removed += 1;
         }

@@ -10,10 +10,11 @@
 //! - [`runtime`]: an agent process's life, whatever the transport, with [`faults`] injected
 //!   as a wrapper around its controller;
 //! - [`cleanup`]: the iceoryx2 files of finished and dead runs;
+//! - [`private`]: a run's files private to its user (the root path, the 0666 segment);
 //! - [`error`]: one error per operation.
 //!
-//! Every run has its own iceoryx2 prefix (`tether_<run>_`), so two runs never see each
-//! other's services. Nothing here spins: every wait is a blocking wait with a timeout.
+//! Every run has its own iceoryx2 prefix (`tether_<uid>_<run>_`), so two runs never see
+//! each other's services. Nothing here spins: every wait is a blocking wait with a timeout.
 
 pub mod agent_link;
 pub mod channel;
@@ -23,6 +24,7 @@ pub mod faults;
 mod limits;
 mod logging;
 pub mod names;
+pub mod private;
 mod run_config;
 pub mod runtime;
 pub mod transport;

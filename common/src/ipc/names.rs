@@ -1,10 +1,12 @@
 //! What a run is called on the machine: its iceoryx2 prefix and configuration, its service
-//! names and its node names. Every run has its own prefix (`tether_<run>_`), so two runs
-//! never see each other's services.
+//! names and its node names. Every run has its own prefix (`tether_<uid>_<run>_`), so two
+//! runs never see each other's services, nor two users' runs of the same name; its files
+//! other than shared memory go under the user's own root path (see [`super::private`]).
 
 use crate::view::AgentId;
 use iceoryx2::config::Config;
-use iceoryx2::prelude::{FileName, SemanticString};
+use iceoryx2::prelude::{FileName, Path, SemanticString};
+use std::os::unix::ffi::OsStrExt;
 use thiserror::Error;
 
 /// The world's inbox event service: every agent's input wakes the world through it.
@@ -21,9 +23,9 @@ pub(crate) const PROBE_NODE: &str = "tether-probe";
 #[error("run name {0:?}: use 1-32 characters out of A-Z a-z 0-9 -")]
 pub struct RunNameError(pub String);
 
-/// The iceoryx2 prefix of a run.
+/// The iceoryx2 prefix of a run of this user: `tether_<uid>_<run>_`.
 pub fn prefix(run: &str) -> String {
-    format!("tether_{run}_")
+    format!("tether_{}_{run}_", super::private::uid())
 }
 
 /// The isolated iceoryx2 configuration of run `run`.
@@ -38,6 +40,10 @@ pub fn config(run: &str) -> Result<Config, RunNameError> {
     let mut c = Config::default();
     c.global.prefix =
         FileName::new(prefix(run).as_bytes()).map_err(|_| RunNameError(run.to_string()))?;
+    let root = super::private::root();
+    c.global.set_root_path(
+        &Path::new(root.as_os_str().as_bytes()).expect("/tmp/tether-<uid>/ is an iceoryx2 path"),
+    );
     Ok(c)
 }
 
@@ -64,7 +70,13 @@ mod tests {
 
     #[test]
     fn run_names_are_checked_and_prefixed() {
-        assert_eq!(prefix("r1"), "tether_r1_");
+        let uid = crate::ipc::private::uid();
+        assert_eq!(prefix("r1"), format!("tether_{uid}_r1_"));
+        let c = config("r1").unwrap();
+        assert_eq!(
+            c.global.root_path().to_string(),
+            format!("/tmp/tether-{uid}/")
+        );
         assert!(config("good-name-7").is_ok());
         for bad in ["", "with_underscore", "bad/name", &"x".repeat(33)] {
             let e = config(bad).unwrap_err();
