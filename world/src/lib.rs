@@ -13,12 +13,14 @@
 //!   `check`;
 //! - [`study`]: sweeps, benchmarks and the runtime's latency floor;
 //! - [`plot`]: the figures, one file each;
+//! - [`progress`]: the progress of long jobs on stderr (a bar, plain lines, or nothing);
 //! - [`cli`]: the `tether-world` command line.
 #![warn(missing_docs)]
 
 pub mod cli;
 pub mod flock;
 pub mod plot;
+pub mod progress;
 pub mod record;
 pub mod scenario;
 pub mod simulation;

@@ -80,7 +80,8 @@ pub enum Command {
         /// The folder of `results.csv`, created or resumed.
         #[arg(long, short)]
         out: PathBuf,
-        /// No progress bar.
+        /// No progress on stderr (a bar on a terminal, plain lines otherwise) and no
+        /// closing line.
         #[arg(long, short)]
         quiet: bool,
     },
@@ -118,6 +119,9 @@ pub struct BenchArgs {
     /// Print JSON instead of a markdown table.
     #[arg(long)]
     pub json: bool,
+    /// No progress on stderr (a bar on a terminal, plain lines otherwise).
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// Arguments of `tether-world run`.
@@ -187,7 +191,8 @@ pub struct RunArgs {
     /// Overwrite a run folder that holds another run.
     #[arg(long)]
     pub force: bool,
-    /// No progress and no closing summary on the terminal.
+    /// No progress on stderr (a bar on a terminal, plain lines otherwise) and no closing
+    /// summary.
     #[arg(long, short)]
     pub quiet: bool,
     /// The outcome the run should end with: any other exits with code 3 (after the run
@@ -300,14 +305,14 @@ fn bench(args: &BenchArgs) -> Result<(), String> {
     let settings = SolverSettings::default();
     let text = if args.solver {
         let updates = [UpdateMode::Simultaneous, UpdateMode::Sequential];
-        let rows = bench::solver(&args.presets, &updates, &settings)?;
+        let rows = bench::solver(&args.presets, &updates, &settings, args.quiet)?;
         if args.json {
             pretty(&rows)?
         } else {
             bench::solver_markdown(&rows)
         }
     } else {
-        let b = bench::runtime(&args.agents, args.steps, &settings)?;
+        let b = bench::runtime(&args.agents, args.steps, &settings, args.quiet)?;
         if args.json {
             pretty(&b)?
         } else {

@@ -5,6 +5,7 @@ use super::flags::fault_schedule;
 use super::{load, RunArgs};
 use crate::flock::processes::{Launch, Processes};
 use crate::flock::{Flock, InProcess};
+use crate::progress::Progress;
 use crate::record::{self, run_folder, RunFolder};
 use crate::scenario::Scenario;
 use crate::simulation::{Event, Sink, StepRecord, World};
@@ -152,7 +153,10 @@ pub fn execute(
     let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
     let mut world = World::new(scenario, plan.update);
     let end = {
-        let mut sink = Progress::new(&mut folder, scenario.max_steps, !output.quiet);
+        let mut sink = Shown {
+            inner: &mut folder,
+            progress: Progress::new("step", expected_steps(scenario), output.quiet),
+        };
         world.run(flock.as_mut(), &mut sink, &|| stop.load(Ordering::Relaxed))
     };
     drop(flock);
@@ -233,41 +237,29 @@ pub(super) fn replay(
     }
 }
 
-/// A sink that shows the run's progress on a terminal, then passes everything on.
-struct Progress<'a> {
+/// The steps the leader needs for its path at its speed u_N: what a run's progress counts
+/// against (a run may end before, or go on past them).
+fn expected_steps(scenario: &Scenario) -> u64 {
+    (scenario.path_length() / scenario.params.leader_speed).ceil() as u64
+}
+
+/// A sink that shows the run's progress (steps against [`expected_steps`], then the
+/// outcome), then passes everything on to the run folder.
+struct Shown<'a> {
     inner: &'a mut RunFolder,
-    bar: Option<indicatif::ProgressBar>,
+    progress: Progress,
 }
 
-impl<'a> Progress<'a> {
-    fn new(inner: &'a mut RunFolder, max_steps: u64, show: bool) -> Self {
-        use std::io::IsTerminal;
-        let bar = (show && std::io::stderr().is_terminal()).then(|| {
-            let bar = indicatif::ProgressBar::new(max_steps);
-            bar.set_style(
-                indicatif::ProgressStyle::with_template(
-                    "{elapsed_precise} step {pos}/{len} {wide_bar} {msg}",
-                )
-                .expect("a valid template"),
-            );
-            bar
-        });
-        Self { inner, bar }
-    }
-}
-
-impl Sink for Progress<'_> {
+impl Sink for Shown<'_> {
     fn step(&mut self, r: &StepRecord) {
         self.inner.step(r);
-        if let Some(bar) = &self.bar {
-            bar.set_position(r.step);
-            bar.set_message(format!("Fiedler {:.3}", r.truth.fiedler));
-        }
+        self.progress
+            .set(r.step, format_args!("Fiedler {:.3}", r.truth.fiedler));
     }
     fn event(&mut self, e: &Event) {
         self.inner.event(e);
-        if let (Some(bar), Event::End { outcome, .. }) = (&self.bar, e) {
-            bar.finish_with_message(outcome.as_str());
+        if let Event::End { outcome, .. } = e {
+            self.progress.finish(outcome.as_str());
         }
     }
 }

@@ -6,6 +6,7 @@
 
 use crate::flock::processes::{Launch, Processes};
 use crate::flock::InProcess;
+use crate::progress::Progress;
 use crate::scenario::{self, Source};
 use crate::simulation::{Event, Sink, StepRecord, World};
 use serde::Serialize;
@@ -66,12 +67,15 @@ fn median(v: &mut [u64]) -> u64 {
     v.get(v.len() / 2).copied().unwrap_or(0)
 }
 
-/// Runs each preset in each update mode and times every follower decision.
+/// Runs each preset in each update mode and times every follower decision, showing the
+/// cases done on stderr unless `quiet`.
 pub fn solver(
     presets: &[String],
     updates: &[UpdateMode],
     settings: &SolverSettings,
+    quiet: bool,
 ) -> Result<Vec<SolverRow>, String> {
+    let progress = Progress::new("case", (presets.len() * updates.len()) as u64, quiet);
     let mut rows = Vec::new();
     for name in presets {
         let scenario = scenario::load(&Source::from_arg(name), &[]).map_err(|e| e.to_string())?;
@@ -107,8 +111,15 @@ pub fn solver(
                 ipm_p50: median(&mut timings.ipm),
                 steps_per_s: end.steps as f64 / wall.max(1e-9),
             });
+            progress.inc(format_args!(
+                "last {} {}: {}",
+                scenario.name,
+                update.as_str(),
+                end.outcome.as_str()
+            ));
         }
     }
+    progress.finish("done");
     Ok(rows)
 }
 
@@ -214,12 +225,15 @@ fn p50_p99_us(v: &[u64]) -> [f64; 2] {
 }
 
 /// Runs the obstacle-free `open-wide` preset with `sizes` agents for `steps` steps, in both
-/// update modes, in-process and as processes, and the bare ping-pong floor.
+/// update modes, in-process and as processes, and the bare ping-pong floor, showing the
+/// cases done (N x update x mode) on stderr unless `quiet`.
 pub fn runtime(
     sizes: &[usize],
     steps: u64,
     settings: &SolverSettings,
+    quiet: bool,
 ) -> Result<RuntimeBench, String> {
+    let progress = Progress::new("case", (sizes.len() * 2 * 2) as u64, quiet);
     let floor = crate::study::floor::ping(2000)?;
     let floor_rtt_us = p50_p99_us(&floor);
     let mut rows = Vec::new();
@@ -252,6 +266,7 @@ pub fn runtime(
             let briefing = scenario.briefing(&plan, None);
             let mut in_process = InProcess::new(&briefing).map_err(|e| e.to_string())?;
             let (in_rate, in_times) = measure(&mut in_process);
+            progress.inc(format_args!("last N={n} {} inprocess", update.as_str()));
             let launch = Launch::new(format!(
                 "b{}n{n}{}",
                 std::process::id(),
@@ -260,6 +275,7 @@ pub fn runtime(
             let mut processes = Processes::start(&briefing, &launch).map_err(|e| e.to_string())?;
             let (pr_rate, pr_times) = measure(&mut processes);
             drop(processes);
+            progress.inc(format_args!("last N={n} {} processes", update.as_str()));
             let (ins, prs, over) = (
                 p50_p99_us(&in_times.step),
                 p50_p99_us(&pr_times.step),
@@ -279,6 +295,7 @@ pub fn runtime(
             });
         }
     }
+    progress.finish("done");
     Ok(RuntimeBench {
         steps,
         floor_rtt_us,

@@ -368,17 +368,7 @@ pub fn sweep(sweep_path: &Path, out: &Path, progress: bool) -> Result<Done, Stri
     std::fs::copy(sweep_path, out.join("sweep.toml"))
         .map_err(|e| format!("{}: {e}", out.join("sweep.toml").display()))?;
     let todo: Vec<&Case> = all.iter().filter(|c| !done.contains(&c.id)).collect();
-    let bar = indicatif::ProgressBar::new(todo.len() as u64);
-    if progress && std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-        bar.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{elapsed_precise} {pos}/{len} cases {wide_bar} {msg}",
-            )
-            .expect("a valid template"),
-        );
-    } else {
-        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
+    let bar = crate::progress::Progress::new("case", todo.len() as u64, !progress);
     let writer = Mutex::new(
         std::fs::OpenOptions::new()
             .append(true)
@@ -387,7 +377,7 @@ pub fn sweep(sweep_path: &Path, out: &Path, progress: bool) -> Result<Done, Stri
     );
     let failure: Mutex<Option<String>> = Mutex::new(None);
     todo.par_iter().for_each(|case| {
-        match run_case(case, &file) {
+        let last = match run_case(case, &file) {
             Ok(row) => {
                 let mut w = writer.lock().expect("the results file lock");
                 if let Err(e) = writeln!(w, "{}", line(&row)).and_then(|_| w.flush()) {
@@ -396,16 +386,18 @@ pub fn sweep(sweep_path: &Path, out: &Path, progress: bool) -> Result<Done, Stri
                         .expect("lock")
                         .get_or_insert(format!("{}: {e}", results.display()));
                 }
-                bar.set_message(format!("{} {}", row.outcome, case.id));
+                format!("{} ({})", row.outcome, case.id)
             }
             Err(e) => {
                 failure.lock().expect("lock").get_or_insert(e);
+                format!("failed ({})", case.id)
             }
-        }
-        bar.inc(1);
+        };
+        bar.inc(format_args!("last {last}"));
     });
-    bar.finish_and_clear();
-    if let Some(e) = failure.into_inner().expect("lock") {
+    let failure = failure.into_inner().expect("lock");
+    bar.finish(if failure.is_some() { "failed" } else { "done" });
+    if let Some(e) = failure {
         return Err(e);
     }
     Ok(Done {
