@@ -15,7 +15,7 @@
 //! Lines are written from the job's own calls ([`Progress::set`], [`Progress::inc`]); no
 //! thread watches the clock.
 
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::fmt::Display;
 use std::io::IsTerminal;
 use std::sync::Mutex;
@@ -52,15 +52,7 @@ impl Progress {
         let show = if quiet {
             Show::Off
         } else if std::io::stderr().is_terminal() {
-            let bar = ProgressBar::new(expected);
-            bar.set_style(style(&format!(
-                "{{elapsed_precise}} {unit} {{pos}}/{{len}} {{wide_bar}} {{msg}}"
-            )));
-            Show::Bar {
-                bar,
-                unit,
-                expected,
-            }
+            Show::bar(unit, expected, ProgressDrawTarget::stderr())
         } else {
             Show::Lines {
                 pace: Mutex::new(Pace::new(unit, expected)),
@@ -119,6 +111,21 @@ impl Progress {
                     eprintln!("{line}");
                 }
             }
+        }
+    }
+}
+
+impl Show {
+    /// A bar of `expected` units drawn on `target`.
+    fn bar(unit: &'static str, expected: u64, target: ProgressDrawTarget) -> Self {
+        let bar = ProgressBar::with_draw_target(Some(expected), target);
+        bar.set_style(style(&format!(
+            "{{elapsed_precise}} {unit} {{pos}}/{{len}} {{wide_bar}} {{msg}}"
+        )));
+        Show::Bar {
+            bar,
+            unit,
+            expected,
         }
     }
 }
@@ -327,6 +334,29 @@ mod tests {
         assert_eq!(seconds(3720.0), "1h02m");
         assert_eq!(per_second(24.04), "24");
         assert_eq!(per_second(2.44), "2.4");
+    }
+
+    #[test]
+    fn the_bar_counts_against_the_expected_steps_then_becomes_a_count() {
+        let p = Progress {
+            show: Show::bar("step", 81, ProgressDrawTarget::hidden()),
+        };
+        let Show::Bar { bar, .. } = &p.show else {
+            unreachable!("a bar")
+        };
+        p.set(81, "Fiedler 0.382");
+        assert_eq!((bar.position(), bar.length()), (81, Some(81)));
+        p.set(82, "Fiedler 0.382");
+        assert_eq!(
+            (bar.position(), bar.length()),
+            (82, None),
+            "no total past it"
+        );
+        p.inc("x");
+        assert_eq!(bar.position(), 83);
+        p.finish("reached");
+        assert!(bar.is_finished());
+        assert_eq!(bar.message(), "reached", "the end shows the outcome");
     }
 
     #[test]

@@ -5,6 +5,7 @@
 //! `src/progress.rs`; here the lines are read as a user piping stderr would see them.
 
 use std::path::Path;
+use std::process::Output;
 use tether_tests::{describe, fixture, lines, stderr, stdout, TempRun, WorldCmd};
 
 /// The lines of `err` that progress wrote.
@@ -13,6 +14,16 @@ fn progress_lines(err: &str) -> Vec<&str> {
         .into_iter()
         .filter(|l| l.starts_with("progress: ") || l.starts_with("finished: "))
         .collect()
+}
+
+/// The progress lines of a command whose stderr was piped, after checking that they are all
+/// it printed there and that they hold no escape codes.
+fn plain_progress(o: &Output) -> Vec<String> {
+    let err = stderr(o);
+    assert!(!err.contains('\u{1b}'), "no escape codes: {err:?}");
+    let shown = progress_lines(&err);
+    assert_eq!(shown.len(), lines(&err).len(), "only progress: {err}");
+    shown.into_iter().map(str::to_string).collect()
 }
 
 /// `UNIT DONE/TOTAL (P%)` or `UNIT DONE (past the expected TOTAL)` at the start of a line's
@@ -57,10 +68,8 @@ fn a_piped_run_prints_step_lines_against_the_expected_steps_and_ends_with_the_ou
         .out(&out)
         .cwd(t.dir())
         .succeeds();
-    let err = stderr(&o);
-    assert!(!err.contains('\u{1b}'), "no escape codes: {err:?}");
-    let shown = progress_lines(&err);
-    assert_eq!(shown.len(), lines(&err).len(), "only progress: {err}");
+    let shown = plain_progress(&o);
+    let err = shown.join("\n");
     let (last, ongoing) = shown.split_last().expect("a last line");
     assert!(ongoing.len() >= 10, "a line at each tenth at least: {err}");
     let mut before = 0;
@@ -154,10 +163,8 @@ fn a_piped_sweep_prints_case_lines_with_the_last_outcome() {
         .arg(&file)
         .out(t.join("sweep"))
         .succeeds();
-    let err = stderr(&o);
-    assert!(!err.contains('\u{1b}'), "no escape codes: {err:?}");
-    let shown = progress_lines(&err);
-    assert_eq!(shown.len(), lines(&err).len(), "only progress: {err}");
+    let shown = plain_progress(&o);
+    let err = shown.join("\n");
     let (last, ongoing) = shown.split_last().expect("a last line");
     // three cases: each is a new tenth
     assert_eq!(ongoing.len(), 3, "{err}");
@@ -170,4 +177,32 @@ fn a_piped_sweep_prints_case_lines_with_the_last_outcome() {
     assert_eq!(parse_count(status, "case"), (3, 3, false), "{last}");
     assert!(status.ends_with("; done"), "{last}");
     assert!(stdout(&o).contains("3 cases: 3 run now, 0 already"));
+}
+
+#[test]
+fn a_piped_bench_counts_its_cases_and_quiet_silences_it() {
+    let t = TempRun::new("progress-bench");
+    let bench = || WorldCmd::new(["bench", "--solver", "ch2-open"]).cwd(t.dir());
+    let o = bench().succeeds();
+    let shown = plain_progress(&o);
+    let err = shown.join("\n");
+    // one preset in both update orders: two cases, each a new tenth, then the last line
+    assert_eq!(shown.len(), 3, "{err}");
+    assert!(
+        shown[0].starts_with("progress: case 1/2 (50%), ")
+            && shown[0].ends_with("; last ch2-open simultaneous: reached"),
+        "{err}"
+    );
+    assert!(shown[1].starts_with("progress: case 2/2 (100%), "), "{err}");
+    assert!(
+        shown[2].starts_with("finished: case 2/2 (100%), ") && shown[2].ends_with("; done"),
+        "{err}"
+    );
+    assert!(stdout(&o).contains("| ch2-open | sequential | reached |"));
+    let o = bench().quiet().succeeds();
+    assert_eq!(stderr(&o), "", "{}", describe(&o));
+    assert!(
+        stdout(&o).contains("| ch2-open | simultaneous |"),
+        "the table stays"
+    );
 }
