@@ -62,7 +62,7 @@ impl Progress {
         Self { show }
     }
 
-    /// `done` units are done; `note` says what the last one left (shown beside the count).
+    /// `done` units are done; `note` is shown beside the count (a run's Fiedler value).
     pub fn set(&self, done: u64, note: impl Display) {
         self.advance(|_| done, note);
     }
