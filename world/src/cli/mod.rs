@@ -27,9 +27,11 @@ pub struct Cli {
 /// What `tether-world` can do: one variant per subcommand, with its arguments.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Check scenario files and print each problem.
+    /// Check scenario files and print each problem. A sweep file (one with `[[axis]]` or
+    /// `base` at its top level) is a dry run: every case's scenario is built as `sweep`
+    /// builds it, and the number of cases and the first few are printed.
     Validate {
-        /// Scenario files (TOML) or preset names.
+        /// Scenario files (TOML), preset names or sweep files.
         #[arg(required = true)]
         files: Vec<String>,
     },
@@ -83,13 +85,27 @@ pub enum Command {
         /// No progress bar.
         #[arg(long, short)]
         quiet: bool,
+        /// Keep every case's run folder as `DIR/runs/<case number>/` (world.json,
+        /// trajectory.csv, events.jsonl, summary.json, as `run` writes them), named in the
+        /// `run` column of results.csv.
+        #[arg(long)]
+        keep_runs: bool,
     },
-    /// Draw a sweep's figures from its `results.csv`: the share of cases without deadlock and
-    /// the steps to reach the target against the path width (thesis Figs 3.15-3.16), and the
-    /// mean follower inputs as a markdown table (Table 3.1).
+    /// Draw a sweep's figures from its `results.csv`: the share of cases that reached the
+    /// target and the mean steps of those that did, against one axis, one curve per
+    /// combination of the `--group` axes, every other axis pooled. A sweep with the axes
+    /// angle, width, speed and controller gets the thesis's figures by default (Figs
+    /// 3.15-3.16 against the path width 2η) and its Table 3.1.
     PlotSweep {
         /// The results folder of `sweep`.
         dir: PathBuf,
+        /// The x axis. Default: the first axis with more than one value.
+        #[arg(long, value_name = "AXIS")]
+        x: Option<String>,
+        /// Comma-separated axes: one curve per combination of their values. Default: none
+        /// (one curve).
+        #[arg(long, value_name = "AXES", value_delimiter = ',')]
+        group: Option<Vec<String>>,
     },
     /// The far end of the bench's ping-pong (started by `bench`).
     #[command(hide = true)]
@@ -242,8 +258,13 @@ fn dispatch(command: Command) -> Result<i32, String> {
             force,
         } => run::replay(&dir, out, mode, force).map(|same| i32::from(!same)),
         Command::Check { dir } => check(&dir),
-        Command::Sweep { file, out, quiet } => {
-            let d = crate::study::sweep::sweep(&file, &out, !quiet)?;
+        Command::Sweep {
+            file,
+            out,
+            quiet,
+            keep_runs,
+        } => {
+            let d = crate::study::sweep::sweep(&file, &out, !quiet, keep_runs)?;
             if !quiet {
                 println!(
                     "{} cases: {} run now, {} already in {}",
@@ -255,8 +276,9 @@ fn dispatch(command: Command) -> Result<i32, String> {
             }
             Ok(0)
         }
-        Command::PlotSweep { dir } => {
-            for f in crate::plot::plot_sweep(&dir)? {
+        Command::PlotSweep { dir, x, group } => {
+            let choice = crate::plot::SweepAxes { x, group };
+            for f in crate::plot::plot_sweep(&dir, &choice)? {
                 println!("{}", f.display());
             }
             Ok(0)
@@ -318,9 +340,38 @@ fn bench(args: &BenchArgs) -> Result<(), String> {
     Ok(())
 }
 
+/// How many case ids `validate` prints for a sweep file.
+const SHOWN_CASES: usize = 5;
+
+/// `validate` on a sweep file: every case's scenario built as `sweep` builds it.
+fn validate_sweep(f: &str) -> bool {
+    match crate::study::sweep::plan(Path::new(f)) {
+        Ok(plan) => {
+            let n = plan.cases.len();
+            println!("ok {f}: a sweep of {n} cases, every scenario builds");
+            for c in plan.cases.iter().take(SHOWN_CASES) {
+                println!("  case {}: {}", c.number, c.id);
+            }
+            if n > SHOWN_CASES {
+                println!("  ... and {} more", n - SHOWN_CASES);
+            }
+            true
+        }
+        Err(e) => {
+            println!("error {e}");
+            false
+        }
+    }
+}
+
 fn validate(files: &[String]) -> i32 {
     let mut failed = 0;
     for f in files {
+        let text = std::fs::read_to_string(f).unwrap_or_default();
+        if crate::study::sweep::is_sweep(&text) {
+            failed += usize::from(!validate_sweep(f));
+            continue;
+        }
         match scenario::load(&Source::from_arg(f), &[]) {
             Ok(s) => println!(
                 "ok {f}: {} agents, {} obstacles, {} steps at most",

@@ -9,13 +9,14 @@
 //! - [`initial_state`]: the scene with the agents at their initial positions and the sensing
 //!   links, to check a scenario before running it.
 //!
-//! And the comparison figures of a sweep (thesis Figs. 3.15, 3.16 and Table 3.1), written by
-//! [`plot_sweep`] with [`panels()`].
+//! And the figures of a sweep, written by [`plot_sweep`] with [`panels()`]: against any axis,
+//! or for a thesis-shaped sweep the comparison of Figs. 3.15, 3.16 and Table 3.1.
 //!
 //! Maps keep an equal scale on both axes: the picture's pixel size follows the data's extent.
 //! Long runs are decimated (at most 2000 points per line) so that files stay small.
 //! Non-finite values are skipped; empty inputs give a picture that says so.
 
+mod any_sweep;
 mod data;
 mod draw;
 mod fiedler;
@@ -36,4 +37,4 @@ pub use initial::initial_state;
 pub use inputs::inputs;
 pub use panels::{panels, Line, Panel};
 pub use snapshots::snapshots;
-pub use sweep::plot_sweep;
+pub use sweep::{plot_sweep, SweepAxes};

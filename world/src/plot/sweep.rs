@@ -1,9 +1,10 @@
-//! `tether-world plot-sweep DIR`: the thesis's comparison figures from a sweep's
-//! `results.csv` (its axes must include `angle`, `width`, `speed` and `controller`):
+//! `tether-world plot-sweep DIR`: figures from a sweep's `results.csv`. Any sweep plots
+//! against one axis ([`any_sweep`](super::any_sweep)); a sweep with the axes `angle`,
+//! `width`, `speed` and `controller` gets, by default, the thesis's comparison:
 //!
 //! - `reached.svg` (Fig. 3.15): the share of cases that reached the target, the complement of
-//!   the thesis's "deadlock" share (which counts every failed run), against the path width,
-//!   one panel per angle, one line per controller and leader speed;
+//!   the thesis's "deadlock" share (which counts every failed run), against the path width
+//!   2η (the `path_width` column), one panel per angle, one line per controller and speed;
 //! - `steps.svg` (Fig. 3.16): the mean steps to reach the target over the cases that did;
 //! - `table31.md` (Table 3.1): the followers' mean input magnitudes per condition, averaged
 //!   over the reached MPC cases.
@@ -12,31 +13,61 @@ use super::{panels, Line, Panel};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-struct Case {
-    axes: BTreeMap<String, String>,
-    outcome: String,
-    steps: f64,
-    means: Vec<f64>,
+/// The axes that make a sweep thesis-shaped.
+const THESIS: [&str; 4] = ["angle", "width", "speed", "controller"];
+
+/// Which axis `plot-sweep` draws against and which it draws one curve per value of.
+#[derive(Debug, Clone, Default)]
+pub struct SweepAxes {
+    /// The x axis; `None`: the thesis figures for a thesis-shaped sweep, else the first axis
+    /// with more than one value.
+    pub x: Option<String>,
+    /// The axes whose combinations get a curve each; `None`: the thesis figures for a
+    /// thesis-shaped sweep, else one curve.
+    pub group: Option<Vec<String>>,
 }
 
-fn num(s: &str) -> f64 {
+/// One row of `results.csv`.
+pub(super) struct Case {
+    /// The label of each axis.
+    pub axes: BTreeMap<String, String>,
+    pub outcome: String,
+    pub steps: f64,
+    /// The mean input of each agent the case has, by id.
+    pub means: Vec<f64>,
+    /// 2η, when the case has a corridor.
+    pub path_width: Option<f64>,
+}
+
+/// A sweep's `results.csv`, read.
+pub(super) struct Results {
+    /// The file, for errors.
+    pub path: PathBuf,
+    /// Its axes, in the sweep's order.
+    pub axes: Vec<String>,
+    pub cases: Vec<Case>,
+}
+
+pub(super) fn num(s: &str) -> f64 {
     s.parse().unwrap_or(f64::NAN)
 }
 
-fn read(dir: &Path) -> Result<Vec<Case>, String> {
+/// Reads `dir/results.csv`: the axes are the columns between `case` and `outcome`.
+fn read(dir: &Path) -> Result<Results, String> {
     let path = dir.join("results.csv");
     let mut rdr = csv::Reader::from_path(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let headers = rdr
         .headers()
         .map_err(|e| format!("{}: {e}", path.display()))?
         .clone();
-    let col = |name: &str| {
-        headers
-            .iter()
-            .position(|h| h == name)
-            .ok_or_else(|| format!("{}: no column {name:?}", path.display()))
-    };
-    let (outcome, steps, means) = (col("outcome")?, col("steps")?, col("mean_inputs")?);
+    let col = |name: &str| headers.iter().position(|h| h == name);
+    let need =
+        |name: &str| col(name).ok_or_else(|| format!("{}: no column {name:?}", path.display()));
+    let (outcome, steps) = (need("outcome")?, need("steps")?);
+    let inputs: Vec<usize> = (1..)
+        .map_while(|i| col(&format!("mean_input_{i}")))
+        .collect();
+    let (joined, width) = (col("mean_inputs"), col("path_width"));
     let axis_cols: Vec<(usize, String)> = headers
         .iter()
         .enumerate()
@@ -44,25 +75,67 @@ fn read(dir: &Path) -> Result<Vec<Case>, String> {
         .take_while(|(_, h)| *h != "outcome")
         .map(|(i, h)| (i, h.to_string()))
         .collect();
-    for needed in ["angle", "width", "speed", "controller"] {
-        if !axis_cols.iter().any(|(_, h)| h == needed) {
-            return Err(format!("{}: the sweep has no {needed:?} axis (plot-sweep needs angle, width, speed and controller)", path.display()));
-        }
-    }
-    let mut out = Vec::new();
+    let mut cases = Vec::new();
     for rec in rdr.records() {
         let rec = rec.map_err(|e| format!("{}: {e}", path.display()))?;
-        out.push(Case {
+        let means = match joined {
+            // a results.csv of before the per-agent columns
+            Some(j) => rec[j].split(';').map(num).collect(),
+            None => inputs
+                .iter()
+                .map(|&i| &rec[i])
+                .filter(|m| !m.is_empty())
+                .map(num)
+                .collect(),
+        };
+        cases.push(Case {
             axes: axis_cols
                 .iter()
                 .map(|(i, h)| (h.clone(), rec[*i].to_string()))
                 .collect(),
             outcome: rec[outcome].to_string(),
             steps: num(&rec[steps]),
-            means: rec[means].split(';').map(num).collect(),
+            means,
+            path_width: width.map(|w| num(&rec[w])).filter(|w| w.is_finite()),
         });
     }
-    Ok(out)
+    Ok(Results {
+        path,
+        axes: axis_cols.into_iter().map(|(_, h)| h).collect(),
+        cases,
+    })
+}
+
+/// The share of `cs` that reached the target, in %.
+pub(super) fn reached(cs: &[&Case]) -> f64 {
+    cs.iter().filter(|c| c.outcome == "reached").count() as f64 / cs.len().max(1) as f64 * 100.0
+}
+
+/// The mean steps of the cases of `cs` that reached the target (NaN if none did).
+pub(super) fn steps(cs: &[&Case]) -> f64 {
+    let r: Vec<f64> = cs
+        .iter()
+        .filter(|c| c.outcome == "reached")
+        .map(|c| c.steps)
+        .collect();
+    if r.is_empty() {
+        f64::NAN
+    } else {
+        r.iter().sum::<f64>() / r.len() as f64
+    }
+}
+
+/// Writes the figures (and for the thesis's figures the table) into `dir`; returns their
+/// paths. `choice` names the axes; an axis the sweep does not have is an error that lists
+/// the ones it has.
+pub fn plot_sweep(dir: &Path, choice: &SweepAxes) -> Result<Vec<PathBuf>, String> {
+    let results = read(dir)?;
+    let thesis = THESIS.iter().all(|a| results.axes.iter().any(|h| h == a));
+    if thesis && choice.x.is_none() && choice.group.is_none() {
+        thesis_figures(dir, &results.cases)
+    } else {
+        super::any_sweep::plot(dir, &results, choice)
+    }
 }
 
 /// `(angle, controller + speed) -> width -> cases`.
@@ -99,7 +172,10 @@ fn figure(g: &Groups, value: impl Fn(&[&Case]) -> f64) -> Vec<Panel> {
                 .map(|(label, widths)| {
                     let mut points: Vec<(f64, f64)> = widths
                         .iter()
-                        .map(|(w, cs)| (2.0 * num(w), value(cs)))
+                        .map(|(w, cs)| {
+                            let eta2 = cs.first().and_then(|c| c.path_width);
+                            (eta2.unwrap_or(2.0 * num(w)), value(cs))
+                        })
                         .collect();
                     points.sort_by(|a, b| a.0.total_cmp(&b.0));
                     Line {
@@ -112,25 +188,9 @@ fn figure(g: &Groups, value: impl Fn(&[&Case]) -> f64) -> Vec<Panel> {
         .collect()
 }
 
-/// Writes the figures and the table into `dir`; returns their paths.
-pub fn plot_sweep(dir: &Path) -> Result<Vec<PathBuf>, String> {
-    let cases = read(dir)?;
-    let g = groups(&cases);
-    let reached = |cs: &[&Case]| {
-        cs.iter().filter(|c| c.outcome == "reached").count() as f64 / cs.len().max(1) as f64 * 100.0
-    };
-    let steps = |cs: &[&Case]| {
-        let r: Vec<f64> = cs
-            .iter()
-            .filter(|c| c.outcome == "reached")
-            .map(|c| c.steps)
-            .collect();
-        if r.is_empty() {
-            f64::NAN
-        } else {
-            r.iter().sum::<f64>() / r.len() as f64
-        }
-    };
+/// The thesis's two figures and Table 3.1 into `dir`.
+fn thesis_figures(dir: &Path, cases: &[Case]) -> Result<Vec<PathBuf>, String> {
+    let g = groups(cases);
     let a = dir.join("reached.svg");
     panels(
         &a,
@@ -152,7 +212,7 @@ pub fn plot_sweep(dir: &Path) -> Result<Vec<PathBuf>, String> {
     )
     .map_err(|e| e.to_string())?;
     let c = dir.join("table31.md");
-    std::fs::write(&c, table31(&cases)).map_err(|e| format!("{}: {e}", c.display()))?;
+    std::fs::write(&c, table31(cases)).map_err(|e| format!("{}: {e}", c.display()))?;
     Ok(vec![a, b, c])
 }
 

@@ -1,29 +1,16 @@
-//! `tether-world sweep SWEEP.toml --out DIR`: the Cartesian product of scenario overrides,
-//! run in-process in parallel on all cores, resumable, one row per case in `results.csv`.
-//!
-//! A sweep file:
-//!
-//! ```toml
-//! name = "thesis"
-//! base = "fig3-13"                  # a preset or a scenario file (default "default")
-//! set = ['formation.kind="random"'] # overrides of every case
-//! first_length = [1.0, 5.0]         # optional: l_o drawn per case from its seed
-//!
-//! [[axis]]                          # one axis: a key and its values ...
-//! name = "speed"
-//! key = "params.leader_speed"
-//! values = [0.025, 0.05, 0.1]
-//!
-//! [[axis]]                          # ... or labelled override sets
-//! name = "angle"
-//! values = [{ label = "0", scenario = "fig3-12" }, { label = "90", set = ["corridor.turns=[...]"] }]
-//! ```
-//!
-//! Keys with a meaning of their own: `scenario` (the base of the case), `controller` (`mpc` or
-//! `gradient`), `seed` (the scenario's seed: random formations and l_o), `update`.
+//! `tether-world sweep SWEEP.toml --out DIR`: the Cartesian product of a sweep file's
+//! `[[axis]]` overrides, run in-process in parallel on all cores, resumable, one row per case
+//! in `results.csv` ([`results`] holds its columns). The README's "Sweep files" section
+//! documents the format; [`plan`] builds every case's scenario, for `sweep` and for
+//! `validate`'s dry run alike.
+
+mod results;
+
+pub use results::Columns;
 
 use crate::flock::InProcess;
-use crate::record::summary::SummaryBuilder;
+use crate::record::summary::{Summary, SummaryBuilder};
+use crate::record::{self, world_file::WorldFile, RunFolder};
 use crate::scenario::{self, Override, Scenario, Source};
 use crate::simulation::World;
 use rayon::prelude::*;
@@ -34,7 +21,7 @@ use std::path::Path;
 use std::sync::Mutex;
 use tether_common::{ControllerKind, Mode, RunPlan, UpdateMode};
 
-/// A sweep file as written (TOML; the module docs show the format).
+/// A sweep file as written (TOML; the README's "Sweep files" documents every key).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SweepFile {
@@ -80,6 +67,8 @@ pub struct Axis {
 /// One case of a sweep.
 #[derive(Debug, Clone)]
 pub struct Case {
+    /// Its place in the sweep, from 1: the name of its kept run folder.
+    pub number: usize,
     /// `axis=label` joined by `;`: its key in `results.csv`.
     pub id: String,
     /// The label of each axis, in axis order.
@@ -92,6 +81,8 @@ pub struct Case {
     pub controller: ControllerKind,
     /// Its update order: `simultaneous` unless an axis sets `update`.
     pub update: UpdateMode,
+    /// Every key it sets (`scenario`, `controller` and `update` included), in the order set.
+    pub keys: Vec<String>,
 }
 
 fn label_of(v: &toml::Value) -> String {
@@ -104,15 +95,18 @@ fn label_of(v: &toml::Value) -> String {
 /// The cases of `file` (`path` names it in errors), in a fixed order.
 pub fn cases(file: &SweepFile, path: &str) -> Result<Vec<Case>, String> {
     let mut all = vec![Case {
+        number: 0,
         id: String::new(),
         labels: Vec::new(),
         base: file.base.clone(),
         overrides: Vec::new(),
         controller: ControllerKind::Mpc,
         update: UpdateMode::Simultaneous,
+        keys: Vec::new(),
     }];
     for s in &file.set {
         let o = scenario::parse_override(s).map_err(|e| format!("{path}: set: {e}"))?;
+        all[0].keys.push(o.key.clone());
         all[0].overrides.push(o);
     }
     let mut names = BTreeSet::new();
@@ -120,10 +114,11 @@ pub fn cases(file: &SweepFile, path: &str) -> Result<Vec<Case>, String> {
         if axis.values.is_empty() {
             return Err(format!("{path}: axis[{a}] ({}) has no values", axis.name));
         }
-        if !names.insert(axis.name.clone())
-            || ["case", "outcome", "steps"].contains(&axis.name.as_str())
-        {
-            return Err(format!("{path}: axis[{a}]: name {:?} is taken", axis.name));
+        if !names.insert(axis.name.clone()) || results::reserved(&axis.name) {
+            return Err(format!(
+                "{path}: axis[{a}]: name {:?} is taken (another axis or a column of results.csv)",
+                axis.name
+            ));
         }
         let mut next = Vec::with_capacity(all.len() * axis.values.len());
         for case in &all {
@@ -147,10 +142,10 @@ pub fn cases(file: &SweepFile, path: &str) -> Result<Vec<Case>, String> {
                                         let s = s.as_str().ok_or_else(|| {
                                             format!("{field}: set must hold strings")
                                         })?;
-                                        c.overrides.push(
-                                            scenario::parse_override(s)
-                                                .map_err(|e| format!("{field}: {e}"))?,
-                                        );
+                                        let o = scenario::parse_override(s)
+                                            .map_err(|e| format!("{field}: {e}"))?;
+                                        c.keys.push(o.key.clone());
+                                        c.overrides.push(o);
                                     }
                                 }
                                 (key, v) => {
@@ -177,11 +172,15 @@ pub fn cases(file: &SweepFile, path: &str) -> Result<Vec<Case>, String> {
         }
         all = next;
     }
+    for (k, c) in all.iter_mut().enumerate() {
+        c.number = k + 1;
+    }
     Ok(all)
 }
 
 /// Applies `key = v` to a case.
 fn apply(c: &mut Case, key: &str, v: &toml::Value) -> Result<(), String> {
+    c.keys.push(key.to_string());
     match key {
         "scenario" => {
             c.base = v
@@ -209,8 +208,9 @@ fn apply(c: &mut Case, key: &str, v: &toml::Value) -> Result<(), String> {
     Ok(())
 }
 
-/// The scenario of a case (with its drawn `l_o`).
-pub fn scenario_of(case: &Case, file: &SweepFile) -> Result<Scenario, String> {
+/// The overrides of a case as its scenario gets them: its own, then the drawn
+/// `corridor.first_length` when the sweep has `first_length`.
+pub fn overrides_of(case: &Case, file: &SweepFile) -> Vec<Override> {
     let mut overrides = case.overrides.clone();
     if let Some([lo, hi]) = file.first_length {
         let seed = overrides
@@ -223,12 +223,62 @@ pub fn scenario_of(case: &Case, file: &SweepFile) -> Result<Scenario, String> {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x6c5f_6f00);
         let l: f64 = rng.random_range(lo..=hi);
         overrides.push(Override {
-            key: "corridor.first_length".into(),
+            key: FIRST_LENGTH.into(),
             value: toml::Value::Float(l),
         });
     }
-    scenario::load(&Source::from_arg(&case.base), &overrides)
+    overrides
+}
+
+/// The key `first_length` draws.
+pub const FIRST_LENGTH: &str = "corridor.first_length";
+
+/// The scenario of a case (with its drawn `l_o`).
+pub fn scenario_of(case: &Case, file: &SweepFile) -> Result<Scenario, String> {
+    scenario::load(&Source::from_arg(&case.base), &overrides_of(case, file))
         .map_err(|e| format!("case {}: {e}", case.id))
+}
+
+/// A sweep ready to run: its file, its cases in order, each case's scenario (built as the
+/// run will build it) and the columns of its `results.csv`.
+#[derive(Debug)]
+pub struct Plan {
+    /// The sweep file as read.
+    pub file: SweepFile,
+    /// Its cases, in the order of [`cases`].
+    pub cases: Vec<Case>,
+    /// The scenario of each case, in the same order.
+    pub scenarios: Vec<Scenario>,
+    /// The columns of its `results.csv`.
+    pub columns: Columns,
+}
+
+/// Reads the sweep file at `path` and builds every case's scenario; the first error names
+/// the file, the case and the field.
+pub fn plan(path: &Path) -> Result<Plan, String> {
+    let file = read(path)?;
+    let shown = path.display().to_string();
+    let cases = cases(&file, &shown)?;
+    let scenarios = cases
+        .iter()
+        .map(|c| scenario_of(c, &file).map_err(|e| format!("{shown}: {e}")))
+        .collect::<Result<Vec<_>, _>>()?;
+    let columns = Columns::new(&file, &cases, &scenarios, &shown)?;
+    Ok(Plan {
+        file,
+        cases,
+        scenarios,
+        columns,
+    })
+}
+
+/// Whether `text` is a sweep file rather than a scenario: its top level has an `[[axis]]`
+/// array or a `base` key. No scenario file has either (a scenario refuses unknown keys), so
+/// the rule cannot misread one.
+pub fn is_sweep(text: &str) -> bool {
+    text.parse::<toml::Table>().is_ok_and(|t| {
+        t.contains_key("base") || matches!(t.get("axis"), Some(toml::Value::Array(_)))
+    })
 }
 
 /// One finished case.
@@ -252,20 +302,37 @@ pub struct Row {
     pub mean_inputs: Vec<f64>,
 }
 
-/// Runs one case in-process.
-pub fn run_case(case: &Case, file: &SweepFile) -> Result<Row, String> {
-    let scenario = scenario_of(case, file)?;
-    let plan = RunPlan {
+/// Runs case `k` of `plan` in-process. With `keep`, the run is written into that folder by
+/// the run-folder writer, as `tether-world run` writes one; the results are the same.
+pub fn run_case(plan: &Plan, k: usize, keep: Option<&Path>) -> Result<Row, String> {
+    let (case, scenario) = (&plan.cases[k], &plan.scenarios[k]);
+    let run = RunPlan {
         update: case.update,
         mode: Mode::Inprocess,
         controller: case.controller,
         ..RunPlan::default()
     };
-    let mut flock = InProcess::new(&scenario.briefing(&plan, None))
-        .map_err(|e| format!("case {}: {e}", case.id))?;
-    let mut sink = SummaryBuilder::new(&scenario, case.update, Mode::Inprocess);
-    let end = World::new(&scenario, case.update).run(&mut flock, &mut sink, &|| false);
-    let s = sink.finish(&end, !scenario.obstacles.is_empty());
+    let failed = |e: &dyn std::fmt::Display| format!("case {}: {e}", case.id);
+    let mut flock = InProcess::new(&scenario.briefing(&run, None)).map_err(|e| failed(&e))?;
+    let mut world = World::new(scenario, case.update);
+    let s: Summary = match keep {
+        None => {
+            let mut sink = SummaryBuilder::new(scenario, case.update, Mode::Inprocess);
+            let end = world.run(&mut flock, &mut sink, &|| false);
+            sink.finish(&end, !scenario.obstacles.is_empty())
+        }
+        Some(dir) => {
+            // A folder left by an interrupted sweep holds no row yet: it is rerun.
+            record::prepare(dir, true).map_err(|e| failed(&e))?;
+            let mut folder = RunFolder::create(dir, scenario, case.update, Mode::Inprocess)
+                .map_err(|e| failed(&e))?;
+            folder
+                .write_world(&WorldFile::new(scenario, run.clone()))
+                .map_err(|e| failed(&e))?;
+            let end = world.run(&mut flock, &mut folder, &|| false);
+            folder.finish(scenario, &end).map_err(|e| failed(&e))?
+        }
+    };
     Ok(Row {
         case: case.clone(),
         outcome: s.outcome.as_str().to_string(),
@@ -278,40 +345,6 @@ pub fn run_case(case: &Case, file: &SweepFile) -> Result<Row, String> {
             .map(|i| s.mean_input.get(&i.to_string()).copied().unwrap_or(0.0))
             .collect(),
     })
-}
-
-/// The header of `results.csv` for these axes.
-pub fn header(file: &SweepFile) -> String {
-    let axes: Vec<&str> = file.axis.iter().map(|a| a.name.as_str()).collect();
-    format!(
-        "case,{},outcome,steps,min_fiedler,collisions,solve_p50_us,solve_p99_us,mean_inputs",
-        axes.join(",")
-    )
-}
-
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
-}
-
-fn line(r: &Row) -> String {
-    let labels: Vec<String> = r.case.labels.iter().map(|l| csv_field(l)).collect();
-    let means: Vec<String> = r.mean_inputs.iter().map(|m| format!("{m:.6}")).collect();
-    format!(
-        "{},{},{},{},{:.6},{},{:.1},{:.1},{}",
-        csv_field(&r.case.id),
-        labels.join(","),
-        r.outcome,
-        r.steps,
-        r.min_fiedler,
-        r.collisions,
-        r.solve_p50_us,
-        r.solve_p99_us,
-        means.join(";")
-    )
 }
 
 /// Reads a sweep file.
@@ -331,17 +364,21 @@ pub struct Done {
     pub ran: usize,
 }
 
-/// Runs every case of `sweep` not yet in `out/results.csv`, in parallel.
-pub fn sweep(sweep_path: &Path, out: &Path, progress: bool) -> Result<Done, String> {
-    let file = read(sweep_path)?;
-    let all = cases(&file, &sweep_path.display().to_string())?;
+/// Runs every case of `sweep` not yet in `out/results.csv`, in parallel. With `keep_runs`,
+/// each case's run folder is kept as `out/runs/<case number>/` and its `run` column points
+/// at it.
+pub fn sweep(
+    sweep_path: &Path,
+    out: &Path,
+    progress: bool,
+    keep_runs: bool,
+) -> Result<Done, String> {
     // Every case must load before anything runs: a bad value is an error up front.
-    for c in &all {
-        scenario_of(c, &file).map_err(|e| format!("{}: {e}", sweep_path.display()))?;
-    }
+    let plan = plan(sweep_path)?;
+    let all = &plan.cases;
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let results = out.join("results.csv");
-    let header = header(&file);
+    let header = plan.columns.header();
     let mut done = BTreeSet::new();
     if results.exists() {
         let text =
@@ -357,7 +394,7 @@ pub fn sweep(sweep_path: &Path, out: &Path, progress: bool) -> Result<Done, Stri
             .has_headers(false)
             .from_reader(text.as_bytes());
         for rec in rdr.records().skip(1).flatten() {
-            if rec.len() == header.split(',').count() {
+            if rec.len() == plan.columns.count() {
                 done.insert(rec[0].to_string());
             }
         }
@@ -368,6 +405,7 @@ pub fn sweep(sweep_path: &Path, out: &Path, progress: bool) -> Result<Done, Stri
     std::fs::copy(sweep_path, out.join("sweep.toml"))
         .map_err(|e| format!("{}: {e}", out.join("sweep.toml").display()))?;
     let todo: Vec<&Case> = all.iter().filter(|c| !done.contains(&c.id)).collect();
+    let keep = |case: &Case| keep_runs.then(|| out.join(plan.columns.run_of(case)));
     let bar = indicatif::ProgressBar::new(todo.len() as u64);
     if progress && std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         bar.set_style(
@@ -387,10 +425,11 @@ pub fn sweep(sweep_path: &Path, out: &Path, progress: bool) -> Result<Done, Stri
     );
     let failure: Mutex<Option<String>> = Mutex::new(None);
     todo.par_iter().for_each(|case| {
-        match run_case(case, &file) {
+        match run_case(&plan, case.number - 1, keep(case).as_deref()) {
             Ok(row) => {
+                let line = plan.columns.line(&row, keep_runs);
                 let mut w = writer.lock().expect("the results file lock");
-                if let Err(e) = writeln!(w, "{}", line(&row)).and_then(|_| w.flush()) {
+                if let Err(e) = writeln!(w, "{line}").and_then(|_| w.flush()) {
                     failure
                         .lock()
                         .expect("lock")
