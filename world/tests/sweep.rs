@@ -1,7 +1,10 @@
-//! `sweep` and `plot-sweep` on the reduced thesis sweep, resumption, and bad sweep files.
+//! `sweep` and `plot-sweep` on the reduced thesis sweep, resumption, a custom sweep over a
+//! scenario file of one's own (kept run folders, `validate`'s dry run, any-axis plots), and
+//! bad sweep files.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use tether_tests::{stderr, stdout, TempRun, WorldCmd};
+use tether_tests::{describe, stderr, stdout, TempRun, WorldCmd};
 
 fn ci_sweep() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/ci.toml")
@@ -20,12 +23,19 @@ fn the_ci_sweep_runs_resumes_and_plots() {
     assert!(stdout(&o).contains("8 cases: 8 run now, 0 already"));
     let results = out.join("results.csv");
     let text = std::fs::read_to_string(&results).unwrap();
-    let mut lines = text.lines();
     assert_eq!(
-        lines.next(),
-        Some("case,angle,width,speed,controller,seed,outcome,steps,min_fiedler,collisions,solve_p50_us,solve_p99_us,mean_inputs")
+        text.lines().next(),
+        Some(
+            "case,angle,width,speed,controller,seed,outcome,steps,min_fiedler,collisions,\
+             solve_p50_us,solve_p99_us,half_width,path_width,formation.kind,scenario,\
+             corridor.half_width,params.leader_speed,corridor.first_length,mean_input_1,\
+             mean_input_2,mean_input_3,mean_input_4,mean_input_5,run"
+        )
     );
-    let rows: Vec<Vec<String>> = lines
+    let table = table(&results);
+    let rows: Vec<Vec<String>> = text
+        .lines()
+        .skip(1)
         .map(|l| l.split(',').map(str::to_string).collect())
         .collect();
     assert_eq!(rows.len(), 8);
@@ -46,8 +56,39 @@ fn the_ci_sweep_runs_resumes_and_plots() {
             "{r:?}"
         );
         assert_eq!(r[9], "0", "no collision: {r:?}");
-        assert_eq!(r[12].split(';').count(), 5, "a mean input per agent");
     }
+    for r in &table {
+        for i in 1..=5 {
+            let m: f64 = r[&format!("mean_input_{i}")].parse().expect("a mean input");
+            assert!(m > 0.0 && m < 0.2, "agent {i}: {r:?}");
+        }
+        assert_eq!(
+            (r["half_width"].as_str(), r["path_width"].as_str()),
+            ("0.25", "0.5")
+        );
+        assert_eq!(r["formation.kind"], "random");
+        let base = if r["angle"] == "0" {
+            "fig3-12"
+        } else {
+            "fig3-13"
+        };
+        assert_eq!(r["scenario"], base, "{r:?}");
+        let l: f64 = r["corridor.first_length"].parse().expect("a drawn length");
+        assert!((1.0..=2.0).contains(&l), "{r:?}");
+        assert_eq!(r["run"], "", "no run folder kept");
+    }
+    // The same seed draws the same l_o whatever else the case sets.
+    let l_o = |seed: &str| -> Vec<&str> {
+        let mut v: Vec<&str> = table
+            .iter()
+            .filter(|r| r["seed"] == seed)
+            .map(|r| r["corridor.first_length"].as_str())
+            .collect();
+        v.dedup();
+        v
+    };
+    assert_eq!((l_o("1").len(), l_o("2").len()), (1, 1));
+    assert_ne!(l_o("1"), l_o("2"));
     assert!(rows.iter().any(|r| r[4] == "gradient") && rows.iter().any(|r| r[4] == "mpc"));
 
     // Rerunning skips every case; a lost row is run again.
@@ -74,6 +115,171 @@ fn the_ci_sweep_runs_resumes_and_plots() {
     }
     let table = std::fs::read_to_string(out.join("table31.md")).unwrap();
     assert!(table.starts_with("| φ | 2η | u_N | reached cases | agent 1 |"));
+    assert!(
+        std::fs::read_to_string(out.join("reached.svg"))
+            .unwrap()
+            .contains("path width 2η (m)"),
+        "the width axis is 2η"
+    );
+}
+
+/// `results.csv` as one map from column to cell per row.
+fn table(path: &Path) -> Vec<BTreeMap<String, String>> {
+    let mut rdr = csv::Reader::from_path(path).expect("results.csv");
+    let headers = rdr.headers().expect("a header").clone();
+    rdr.records()
+        .map(|r| {
+            let r = r.expect("a row");
+            assert_eq!(r.len(), headers.len(), "a complete row: {r:?}");
+            headers
+                .iter()
+                .zip(r.iter())
+                .map(|(h, c)| (h.to_string(), c.to_string()))
+                .collect()
+        })
+        .collect()
+}
+
+/// A scenario file of one's own (3 steps of a straight corridor, from the README's
+/// example) and a one-axis sweep over its flock size, in `dir`.
+fn custom(dir: &Path) -> PathBuf {
+    std::fs::write(
+        dir.join("mine.toml"),
+        "name = \"mine\"\n[params]\nleader_speed = 0.1\n\
+         [corridor]\nfirst_length = 5.0\nhalf_width = 0.3\n[run]\nmax_steps = 3\n",
+    )
+    .unwrap();
+    let sweep = dir.join("flock-size.toml");
+    std::fs::write(
+        &sweep,
+        "name = \"flock-size\"\nbase = \"mine.toml\"\n\n\
+         [[axis]]\nname = \"n\"\nkey = \"params.agents\"\nvalues = [3, 5]\n",
+    )
+    .unwrap();
+    sweep
+}
+
+#[test]
+fn a_custom_sweep_validates_keeps_its_runs_and_plots_against_its_one_axis() {
+    let t = TempRun::new("custom");
+    let sweep = custom(t.dir());
+    // validate: a dry run that builds both cases
+    let o = WorldCmd::validate([&sweep]).cwd(t.dir()).output();
+    assert_eq!(o.status.code(), Some(0), "{}", describe(&o));
+    let text = stdout(&o);
+    assert!(text.contains("a sweep of 2 cases"), "{text}");
+    assert!(
+        text.contains("case 1: n=3") && text.contains("case 2: n=5"),
+        "{text}"
+    );
+    assert!(!text.contains("more"), "{text}");
+
+    let out = t.dir().join("out");
+    WorldCmd::new(["sweep"])
+        .arg(&sweep)
+        .out(&out)
+        .arg("--keep-runs")
+        .quiet()
+        .cwd(t.dir())
+        .succeeds();
+    let rows = table(&out.join("results.csv"));
+    assert_eq!(rows.len(), 2);
+    let (three, five) = if rows[0]["n"] == "3" {
+        (&rows[0], &rows[1])
+    } else {
+        (&rows[1], &rows[0])
+    };
+    assert_eq!(three["params.agents"], "3");
+    assert_eq!(
+        (three["half_width"].as_str(), three["path_width"].as_str()),
+        ("0.3", "0.6")
+    );
+    // a column per key some case sets: the base alone is not one
+    assert!(!three.contains_key("scenario") && !three.contains_key("seed"));
+    assert!(!three["mean_input_3"].is_empty() && three["mean_input_4"].is_empty());
+    assert!(!five["mean_input_5"].is_empty());
+    for (r, folder) in [(three, "runs/001"), (five, "runs/002")] {
+        assert_eq!(r["run"], folder);
+        let kept = out.join(folder);
+        for f in [
+            "world.json",
+            "trajectory.csv",
+            "events.jsonl",
+            "summary.json",
+        ] {
+            assert!(kept.join(f).is_file(), "{folder}/{f}");
+        }
+        let summary = std::fs::read_to_string(kept.join("summary.json")).unwrap();
+        assert!(
+            summary.contains(&format!("\"steps\": {}", r["steps"])),
+            "{summary}"
+        );
+    }
+    let o = WorldCmd::new(["check"]).arg(out.join("runs/002")).output();
+    assert_eq!(o.status.code(), Some(0), "{}", describe(&o));
+    assert!(stdout(&o).contains("agree with summary.json"));
+
+    // plot-sweep: the one axis is x; a name the sweep lacks is refused, naming its axes
+    let o = WorldCmd::new(["plot-sweep"]).arg(&out).succeeds();
+    assert!(stdout(&o).contains("reached.svg") && !stdout(&o).contains("table31"));
+    let svg = std::fs::read_to_string(out.join("steps.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("against n") && svg.contains("all cases"));
+    for flags in [["--x", "seed"], ["--group", "angle"]] {
+        let o = WorldCmd::new(["plot-sweep"]).arg(&out).args(flags).output();
+        assert_eq!(o.status.code(), Some(2), "{flags:?}: {}", describe(&o));
+        let err = stderr(&o);
+        assert!(
+            err.contains(flags[1]) && err.contains("its axes: n"),
+            "{flags:?}: {err}"
+        );
+    }
+}
+
+#[test]
+fn validate_refuses_a_bad_sweep_file_naming_the_file_and_field() {
+    let t = TempRun::new("validate-bad");
+    let bad = t.dir().join("narrow.toml");
+    std::fs::write(
+        &bad,
+        "base = \"fig3-13\"\n[[axis]]\nname = \"w\"\nkey = \"corridor.half_width\"\nvalues = [0.2, -0.1]\n",
+    )
+    .unwrap();
+    let o = WorldCmd::validate([&bad]).output();
+    assert_eq!(o.status.code(), Some(1), "{}", describe(&o));
+    let text = stdout(&o);
+    assert!(
+        text.starts_with("error ")
+            && text.contains("narrow.toml")
+            && text.contains("w=-0.1")
+            && text.contains("corridor.half_width"),
+        "{text}"
+    );
+}
+
+#[test]
+fn a_results_file_with_the_old_header_is_not_resumed() {
+    let t = TempRun::new("old-header");
+    let sweep = custom(t.dir());
+    let out = t.dir().join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    let old = "case,n,outcome,steps,min_fiedler,collisions,solve_p50_us,solve_p99_us,mean_inputs\n";
+    std::fs::write(out.join("results.csv"), old).unwrap();
+    let o = WorldCmd::new(["sweep"])
+        .arg(&sweep)
+        .out(&out)
+        .quiet()
+        .cwd(t.dir())
+        .output();
+    assert_eq!(o.status.code(), Some(2), "{}", describe(&o));
+    assert!(
+        stderr(&o).contains("made by another sweep"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("results.csv")).unwrap(),
+        old
+    );
 }
 
 #[test]
@@ -111,6 +317,12 @@ fn bad_sweep_files_are_refused_with_the_file_and_field() {
             "taken-name.toml",
             "[[axis]]\nname = \"outcome\"\nkey = \"seed\"\nvalues = [1]\n",
             "taken",
+        ),
+        (
+            "key-column.toml",
+            "[[axis]]\nname = \"seed\"\nkey = \"params.agents\"\nvalues = [5]\n\
+             [[axis]]\nname = \"s\"\nkey = \"seed\"\nvalues = [1]\n",
+            "the column of the key \"seed\"",
         ),
         ("malformed.toml", "[[axis]\nname = \n", "malformed"),
     ];
