@@ -92,8 +92,9 @@ fn effective(
 
 impl Columns {
     /// The columns of the sweep `file` (named `path` in errors) over its `cases` and their
-    /// `scenarios`. An axis named after the key it sets (`seed`, `controller`) shares that
-    /// key's column; any other axis named like a key column is refused.
+    /// `scenarios`. An axis named after a key that each of its values sets (`seed`,
+    /// `controller`) shares that key's column, which holds the axis's labels; any other axis
+    /// named like a key column is refused.
     pub fn new(
         file: &SweepFile,
         cases: &[Case],
@@ -108,11 +109,17 @@ impl Columns {
             }
         }
         for (a, axis) in file.axis.iter().enumerate() {
-            if axis.key.as_deref() == Some(axis.name.as_str()) {
+            let sets_it =
+                |v: &toml::Value| v.as_table().is_some_and(|t| t.contains_key(&axis.name));
+            let shares = match &axis.key {
+                Some(key) => *key == axis.name,
+                None => axis.values.iter().all(sets_it),
+            };
+            if shares {
                 keys.retain(|k| *k != axis.name);
             } else if keys.contains(&axis.name) {
                 return Err(format!(
-                    "{path}: axis[{a}]: name {:?} is taken (the column of the key {0:?}, which this axis does not set)",
+                    "{path}: axis[{a}]: name {:?} is taken (the column of the key {0:?}, which not every value of this axis sets)",
                     axis.name
                 ));
             }
