@@ -346,3 +346,62 @@ fn bad_sweep_files_are_refused_with_the_file_and_field() {
         assert!(!out.exists(), "{name}: nothing written");
     }
 }
+
+#[test]
+fn a_labelled_axis_shares_the_column_of_the_key_each_value_sets() {
+    use tether_world::study::sweep;
+    let t = TempRun::new("labelled");
+    let path = t.dir().join("labelled.toml");
+    std::fs::write(
+        &path,
+        "base = \"fig3-12\"\n[[axis]]\nname = \"controller\"\nvalues = [\
+         { label = \"mpc\", controller = \"mpc\" }, \
+         { label = \"gradient-seq\", controller = \"gradient\", update = \"sequential\" }]\n\
+         [[axis]]\nname = \"narrow\"\nvalues = [{ label = \"yes\", set = [\"corridor.half_width=0.2\"] }, \
+         { label = \"no\", \"params.leader_speed\" = 0.05 }]\n",
+    )
+    .unwrap();
+    let plan = sweep::plan(&path).unwrap_or_else(|e| panic!("{e}"));
+    let ids: Vec<&str> = plan.cases.iter().map(|c| c.id.as_str()).collect();
+    assert_eq!(
+        ids,
+        [
+            "controller=mpc;narrow=yes",
+            "controller=mpc;narrow=no",
+            "controller=gradient-seq;narrow=yes",
+            "controller=gradient-seq;narrow=no"
+        ]
+    );
+    assert_eq!(
+        plan.columns.header(),
+        "case,controller,narrow,outcome,steps,min_fiedler,collisions,solve_p50_us,\
+         solve_p99_us,half_width,path_width,corridor.half_width,params.leader_speed,update,\
+         mean_input_1,mean_input_2,mean_input_3,mean_input_4,mean_input_5,run"
+    );
+    // each case's scenario has what its labels set, and only that
+    let speed: Vec<f64> = plan
+        .scenarios
+        .iter()
+        .map(|s| s.params.leader_speed)
+        .collect();
+    assert_eq!(speed, [0.1, 0.05, 0.1, 0.05], "fig3-12 runs at 0.1");
+}
+
+#[test]
+fn a_thesis_shaped_sweep_plots_against_any_axis_when_asked() {
+    let t = TempRun::new("thesis-any");
+    let out = t.dir().to_path_buf();
+    ci(&out).quiet().succeeds();
+    let o = WorldCmd::new(["plot-sweep"])
+        .arg(&out)
+        .args(["--x", "seed", "--group", "controller,angle"])
+        .succeeds();
+    assert!(!stdout(&o).contains("table31"), "{}", stdout(&o));
+    let svg = std::fs::read_to_string(out.join("reached.svg")).unwrap();
+    assert!(
+        svg.contains("against seed, pooled over width, speed")
+            && svg.contains("controller=mpc, angle=30"),
+        "{svg}"
+    );
+    assert!(!out.join("table31.md").exists());
+}

@@ -2,7 +2,8 @@
 //! η and 2η, the effective value of every key some case sets, one mean input per agent and
 //! the kept run folder. The README's "results.csv" table documents each column.
 
-use super::{label_of, overrides_of, Case, Row, SweepFile, FIRST_LENGTH};
+use super::cases::label_of;
+use super::{overrides_of, Case, Row, SweepFile, FIRST_LENGTH};
 use crate::scenario::{presets, Override, Scenario, Source};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
