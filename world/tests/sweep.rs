@@ -123,6 +123,12 @@ fn the_ci_sweep_runs_resumes_and_plots() {
     );
 }
 
+/// `path`, once `text` is written into it.
+fn written(path: PathBuf, text: &str) -> PathBuf {
+    std::fs::write(&path, text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    path
+}
+
 /// `results.csv` as one map from column to cell per row.
 fn table(path: &Path) -> Vec<BTreeMap<String, String>> {
     let mut rdr = csv::Reader::from_path(path).expect("results.csv");
@@ -149,14 +155,11 @@ fn custom(dir: &Path) -> PathBuf {
          [corridor]\nfirst_length = 5.0\nhalf_width = 0.3\n[run]\nmax_steps = 3\n",
     )
     .unwrap();
-    let sweep = dir.join("flock-size.toml");
-    std::fs::write(
-        &sweep,
+    written(
+        dir.join("flock-size.toml"),
         "name = \"flock-size\"\nbase = \"mine.toml\"\n\n\
          [[axis]]\nname = \"n\"\nkey = \"params.agents\"\nvalues = [3, 5]\n",
     )
-    .unwrap();
-    sweep
 }
 
 #[test]
@@ -238,12 +241,10 @@ fn a_custom_sweep_validates_keeps_its_runs_and_plots_against_its_one_axis() {
 #[test]
 fn validate_refuses_a_bad_sweep_file_naming_the_file_and_field() {
     let t = TempRun::new("validate-bad");
-    let bad = t.dir().join("narrow.toml");
-    std::fs::write(
-        &bad,
+    let bad = written(
+        t.dir().join("narrow.toml"),
         "base = \"fig3-13\"\n[[axis]]\nname = \"w\"\nkey = \"corridor.half_width\"\nvalues = [0.2, -0.1]\n",
-    )
-    .unwrap();
+    );
     let o = WorldCmd::validate([&bad]).output();
     assert_eq!(o.status.code(), Some(1), "{}", describe(&o));
     let text = stdout(&o);
@@ -351,16 +352,14 @@ fn bad_sweep_files_are_refused_with_the_file_and_field() {
 fn a_labelled_axis_shares_the_column_of_the_key_each_value_sets() {
     use tether_world::study::sweep;
     let t = TempRun::new("labelled");
-    let path = t.dir().join("labelled.toml");
-    std::fs::write(
-        &path,
+    let path = written(
+        t.dir().join("labelled.toml"),
         "base = \"fig3-12\"\n[[axis]]\nname = \"controller\"\nvalues = [\
          { label = \"mpc\", controller = \"mpc\" }, \
          { label = \"gradient-seq\", controller = \"gradient\", update = \"sequential\" }]\n\
          [[axis]]\nname = \"narrow\"\nvalues = [{ label = \"yes\", set = [\"corridor.half_width=0.2\"] }, \
          { label = \"no\", \"params.leader_speed\" = 0.05 }]\n",
-    )
-    .unwrap();
+    );
     let plan = sweep::plan(&path).unwrap_or_else(|e| panic!("{e}"));
     let ids: Vec<&str> = plan.cases.iter().map(|c| c.id.as_str()).collect();
     assert_eq!(
