@@ -99,7 +99,8 @@ pub enum Command {
     PlotSweep {
         /// The results folder of `sweep`.
         dir: PathBuf,
-        /// The x axis. Default: the first axis with more than one value.
+        /// The x axis. Default: the first axis outside `--group` with more than one value
+        /// (or, for a thesis-shaped sweep with neither flag, the thesis's figures).
         #[arg(long, value_name = "AXIS")]
         x: Option<String>,
         /// Comma-separated axes: one curve per combination of their values. Default: none

@@ -160,10 +160,14 @@ pub struct Row {
     pub mean_inputs: Vec<f64>,
 }
 
-/// Runs case `k` of `plan` in-process. With `keep`, the run is written into that folder by
-/// the run-folder writer, as `tether-world run` writes one; the results are the same.
+/// Runs case `k` (from 0) of `plan` in-process. With `keep`, the run is written into that
+/// folder by the run-folder writer, as `tether-world run` writes one; the results are the
+/// same.
 pub fn run_case(plan: &Plan, k: usize, keep: Option<&Path>) -> Result<Row, String> {
-    let (case, scenario) = (&plan.cases[k], &plan.scenarios[k]);
+    let (case, scenario) = match (plan.cases.get(k), plan.scenarios.get(k)) {
+        (Some(c), Some(s)) => (c, s),
+        _ => return Err(format!("no case {k}: the sweep has {}", plan.cases.len())),
+    };
     let run = RunPlan {
         update: case.update,
         mode: Mode::Inprocess,
