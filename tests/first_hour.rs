@@ -143,7 +143,7 @@ fn crossing_corridor(t: &TempRun) {
     let file = t.join("uturn.toml");
     std::fs::write(
         &file,
-        "name = \"uturn\"\n\n[corridor]\nfirst_length = 2.0\nturns = [{ angle = 170.0, length = 2.0 }]\n",
+        "name = \"uturn\"\n\n[corridor]\nhalf_width = 0.25\nfirst_length = 2.0\nturns = [{ angle = 170.0, length = 2.0 }]\n",
     )
     .expect("write uturn.toml");
     for cmd in [
