@@ -9,11 +9,14 @@
 //! - [`trajectory`]: the rows of `trajectory.csv`, written and read in one place;
 //! - [`view`]: what one agent's sensors give it at one step, and what a controller answers;
 //! - [`wire`]: the same, as fixed-size `#[repr(C)]` messages written in place in shared memory;
+//! - `args` (feature `clap`): the value parsers of every number and name on the command lines;
 //! - [`ipc`]: the link layer between the world and its agent processes (iceoryx2 today).
 //!
 //! Agent ids run from 1 to N; the leader is agent N, as in the thesis.
 #![warn(missing_docs)]
 
+#[cfg(feature = "clap")]
+pub mod args;
 pub mod bounds;
 pub mod geometry;
 pub mod graph;

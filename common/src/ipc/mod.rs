@@ -35,7 +35,9 @@ pub use error::{AgentError, ConnectError, CreateError, ServeError, StepError};
 pub use faults::FaultInjector;
 pub use limits::{check_limits, MAX_AGENTS};
 pub use logging::init_logging;
-pub use names::{config, input_service, prefix, view_service, RunNameError, CONFIG, INBOX};
+pub use names::{
+    check_run_name, config, input_service, prefix, view_service, RunNameError, CONFIG, INBOX,
+};
 pub use run_config::RunConfig;
 #[cfg(feature = "clap")]
 pub use runtime::JoinArgs;

@@ -18,7 +18,7 @@ pub(crate) const PROBE_NODE: &str = "tether-probe";
 
 /// A run name iceoryx2 cannot use as a prefix.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
-#[error("run name {0:?}: use 1-32 characters out of A-Z a-z 0-9 -")]
+#[error("run name {0:?}: use 1-32 characters out of A-Z a-z 0-9 -, not starting with -")]
 pub struct RunNameError(pub String);
 
 /// The iceoryx2 prefix of a run.
@@ -26,15 +26,25 @@ pub fn prefix(run: &str) -> String {
     format!("tether_{run}_")
 }
 
-/// The isolated iceoryx2 configuration of run `run`.
-pub fn config(run: &str) -> Result<Config, RunNameError> {
-    // no `_`: it ends the run's name inside the prefix, so a dead run's files can be told apart
+/// The one rule of run names: 1-32 characters out of A-Z a-z 0-9 `-`, not starting with
+/// `-`. No `_`: it ends the run's name inside the prefix, so a dead run's files can be told
+/// apart. No leading `-`: the world passes the name to its agents as `--run NAME`, where it
+/// would be read as a flag.
+pub fn check_run_name(run: &str) -> Result<(), RunNameError> {
     let ok = !run.is_empty()
         && run.len() <= 32
+        && !run.starts_with('-')
         && run.chars().all(|c| c.is_ascii_alphanumeric() || c == '-');
-    if !ok {
-        return Err(RunNameError(run.to_string()));
+    if ok {
+        Ok(())
+    } else {
+        Err(RunNameError(run.to_string()))
     }
+}
+
+/// The isolated iceoryx2 configuration of run `run`.
+pub fn config(run: &str) -> Result<Config, RunNameError> {
+    check_run_name(run)?;
     let mut c = Config::default();
     c.global.prefix =
         FileName::new(prefix(run).as_bytes()).map_err(|_| RunNameError(run.to_string()))?;
@@ -66,7 +76,15 @@ mod tests {
     fn run_names_are_checked_and_prefixed() {
         assert_eq!(prefix("r1"), "tether_r1_");
         assert!(config("good-name-7").is_ok());
-        for bad in ["", "with_underscore", "bad/name", &"x".repeat(33)] {
+        assert!(config("a-").is_ok(), "a dash inside or at the end is fine");
+        for bad in [
+            "",
+            "with_underscore",
+            "bad/name",
+            &"x".repeat(33),
+            "-rb",
+            "-",
+        ] {
             let e = config(bad).unwrap_err();
             assert_eq!(e, RunNameError(bad.to_string()));
             assert!(e.to_string().starts_with("run name "), "{e}");

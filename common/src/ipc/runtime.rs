@@ -50,10 +50,10 @@ pub fn serve(
 #[derive(Debug, Clone, clap::Args)]
 pub struct JoinArgs {
     /// The run to join (the world's `--run`).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::args::run_name)]
     pub run: String,
-    /// How long to wait for the world's services (s).
-    #[arg(long, default_value_t = 10.0)]
+    /// How long to wait for the world's services (s, above 0, at most a day).
+    #[arg(long, default_value_t = 10.0, value_parser = crate::args::seconds)]
     pub connect_timeout: f64,
 }
 

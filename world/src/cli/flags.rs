@@ -5,6 +5,7 @@ use super::RunArgs;
 use crate::scenario::Scenario;
 use crate::simulation::outcome::Outcome;
 use clap::builder::{PossibleValuesParser, TypedValueParser};
+use tether_common::args;
 use tether_common::plan::{FaultPlan, Kill, PlannedFault};
 
 /// The kills and the agents' own faults that the flags ask for (ids are checked by
@@ -45,9 +46,7 @@ pub(super) fn parse_at(arg: &str) -> Result<(u32, u64), String> {
     let id = id
         .parse()
         .map_err(|_| format!("{arg:?}: agent id {id:?} is not a number"))?;
-    let step = step
-        .parse()
-        .map_err(|_| format!("{arg:?}: step {step:?} is not a number"))?;
+    let step = args::step(step).map_err(|e| format!("{arg:?}: step {e}"))?;
     Ok((id, step))
 }
 
@@ -56,9 +55,7 @@ pub(super) fn parse_stall(arg: &str) -> Result<(u32, u64, u64), String> {
         .split_once(':')
         .ok_or_else(|| format!("{arg:?}: expected ID@STEP:MS, e.g. 3@40:800"))?;
     let (id, step) = parse_at(at)?;
-    let ms = ms
-        .parse()
-        .map_err(|_| format!("{arg:?}: milliseconds {ms:?} is not a number"))?;
+    let ms = args::millis(ms).map_err(|e| format!("{arg:?}: {e}"))?;
     Ok((id, step, ms))
 }
 
@@ -69,15 +66,18 @@ pub(super) fn parse_chaos(arg: &str) -> Result<(u64, f64), String> {
     let seed = seed
         .parse()
         .map_err(|_| format!("{arg:?}: seed {seed:?} is not a number"))?;
-    let rate: f64 = rate
-        .parse()
-        .map_err(|_| format!("{arg:?}: rate {rate:?} is not a number"))?;
-    if !(0.0..=1.0).contains(&rate) {
-        return Err(format!(
-            "{arg:?}: rate {rate} is not a probability in [0, 1]"
-        ));
-    }
+    let rate = args::rate(rate).map_err(|e| format!("{arg:?}: rate {e}"))?;
     Ok((seed, rate))
+}
+
+/// A flock size of `bench --agents`: 2 to the processes mode's cap.
+pub(super) fn parse_flock_size(arg: &str) -> Result<usize, String> {
+    args::count(arg, "agents", 2, tether_common::ipc::MAX_AGENTS as u64).map(|n| n as usize)
+}
+
+/// The steps per run of `bench --steps`: 1 to [`args::MAX_STEPS`].
+pub(super) fn parse_bench_steps(arg: &str) -> Result<u64, String> {
+    args::count(arg, "steps", 1, args::MAX_STEPS)
 }
 
 /// Every outcome a run can end with, in the order `--help` lists them.

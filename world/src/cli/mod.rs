@@ -1,6 +1,7 @@
 //! The `tether-world` command line.
 
 mod flags;
+mod guard;
 mod run;
 
 pub use run::{execute, run, Output};
@@ -9,8 +10,11 @@ use crate::scenario::{self, Override, Scenario, Source};
 use crate::simulation::metrics::GroundTruth;
 use crate::simulation::outcome::Outcome;
 use clap::{Parser, Subcommand};
-use flags::{outcome_parser, parse_at, parse_chaos, parse_stall};
+use flags::{
+    outcome_parser, parse_at, parse_bench_steps, parse_chaos, parse_flock_size, parse_stall,
+};
 use std::path::{Path, PathBuf};
+use tether_common::args;
 use tether_common::plan::FaultPolicy;
 use tether_common::{ControllerKind, Mode, SolverSettings, UpdateMode};
 
@@ -95,7 +99,7 @@ pub enum Command {
     #[command(hide = true)]
     Pong {
         /// The ping-pong's run name.
-        #[arg(long)]
+        #[arg(long, value_parser = args::run_name)]
         run: String,
     },
 }
@@ -106,11 +110,11 @@ pub struct BenchArgs {
     /// Time the follower's MPC on presets instead of the runtime.
     #[arg(long)]
     pub solver: bool,
-    /// Flock sizes of the runtime bench.
-    #[arg(long, value_delimiter = ',', default_values_t = [5usize, 10, 20, 50])]
+    /// Flock sizes of the runtime bench (2 to the processes mode's cap each).
+    #[arg(long, value_delimiter = ',', default_values_t = [5usize, 10, 20, 50], value_parser = parse_flock_size)]
     pub agents: Vec<usize>,
     /// Steps per run of the runtime bench.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 100, value_parser = parse_bench_steps)]
     pub steps: u64,
     /// Presets (or scenario files) of the solver bench.
     #[arg(default_values_t = ["fig3-12".to_string(), "fig3-13".to_string(), "fig3-14".to_string(), "ch2-open".to_string()])]
@@ -138,17 +142,17 @@ pub struct RunArgs {
     pub mode: Mode,
     /// The run's name: its iceoryx2 prefix, which agents started by hand give as `--run`.
     /// Default: `w<pid>`, unique on the machine.
-    #[arg(long)]
+    #[arg(long, value_parser = args::run_name)]
     pub run: Option<String>,
     /// Create the services and wait for agents started by hand (`tether-agent --run RUN
     /// --id I`, `tether-leader --run RUN`) instead of starting them.
     #[arg(long)]
     pub attach: bool,
-    /// How long the world waits for an agent's input in one step (ms).
-    #[arg(long, default_value_t = 5000)]
+    /// How long the world waits for an agent's input in one step (ms, 1 to an hour).
+    #[arg(long, default_value_t = 5000, value_parser = args::millis)]
     pub deadline_ms: u64,
-    /// How long the world waits for every agent to connect (s).
-    #[arg(long, default_value_t = 20.0)]
+    /// How long the world waits for every agent to connect (s, above 0, at most a day).
+    #[arg(long, default_value_t = 20.0, value_parser = args::seconds)]
     pub connect_timeout: f64,
     /// Profile every hop: `latency.csv` per step and agent, percentiles per stage in
     /// `summary.json` under `latency` and as a table at the end.
@@ -321,7 +325,13 @@ fn bench(args: &BenchArgs) -> Result<(), String> {
 fn validate(files: &[String]) -> i32 {
     let mut failed = 0;
     for f in files {
-        match scenario::load(&Source::from_arg(f), &[]) {
+        let loaded = scenario::load(&Source::from_arg(f), &[]).map_err(|e| e.to_string());
+        // processes mode, the default, carries the scenario to the agents in one message
+        let fits = |s: Scenario| {
+            let briefing = s.briefing(&tether_common::RunPlan::default(), None);
+            tether_common::ipc::RunConfig::check_fits(&briefing).map(|()| s)
+        };
+        match loaded.and_then(|s| fits(s).map_err(|e| format!("{f}: {e}"))) {
             Ok(s) => println!(
                 "ok {f}: {} agents, {} obstacles, {} steps at most",
                 s.agents(),
