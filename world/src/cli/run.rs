@@ -123,6 +123,9 @@ pub fn execute(
         None
     };
     let briefing = scenario.briefing(plan, dump_dir);
+    if plan.mode == Mode::Processes {
+        tether_common::ipc::RunConfig::check_fits(&briefing)?;
+    }
     let mut flock: Box<dyn Flock> = match plan.mode {
         Mode::Inprocess => {
             Box::new(InProcess::new(&briefing).map_err(|e| format!("{}: {e}", dir.display()))?)
@@ -132,6 +135,10 @@ pub fn execute(
         }
     };
     record::prepare(dir, output.force).map_err(|e| e.to_string())?;
+    if let Some(path) = &output.trace {
+        // before the first step: a trace that cannot be written is found now, not after the run
+        super::guard::writable_file("--trace", path)?;
+    }
     let mut folder =
         RunFolder::create(dir, scenario, plan.update, plan.mode).map_err(|e| e.to_string())?;
     if output.profile {
@@ -202,6 +209,7 @@ pub(super) fn replay(
         profile: false,
         trace: None,
     };
+    super::guard::refuse_replay_into(dir, &output.dir)?;
     let launch = Launch::new(format!("w{}", std::process::id()));
     execute(&scenario, &plan, &launch, &output)?;
     let read = |d: &Path| {
