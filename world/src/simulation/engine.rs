@@ -146,6 +146,11 @@ impl<'s> World<'s> {
                 flock_ns: timed.ns,
                 hops: timed.flock.take_hops(),
             };
+            // Causal order within the step: what the flock saw happen (an injected kill, a
+            // rejected message, a rejoin) comes before the faults and links it led to.
+            for e in timed.flock.take_events() {
+                sink.event(&e);
+            }
             self.note(&agents, sink);
             let inputs: Vec<Option<(Vec2, SolveStatus)>> = (1..=self.scenario.agents() as AgentId)
                 .map(|id| {
@@ -172,9 +177,6 @@ impl<'s> World<'s> {
                 last: false,
                 timing: Some(timing),
             });
-            for e in timed.flock.take_events() {
-                sink.event(&e);
-            }
             for id in removed {
                 self.present[id as usize - 1] = false;
             }
