@@ -14,3 +14,72 @@ pub struct RunConfig {
     /// What every controller of the run is built from.
     pub briefing: Briefing,
 }
+
+impl RunConfig {
+    /// Checks, before anything starts, that the configuration of a run of `briefing` fits
+    /// the one message that carries it to the agents ([`crate::wire::CONFIG_BYTES`] of
+    /// JSON), counted with the longest run name and process id; the error names the limit.
+    pub fn check_fits(briefing: &Briefing) -> Result<(), String> {
+        let widest = Self {
+            run: "x".repeat(32),
+            world_pid: u32::MAX,
+            briefing: briefing.clone(),
+        };
+        let bytes = serde_json::to_string(&widest)
+            .map_err(|e| format!("the run configuration does not encode: {e}"))?
+            .len();
+        if bytes > crate::wire::CONFIG_BYTES {
+            return Err(format!(
+                "processes mode: the run configuration is {bytes} bytes, at most {} fit in its message (a path of {} points, {} planned faults): shorten the path or run --mode inprocess",
+                crate::wire::CONFIG_BYTES,
+                briefing.path.len(),
+                briefing.plan.kills.len() + briefing.plan.faults.len()
+            ));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::RunPlan;
+
+    fn briefing(points: usize) -> Briefing {
+        Briefing {
+            agents: 5,
+            params: crate::Params::default(),
+            path: (0..points)
+                .map(|k| [k as f64 * 0.123456789, -1.0 / 3.0])
+                .collect(),
+            plan: RunPlan::default(),
+            dump_dir: None,
+        }
+    }
+
+    #[test]
+    fn a_configuration_too_long_for_its_message_is_refused_naming_the_limit() {
+        assert_eq!(RunConfig::check_fits(&briefing(10)), Ok(()));
+        let e = RunConfig::check_fits(&briefing(4000)).unwrap_err();
+        assert!(
+            e.contains("at most 65536") && e.contains("4000 points"),
+            "{e}"
+        );
+        // the check is the message's own limit, counted with the widest name and pid
+        let mut fits = 10;
+        while RunConfig::check_fits(&briefing(fits + 10)).is_ok() {
+            fits += 10;
+        }
+        let json = |points| {
+            serde_json::to_string(&RunConfig {
+                run: "x".repeat(32),
+                world_pid: u32::MAX,
+                briefing: briefing(points),
+            })
+            .unwrap()
+            .len()
+        };
+        assert!(json(fits) <= crate::wire::CONFIG_BYTES);
+        assert!(json(fits + 10) > crate::wire::CONFIG_BYTES);
+    }
+}

@@ -1,6 +1,7 @@
 //! Initial positions of the flock (Assumption 3.1: `G_n` connected at k = 0).
 
 use super::file::FormationSpec;
+use super::initial::Grid;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use tether_common::{Params, Vec2};
@@ -109,6 +110,10 @@ fn random(
     }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut placed = vec![leader];
+    // the agents placed, filed by cell: only those around a candidate can be within `lo` of
+    // it, so each try costs O(1) and the draw O(N), with the same outcome as testing all
+    let mut grid = Grid::new(2.0 * lo);
+    grid.insert(0, leader);
     for rank in 1..params.agents {
         let mut found = None;
         for _ in 0..10_000 {
@@ -118,14 +123,16 @@ fn random(
             let back = -heading * angle.cos() + Vec2::new(-heading.y, heading.x) * angle.sin();
             let p = anchor + back * dist;
             let behind = (p - leader).dot(&heading) < -params.d_c;
-            if behind && placed.iter().all(|q| (p - q).norm() >= lo) {
+            if behind && grid.around(p).all(|k| (p - placed[k]).norm() >= lo) {
                 found = Some(p);
                 break;
             }
         }
-        placed.push(found.ok_or(FormationError::NoRoom {
+        let p = found.ok_or(FormationError::NoRoom {
             id: params.agents - rank,
-        })?);
+        })?;
+        grid.insert(placed.len(), p);
+        placed.push(p);
     }
     // placed: leader, rank 1 (agent N-1), ..., rank N-1 (agent 1); the caller wants the
     // followers by rank

@@ -4,9 +4,9 @@ use super::corridor;
 use super::error::ScenarioError;
 use super::file::{Preset, ScenarioFile};
 use super::formation::{self, FormationError};
+use super::initial::{self, InitialFault};
 use super::lines::field_line;
 use super::{ExitLine, Scenario};
-use crate::simulation::metrics::GroundTruth;
 use std::path::{Path, PathBuf};
 use tether_common::{Params, Vec2};
 
@@ -301,12 +301,46 @@ fn positive(file: &str, field: &str, value: f64) -> Result<(), ScenarioError> {
     }
 }
 
-/// Most circles a corridor's walls may have.
-const MAX_WALL_CIRCLES: f64 = 200_000.0;
+/// Most circles a corridor's walls may have (the obstacles' cap).
+pub const MAX_WALL_CIRCLES: f64 = 200_000.0;
+/// Most agents a scenario may have (processes mode has its own, lower cap).
+pub const MAX_AGENTS: usize = 10_000;
+/// Most turns a corridor may have.
+pub const MAX_TURNS: usize = 10_000;
+/// Most steps a run may last (`run.max_steps`, or the default from the path's length).
+pub const MAX_STEPS: u64 = 100_000_000;
 /// Longest leader path a scenario may have (m).
 const MAX_PATH: f64 = 100_000.0;
 
 fn resolve(file: ScenarioFile, label: &str, stem: &str) -> Result<Scenario, ScenarioError> {
+    // the sizes first, before anything is built from them
+    if file.params.agents > MAX_AGENTS {
+        return Err(invalid(
+            label,
+            "params.agents",
+            format!(
+                "{} is more than the cap of {MAX_AGENTS} agents",
+                file.params.agents
+            ),
+        ));
+    }
+    if file.corridor.turns.len() > MAX_TURNS {
+        return Err(invalid(
+            label,
+            "corridor.turns",
+            format!(
+                "{} turns is more than the cap of {MAX_TURNS}",
+                file.corridor.turns.len()
+            ),
+        ));
+    }
+    if let Some(m) = file.run.max_steps.filter(|&m| m > MAX_STEPS) {
+        return Err(invalid(
+            label,
+            "run.max_steps",
+            format!("{m} is more than the cap of {MAX_STEPS} steps"),
+        ));
+    }
     let params = file.params.clone();
     params.validate().map_err(|e| {
         let text = e.to_string();
@@ -518,46 +552,42 @@ fn resolve(file: ScenarioFile, label: &str, stem: &str) -> Result<Scenario, Scen
                 + 200
         }
     };
+    if scenario.max_steps > MAX_STEPS {
+        return Err(invalid(
+            label,
+            "params.leader_speed",
+            format!(
+                "{}: the path of {length:.3e} m takes {} steps, more than the cap of {MAX_STEPS} steps",
+                scenario.params.leader_speed, scenario.max_steps
+            ),
+        ));
+    }
     check_initial_state(&scenario, label)?;
     Ok(scenario)
 }
 
-/// Assumption 3.1 (G_n connected) and no collision at k = 0.
+/// Assumption 3.1 (G_n connected) and no collision at k = 0, checked in O(N) expected time
+/// ([`initial::check`]).
 fn check_initial_state(s: &Scenario, label: &str) -> Result<(), ScenarioError> {
-    let truth = GroundTruth::measure(&s.params, &s.obstacles, &s.initial);
-    if let Some((i, j, d)) = truth.closest_pair {
-        if d < s.params.d_c {
-            return Err(invalid(
-                label,
-                "formation",
-                format!(
-                    "agents {} and {} start {d:.3} m apart, closer than d_c = {}",
-                    i + 1,
-                    j + 1,
-                    s.params.d_c
-                ),
-            ));
+    let fault = match initial::check(&s.params, &s.obstacles, &s.initial) {
+        Ok(()) => return Ok(()),
+        Err(f) => f,
+    };
+    let message = match fault {
+        InitialFault::Collision(i, j, d) => format!(
+            "agents {} and {} start {d:.3} m apart, closer than d_c = {}",
+            i + 1,
+            j + 1,
+            s.params.d_c
+        ),
+        InitialFault::Obstacle(i, d) => format!(
+            "agent {} starts {d:.3} m from an obstacle, closer than d_o = {}",
+            i + 1,
+            s.params.d_o
+        ),
+        InitialFault::Disconnected => {
+            "the initial neighbour graph G_n is not connected (Assumption 3.1)".into()
         }
-    }
-    if let Some((i, d)) = truth.closest_obstacle {
-        if d < s.params.d_o {
-            return Err(invalid(
-                label,
-                "formation",
-                format!(
-                    "agent {} starts {d:.3} m from an obstacle, closer than d_o = {}",
-                    i + 1,
-                    s.params.d_o
-                ),
-            ));
-        }
-    }
-    if !truth.connected {
-        return Err(invalid(
-            label,
-            "formation",
-            "the initial neighbour graph G_n is not connected (Assumption 3.1)",
-        ));
-    }
-    Ok(())
+    };
+    Err(invalid(label, "formation", message))
 }

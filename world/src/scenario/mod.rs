@@ -7,11 +7,15 @@ pub mod corridor;
 mod error;
 pub mod file;
 pub mod formation;
+mod initial;
 mod lines;
 mod load;
 
 pub use error::ScenarioError;
-pub use load::{load, load_str, parse_override, presets, Override, Source};
+pub use load::{
+    load, load_str, parse_override, presets, Override, Source, MAX_AGENTS, MAX_STEPS, MAX_TURNS,
+    MAX_WALL_CIRCLES,
+};
 
 use serde::Serialize;
 use std::path::PathBuf;
