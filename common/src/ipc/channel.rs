@@ -337,12 +337,14 @@ impl Bell {
 
 impl Sleeper {
     /// Sleeps until rung or `timeout` has passed. It may also return early for no reason
-    /// (a spurious wake-up), so a caller always re-checks what it waits for.
+    /// (a spurious wake-up), so a caller always re-checks what it waits for. A signal that
+    /// interrupts the wait (Ctrl-C, whose handler only asks the run to stop at the next
+    /// step boundary) is such an early return, not an error: the step goes on.
     pub fn sleep(&self, timeout: Duration) -> Result<(), ChannelError> {
-        self.port
-            .timed_wait(|_| {}, timeout)
-            .map_err(failed("wait on", &self.service))?;
-        Ok(())
+        match self.port.timed_wait(|_| {}, timeout) {
+            Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(()),
+            Err(e) => Err(failed("wait on", &self.service)(e)),
+        }
     }
 }
 
