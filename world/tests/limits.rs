@@ -5,7 +5,10 @@
 use std::time::{Duration, Instant};
 use tether_world::scenario::{load, parse_override, Source, MAX_AGENTS};
 
-fn build(preset: &str, sets: &[&str]) -> (Result<tether_world::scenario::Scenario, String>, Duration) {
+fn build(
+    preset: &str,
+    sets: &[&str],
+) -> (Result<tether_world::scenario::Scenario, String>, Duration) {
     let overrides: Vec<_> = sets.iter().map(|s| parse_override(s).unwrap()).collect();
     let started = Instant::now();
     let s = load(&Source::Preset(preset.into()), &overrides).map_err(|e| e.to_string());
@@ -31,16 +34,27 @@ fn ten_thousand_agents_build_in_under_a_second() {
 fn sizes_above_the_caps_are_refused_at_once_naming_the_cap() {
     for (set, cap) in [
         ("params.agents=1000000".to_string(), MAX_AGENTS.to_string()),
-        (format!("params.agents={}", MAX_AGENTS + 1), MAX_AGENTS.to_string()),
-        ("run.max_steps=1000000000".to_string(), "100000000".to_string()),
-        ("params.leader_speed=1e-9".to_string(), "100000000".to_string()),
+        (
+            format!("params.agents={}", MAX_AGENTS + 1),
+            MAX_AGENTS.to_string(),
+        ),
+        (
+            "run.max_steps=1000000000".to_string(),
+            "100000000".to_string(),
+        ),
+        (
+            "params.leader_speed=1e-9".to_string(),
+            "100000000".to_string(),
+        ),
     ] {
         let (s, took) = build("ch2-open", &[&set]);
         let e = s.expect_err(&set);
         assert!(e.contains(&cap) && e.contains("cap"), "{set}: {e}");
         assert!(took < Duration::from_millis(200), "{set}: took {took:?}");
     }
-    let turns: Vec<String> = (0..10_001).map(|_| "{ angle = 1.0, length = 0.1 }".into()).collect();
+    let turns: Vec<String> = (0..10_001)
+        .map(|_| "{ angle = 1.0, length = 0.1 }".into())
+        .collect();
     let set = format!("corridor.turns=[{}]", turns.join(", "));
     let (s, _) = build("ch2-open", &[&set]);
     let e = s.expect_err("10,001 turns");
