@@ -164,9 +164,14 @@ fn an_agent_with_a_wrong_run_or_id_fails_clearly() {
     assert_eq!(o.status.code(), Some(1));
     let err = stderr(&o);
     assert!(err.contains("no world serves run"), "{err}");
+    // a bad name is a usage error, refused as the flags are parsed
     let o = agent_cmd("bad/name", 1).output().expect("an agent starts");
-    assert_eq!(o.status.code(), Some(1));
-    assert!(stderr(&o).contains("run name"));
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("run name \"bad/name\""),
+        "{}",
+        stderr(&o)
+    );
 
     let t = TempRun::new("ids");
     let mut w = waiting_world(&t, "r", 4.0);
