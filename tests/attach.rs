@@ -6,7 +6,7 @@ use std::io::{BufRead, BufReader, Read};
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
-use tether_tests::{agent_cmd, assert_all_exit, stderr, trajectory, wait_for_exit, TempRun};
+use tether_tests::{agent_cmd, stderr, trajectory, wait_for_exit, TempRun};
 
 #[test]
 fn a_leader_started_as_a_follower_is_refused_and_the_world_never_starts() {
@@ -29,19 +29,7 @@ fn a_leader_started_as_a_follower_is_refused_and_the_world_never_starts() {
     assert!(!mistake.status.success(), "tether-agent --id 5 is refused");
     let refusal = stderr(&mistake);
     assert!(refusal.contains("id 5 is the leader"), "{refusal}");
-    let mut followers: Vec<Child> = (1..=4)
-        .map(|id| agent_cmd(t.name(), id).spawn().expect("a follower starts"))
-        .collect();
-    let o = w.wait_with_output().expect("world output");
-    let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("agents [5] did not connect"), "{err}");
-    assert!(!out.exists(), "no run folder for a run that never started");
-    assert_all_exit(
-        &mut followers,
-        Duration::from_secs(5),
-        "the followers of a run that never started",
-    );
+    t.assert_never_starts_without_leader(w, &out);
 }
 
 #[test]

@@ -10,8 +10,7 @@
 
 use std::path::Path;
 use std::process::Stdio;
-use std::time::Duration;
-use tether_tests::{agent_cmd, assert_all_exit, s, stderr, stdout, summary, TempRun, WorldCmd};
+use tether_tests::{s, stderr, stdout, summary, TempRun, WorldCmd};
 
 /// The user's own scenario: the obstacle-free chapter-2 run on a shorter path.
 const MY_SCENARIO: &str = r#"
@@ -128,15 +127,7 @@ fn attach_without_leader(t: &TempRun) {
         .quiet()
         .stderr(Stdio::piped())
         .spawn();
-    let mut followers: Vec<_> = (1..=4)
-        .map(|id| agent_cmd(t.name(), id).spawn().expect("a follower starts"))
-        .collect();
-    let o = w.wait_with_output().expect("world output");
-    let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("agents [5] did not connect"), "{err}");
-    assert!(!out.exists(), "no run folder for a run that never started");
-    assert_all_exit(&mut followers, Duration::from_secs(5), "the followers");
+    t.assert_never_starts_without_leader(w, &out);
 }
 
 fn crossing_corridor(t: &TempRun) {

@@ -1,7 +1,7 @@
 //! Temporary runs: a unique run name and folder per test run, and the check that a run left
 //! nothing behind (no process, no iceoryx2 file).
 
-use crate::cmd::{agent_cmd, leader_cmd, WorldCmd};
+use crate::cmd::{agent_cmd, assert_all_exit, leader_cmd, WorldCmd};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Stdio};
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -176,6 +176,30 @@ impl TempRun {
                 .unwrap_or_else(|e| panic!("tether-leader: cannot start: {e}")),
         );
         agents
+    }
+
+    /// Asserts that attach-mode world `w` (started with its stderr piped, writing into `out`)
+    /// never starts a run whose followers 1..=4 of 5 connect but whose leader never does:
+    /// it exits with code 2 naming exactly `agents [5]`, writes no run folder, and the
+    /// followers exit by themselves.
+    pub fn assert_never_starts_without_leader(&self, w: Child, out: &Path) {
+        let mut followers: Vec<Child> = (1..=4)
+            .map(|id| {
+                agent_cmd(&self.name, id)
+                    .spawn()
+                    .expect("a follower starts")
+            })
+            .collect();
+        let o = w.wait_with_output().expect("world output");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains("agents [5] did not connect"), "{err}");
+        assert!(!out.exists(), "no run folder for a run that never started");
+        assert_all_exit(
+            &mut followers,
+            std::time::Duration::from_secs(5),
+            "the followers of a run that never started",
+        );
     }
 
     /// What the run left behind: its processes and its iceoryx2 files, or nothing.
