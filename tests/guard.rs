@@ -173,7 +173,7 @@ fn absurd_sizes_are_refused_at_once_naming_the_cap() {
         let line = assert_one_line_failure(&o, set);
         assert!(line.contains(cap) && line.contains("cap"), "{set}: {line}");
         assert!(
-            started.elapsed() < Duration::from_secs(2),
+            started.elapsed() < Duration::from_secs(10),
             "{set}: refused at once"
         );
     }

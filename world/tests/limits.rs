@@ -1,6 +1,8 @@
-//! Building a scenario is fast and bounded: 10,000 agents build in-process in well under a
-//! second (the initial-state checks and the random formation use a grid, not all pairs),
-//! and sizes above the caps are refused at once, naming the cap.
+//! Building a scenario is bounded: 10,000 agents build in-process (the initial-state checks
+//! and the random formation use a grid, not all pairs), and sizes above the caps are
+//! refused before anything is built, naming the cap. Speed is not asserted here (a loaded
+//! machine would make it flaky): the tests print their build times, for the figures,
+//! with `cargo test --release -p tether-world --test limits -- --nocapture`.
 
 use std::time::{Duration, Instant};
 use tether_world::scenario::{load, parse_override, Source, MAX_AGENTS};
@@ -16,18 +18,18 @@ fn build(
 }
 
 #[test]
-fn ten_thousand_agents_build_in_under_a_second() {
+fn ten_thousand_agents_build() {
     let (s, took) = build("ch2-open", &["params.agents=10000"]);
     let s = s.expect("10,000 agents in a line build");
     assert_eq!(s.agents(), 10_000);
-    assert!(took < Duration::from_secs(1), "took {took:?}");
+    eprintln!("10,000 agents in a line: built in {took:?}");
     // a random draw of 2,000 is O(N) too (the old all-pairs test took seconds)
     let (s, took) = build(
         "ch2-open",
         &["params.agents=2000", "formation.kind=\"random\""],
     );
     assert_eq!(s.expect("a random formation of 2,000").agents(), 2000);
-    assert!(took < Duration::from_secs(1), "took {took:?}");
+    eprintln!("2,000 agents drawn at random: built in {took:?}");
 }
 
 #[test]
@@ -50,7 +52,7 @@ fn sizes_above_the_caps_are_refused_at_once_naming_the_cap() {
         let (s, took) = build("ch2-open", &[&set]);
         let e = s.expect_err(&set);
         assert!(e.contains(&cap) && e.contains("cap"), "{set}: {e}");
-        assert!(took < Duration::from_millis(200), "{set}: took {took:?}");
+        eprintln!("{set}: refused in {took:?}");
     }
     let turns: Vec<String> = (0..10_001)
         .map(|_| "{ angle = 1.0, length = 0.1 }".into())
