@@ -11,6 +11,43 @@ use tether_common::{AgentId, Circle, Params, SensedAgent, Vec2, View};
 /// Points tested on each side of a circle's closest point when deciding whether it is seen.
 pub const ARC_SAMPLES: usize = 6;
 
+/// How much a circle's cone is widened (m of radius) when culling the circles that may hide
+/// another: far above the rounding of a clearance, far below any distance that matters.
+pub const CONE_MARGIN: f64 = 1e-6;
+
+/// The directions from a point `x` in which a circle lies: within `half` of `angle`, or
+/// every direction when `x` is in (or next to) it.
+#[derive(Debug, Clone, Copy)]
+struct Cone {
+    angle: f64,
+    half: f64,
+}
+
+impl Cone {
+    /// The cone of `c` from `x`, widened by [`CONE_MARGIN`].
+    fn of(x: Vec2, c: &Circle) -> Self {
+        let to = c.center - x;
+        let d = to.norm();
+        let r = c.radius + CONE_MARGIN;
+        let half = if d > r {
+            (r / d).asin()
+        } else {
+            std::f64::consts::PI
+        };
+        Self {
+            angle: to.y.atan2(to.x),
+            half,
+        }
+    }
+
+    /// Whether a direction may lie in both cones (with a slack for the angles' rounding).
+    fn overlaps(&self, other: &Cone) -> bool {
+        let gap = (self.angle - other.angle).abs();
+        let gap = gap.min(std::f64::consts::TAU - gap);
+        gap <= self.half + other.half + 1e-9
+    }
+}
+
 /// The sensors of every agent over one static set of obstacles.
 #[derive(Debug, Clone, Copy)]
 pub struct Sensors<'a> {
@@ -56,6 +93,11 @@ impl<'a> Sensors<'a> {
     }
 
     /// [`Self::visible_obstacles`] among the circles `near` (those within `D_s` of `x`).
+    ///
+    /// A sample point of circle `k` is tested against the circles nearer than it, as (3.7)
+    /// says, but only against those whose cone from `x` overlaps `k`'s: every point of a
+    /// disc lies inside its cone, and a circle outside the cone of a ray keeps at least
+    /// [`CONE_MARGIN`] of clearance from it, so leaving it out never changes the answer.
     pub fn visible_among(&self, x: Vec2, near: &[usize]) -> Vec<usize> {
         let mut near: Vec<(usize, f64)> = near
             .iter()
@@ -63,18 +105,61 @@ impl<'a> Sensors<'a> {
             .map(|k| (k, surface_distance(x, &self.obstacles[k])))
             .collect();
         near.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
-        let visible = |k: usize, point: Vec2| {
-            let reach = (point - x).norm();
-            // only circles nearer than the point can hide it; a tiny tolerance lets the ray
-            // graze a neighbouring circle that touches this one at the very point
-            reach <= self.params.d_s
-                && near.iter().take_while(|&&(_, d)| d < reach).all(|&(m, _)| {
-                    m == k || line_of_sight(x, point, &self.obstacles[m]).clearance >= -1e-9
-                })
-        };
+        let cones: Vec<Cone> = near
+            .iter()
+            .map(|&(k, _)| Cone::of(x, &self.obstacles[k]))
+            .collect();
         let mut seen = Vec::with_capacity(near.len());
-        for &(k, _) in &near {
+        let mut blockers: Vec<(usize, f64)> = Vec::with_capacity(near.len());
+        for (i, &(k, _)) in near.iter().enumerate() {
             let c = &self.obstacles[k];
+            // the circles that may hide a point of k, in the order of `near`: within its cone,
+            // and nearer than its farthest point
+            let farthest = (c.center - x).norm() + c.radius;
+            blockers.clear();
+            blockers.extend(
+                near.iter()
+                    .zip(&cones)
+                    .take_while(|&(&(_, d), _)| d < farthest)
+                    .filter(|&(&(m, _), cone)| m != k && cone.overlaps(&cones[i]))
+                    .map(|(&entry, _)| entry),
+            );
+            // the circle that hid the last point tested: likely to hide the next one too
+            let last = std::cell::Cell::new(None::<usize>);
+            let hides = |m: usize, point: Vec2, ray: Vec2, reach: f64| {
+                let c = &self.obstacles[m];
+                // a centre farther than r + CONE_MARGIN from the ray's line is clear of the
+                // segment too: the exact test is needed only within
+                ray.perp(&(c.center - x)).abs() <= (c.radius + CONE_MARGIN) * reach
+                    && line_of_sight(x, point, c).clearance < -1e-9
+            };
+            let visible = |point: Vec2| {
+                let ray = point - x;
+                let reach = ray.norm();
+                if reach > self.params.d_s {
+                    return false;
+                }
+                // only circles nearer than the point can hide it; a tiny tolerance lets the
+                // ray graze a neighbouring circle that touches this one at the very point
+                let within = |&&(_, d): &&(usize, f64)| d < reach;
+                if let Some(b) = last.get() {
+                    let (m, d) = blockers[b];
+                    if d < reach && hides(m, point, ray, reach) {
+                        return false;
+                    }
+                }
+                match blockers
+                    .iter()
+                    .take_while(within)
+                    .position(|&(m, _)| hides(m, point, ray, reach))
+                {
+                    Some(b) => {
+                        last.set(Some(b));
+                        false
+                    }
+                    None => true,
+                }
+            };
             let towards = unit_or_x(c.center, x);
             let distance = (x - c.center).norm();
             // half-angle of the arc facing x, from the closest point to a tangent point
@@ -91,7 +176,7 @@ impl<'a> Sensors<'a> {
                         cos * towards.x - sin * towards.y,
                         sin * towards.x + cos * towards.y,
                     );
-                    visible(k, c.center + dir * c.radius)
+                    visible(c.center + dir * c.radius)
                 })
             });
             if sees {
@@ -174,6 +259,83 @@ mod tests {
         let s = Sensors::new(&p, &obstacles);
         // 1 hides behind 0; 2 is in plain view; 3 is out of range
         assert_eq!(s.visible_obstacles(v(0.0, 0.0)), vec![0, 2]);
+    }
+
+    /// (3.6)-(3.7) as first written: every sample point against every nearer circle.
+    fn visible_brute(s: &Sensors, x: Vec2) -> Vec<usize> {
+        let mut near: Vec<(usize, f64)> = s
+            .circles_near(x, s.params.d_s)
+            .into_iter()
+            .map(|k| (k, surface_distance(x, &s.obstacles[k])))
+            .collect();
+        near.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        let visible = |k: usize, point: Vec2| {
+            let reach = (point - x).norm();
+            reach <= s.params.d_s
+                && near.iter().take_while(|&&(_, d)| d < reach).all(|&(m, _)| {
+                    m == k || line_of_sight(x, point, &s.obstacles[m]).clearance >= -1e-9
+                })
+        };
+        let mut seen: Vec<usize> = near
+            .iter()
+            .filter(|&&(k, _)| {
+                let c = &s.obstacles[k];
+                let towards = unit_or_x(c.center, x);
+                let distance = (x - c.center).norm();
+                let half = if distance > c.radius {
+                    (c.radius / distance).acos()
+                } else {
+                    0.0
+                };
+                (0..=ARC_SAMPLES).any(|s| {
+                    let angle = half * s as f64 / (ARC_SAMPLES as f64 + 1.0);
+                    [angle, -angle].iter().any(|&a| {
+                        let (sin, cos) = a.sin_cos();
+                        let dir = Vec2::new(
+                            cos * towards.x - sin * towards.y,
+                            sin * towards.x + cos * towards.y,
+                        );
+                        visible(k, c.center + dir * c.radius)
+                    })
+                })
+            })
+            .map(|&(k, _)| k)
+            .collect();
+        seen.sort_unstable();
+        seen
+    }
+
+    #[test]
+    fn culling_by_cones_sees_exactly_what_every_sample_against_every_circle_sees() {
+        use rand::{Rng, SeedableRng};
+        let p = Params::default();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
+        let mut differing = 0;
+        for trial in 0..400 {
+            // crowded fields, touching and overlapping circles, agents inside circles too
+            let n = rng.random_range(1..60);
+            let spread = rng.random_range(0.5..3.0);
+            let obstacles: Vec<Circle> = (0..n)
+                .map(|_| {
+                    Circle::new(
+                        rng.random_range(-spread..spread),
+                        rng.random_range(-spread..spread),
+                        rng.random_range(0.01..0.3),
+                    )
+                })
+                .collect();
+            let s = Sensors::new(&p, &obstacles);
+            for _ in 0..10 {
+                let x = v(rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0));
+                let fast = s.visible_obstacles(x);
+                assert_eq!(fast, visible_brute(&s, x), "trial {trial} at {x:?}");
+                differing += usize::from(fast.len() != s.circles_near(x, p.d_s).len());
+            }
+        }
+        assert!(
+            differing > 1000,
+            "the trials hide circles often: {differing}"
+        );
     }
 
     #[test]
