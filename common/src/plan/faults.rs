@@ -92,7 +92,10 @@ pub enum FaultPolicy {
     Freeze,
     /// It is taken out of the world.
     Remove,
-    /// A new process is started for its id, with fresh controller state.
+    /// A new process is started for its id, with fresh controller state. By default the
+    /// step it died in goes on without it, as a real robot's would, and it answers again
+    /// from the next step; with a hold (`RunPlan::restart_hold_ms`) simulated time waits,
+    /// up to the hold, for the new process to answer that same step.
     Restart,
 }
 

@@ -113,6 +113,11 @@ pub struct RunPlan {
     pub faults: Vec<FaultPlan>,
     /// What happens to an agent whose process died (`--on-fault`).
     pub on_fault: FaultPolicy,
+    /// With `--on-fault restart`: how long simulated time waits for a restarted agent to
+    /// answer the step it died in (`--restart-hold-ms`, ms from the restart); `None`, the
+    /// default, lets that step go on without it. Absent from older `world.json` files.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub restart_hold_ms: Option<u64>,
     /// Whether followers write every MPC problem they solve (`--dump-problems`).
     #[serde(default)]
     pub dump_problems: bool,
@@ -136,6 +141,7 @@ impl Default for RunPlan {
             kills: Vec::new(),
             faults: Vec::new(),
             on_fault: FaultPolicy::default(),
+            restart_hold_ms: None,
             dump_problems: false,
             controller: ControllerKind::default(),
             solver: SolverSettings::default(),
@@ -149,6 +155,11 @@ pub enum PlanError {
     /// Faults are injected into processes; the in-process engine has none.
     #[error("--kill, --stall, --corrupt and --chaos need --mode processes")]
     FaultsNeedProcesses,
+    /// Only a restarted agent can be waited for.
+    #[error(
+        "--restart-hold-ms {0} needs --on-fault restart (only a restarted agent can be waited for)"
+    )]
+    HoldNeedsRestart(u64),
     /// Only the MPC solves problems to dump.
     #[error("--dump-problems dumps MPC problems: the gradient controller solves none")]
     DumpNeedsMpc,
@@ -172,6 +183,11 @@ impl RunPlan {
         Duration::from_millis(self.deadline_ms)
     }
 
+    /// How long a step waits for an agent restarted in it (`--restart-hold-ms`), if it does.
+    pub fn restart_hold(&self) -> Option<Duration> {
+        self.restart_hold_ms.map(Duration::from_millis)
+    }
+
     /// Whether any fault is planned.
     pub fn has_faults(&self) -> bool {
         !self.kills.is_empty() || !self.faults.is_empty()
@@ -187,10 +203,16 @@ impl RunPlan {
     }
 
     /// Checks that the plan can run a flock of `agents`: faults only in processes mode and
-    /// on agents that exist, problem dumps only from the MPC.
+    /// on agents that exist, a restart hold only with restarts, problem dumps only from the
+    /// MPC.
     pub fn validate(&self, agents: usize) -> Result<(), PlanError> {
         if self.mode == Mode::Inprocess && self.has_faults() {
             return Err(PlanError::FaultsNeedProcesses);
+        }
+        if let Some(ms) = self.restart_hold_ms {
+            if self.on_fault != FaultPolicy::Restart {
+                return Err(PlanError::HoldNeedsRestart(ms));
+            }
         }
         if self.dump_problems && self.controller == ControllerKind::Gradient {
             return Err(PlanError::DumpNeedsMpc);
@@ -241,7 +263,21 @@ mod tests {
             "controller":"mpc"}"#;
         let read: RunPlan = serde_json::from_str(old).unwrap();
         assert_eq!(read.on_fault, FaultPolicy::Restart);
+        assert_eq!(read.restart_hold(), None, "no hold before there was one");
         assert_eq!(read.solver, SolverSettings::default());
+        assert!(
+            !json.contains("restart_hold_ms"),
+            "a plan without a hold writes none"
+        );
+        let held = RunPlan {
+            on_fault: FaultPolicy::Restart,
+            restart_hold_ms: Some(2500),
+            ..RunPlan::default()
+        };
+        let json = serde_json::to_string(&held).unwrap();
+        assert!(json.contains(r#""restart_hold_ms":2500"#), "{json}");
+        let back: RunPlan = serde_json::from_str(&json).unwrap();
+        assert_eq!(back.restart_hold(), Some(Duration::from_millis(2500)));
         assert!(serde_json::from_str::<RunPlan>(&old.replace("mpc", "pid")).is_err());
     }
 
@@ -267,5 +303,15 @@ mod tests {
             ..RunPlan::default()
         };
         assert_eq!(dump.validate(5), Err(PlanError::DumpNeedsMpc));
+        let mut hold = RunPlan {
+            restart_hold_ms: Some(400),
+            ..RunPlan::default()
+        };
+        assert_eq!(
+            hold.validate(5).unwrap_err().to_string(),
+            "--restart-hold-ms 400 needs --on-fault restart (only a restarted agent can be waited for)"
+        );
+        hold.on_fault = FaultPolicy::Restart;
+        assert_eq!(hold.validate(5), Ok(()));
     }
 }

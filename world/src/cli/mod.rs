@@ -198,6 +198,11 @@ pub struct RunArgs {
     /// What happens to an agent whose process died.
     #[arg(long, value_enum, default_value_t = FaultPolicy::Freeze)]
     pub on_fault: FaultPolicy,
+    /// With `--on-fault restart`: wait up to MS ms (1 to an hour) for a restarted agent to
+    /// answer the step it died in, so that step is computed with every agent's input.
+    /// Without it the step goes on without the agent, as a real robot's would.
+    #[arg(long, value_name = "MS", value_parser = args::millis)]
+    pub restart_hold_ms: Option<u64>,
     /// The controller: the thesis's MPC, or the gradient controller of the thesis's
     /// reference 2 (whose leader obeys the same input bounds).
     #[arg(long, value_enum, default_value_t = ControllerKind::Mpc)]

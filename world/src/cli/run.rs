@@ -82,6 +82,7 @@ impl RunArgs {
             kills,
             faults,
             on_fault: self.on_fault,
+            restart_hold_ms: self.restart_hold_ms,
             dump_problems: self.dump_problems,
             controller: self.controller,
             solver: SolverSettings::default(),

@@ -14,15 +14,18 @@
 //! (`waitpid` for children, else whatever the transport tells: iceoryx2's dead-node list),
 //! else `missed_deadline`. A dead agent is then handled by the [`FaultPolicy`]; a late one
 //! just loses its step (its late input is thrown away) and is asked again at the next.
+//! A restarted agent answers again from the next step, or, with a restart hold, the same
+//! step once more ([`hold`]).
 
 mod children;
+mod hold;
 
 use crate::flock::{AgentFault, FaultAction, Flock, Hops, Reply};
 use crate::simulation::Event;
 use children::Children;
 use std::collections::BTreeSet;
 use std::path::PathBuf;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 use tether_common::ipc::{
     self, Awaited, CreateError, Liveness, Received, RunConfig, StepError, WorldEnd,
 };
@@ -104,6 +107,9 @@ pub struct Processes {
     events: Vec<Event>,
     /// Restarted agents, to report when they answer again.
     rejoining: BTreeSet<AgentId>,
+    /// With a restart hold only: every view sent to each agent, in order, to bring a
+    /// restarted one up to its predecessor's state ([`hold`]).
+    told: std::collections::BTreeMap<AgentId, Vec<View>>,
 }
 
 impl Processes {
@@ -131,6 +137,7 @@ impl Processes {
             hops: Vec::new(),
             events: Vec::new(),
             rejoining: BTreeSet::new(),
+            told: Default::default(),
         };
         let ids: Vec<AgentId> = (1..=n as AgentId).collect();
         if launch.attach {
@@ -202,8 +209,11 @@ impl Processes {
         }
     }
 
-    /// Handles agent `id`, found dead at `step`, by the policy; returns its fault.
-    fn bury(&mut self, id: AgentId, step: u64, detected_by: Detection) -> AgentFault {
+    /// Handles agent `id`, found dead at the step of `view` (the view it was sent), by the
+    /// policy; returns its reply: its fault, or, with a restart hold, the new process's
+    /// answer to `view` (the fault then goes to the flock's events, before the rejoin).
+    fn bury(&mut self, view: &View, detected_by: Detection) -> Reply {
+        let (id, step) = (view.agent, view.step);
         let detail = self
             .children
             .exit_status(id)
@@ -215,8 +225,14 @@ impl Processes {
         };
         if action != FaultAction::Restart {
             self.dead.insert(id);
-            return AgentFault::new(FaultKind::Dead, detail, detected_by, action);
+            return Err(AgentFault::new(
+                FaultKind::Dead,
+                detail,
+                detected_by,
+                action,
+            ));
         }
+        let restarted_at = Instant::now();
         let restarted = self
             .children
             .spawn(id)
@@ -233,24 +249,42 @@ impl Processes {
             });
         match restarted {
             Ok(()) => {
-                self.rejoining.insert(id);
-                AgentFault::new(
-                    FaultKind::Dead,
-                    format!("{detail}; restarted at step {step}"),
-                    detected_by,
-                    FaultAction::Restart,
-                )
+                let restart = |detail: String| {
+                    AgentFault::new(FaultKind::Dead, detail, detected_by, FaultAction::Restart)
+                };
+                let detail = format!("{detail}; restarted at step {step}");
+                match self.briefing.plan.restart_hold() {
+                    Some(hold) => self.hold(view, restarted_at + hold, |held: &str| {
+                        restart(format!("{detail}{held}"))
+                    }),
+                    None => {
+                        self.rejoining.insert(id);
+                        Err(restart(detail))
+                    }
+                }
             }
             Err(e) => {
                 tracing::warn!(agent = id, error = %e, "restart failed: frozen");
                 self.dead.insert(id);
-                AgentFault::new(
+                Err(AgentFault::new(
                     FaultKind::Dead,
                     format!("{detail}; restart failed ({e}), frozen"),
                     detected_by,
                     FaultAction::Freeze,
-                )
+                ))
             }
+        }
+    }
+
+    /// Counts `count` messages of agent `id` thrown away during `step`, and records them.
+    fn note_rejected(&mut self, step: u64, id: AgentId, count: u64) {
+        self.rejected += count;
+        if count > 0 {
+            self.events.push(Event::Rejected {
+                step,
+                agent: id,
+                count,
+            });
         }
     }
 
@@ -263,6 +297,17 @@ impl Processes {
         }
         self.children.reap(Duration::from_secs(2));
         link.close();
+    }
+}
+
+/// The hops of agent `id`'s input for `step`: the view sent at `sent` (0 if unknown), the
+/// agent's four stamps, the world's receipt.
+fn hops(id: AgentId, step: u64, sent: Option<u64>, agent_ns: [u64; 4], received_ns: u64) -> Hops {
+    let [a, b, c, d] = agent_ns;
+    Hops {
+        agent: id,
+        step,
+        ns: [sent.unwrap_or(0), a, b, c, d, received_ns],
     }
 }
 
@@ -327,6 +372,11 @@ impl Flock for Processes {
             .iter()
             .filter(|v| !self.dead.contains(&v.agent))
             .collect();
+        if self.briefing.plan.restart_hold().is_some() {
+            for &v in &asked {
+                self.told.entry(v.agent).or_default().push(v.clone());
+            }
+        }
         let mut sent = Vec::with_capacity(asked.len());
         {
             let _publish = tracing::trace_span!("publish_views").entered();
@@ -363,34 +413,16 @@ impl Flock for Processes {
             }
         };
         let mut answers = std::collections::BTreeMap::new();
-        for ((&id, inbox), sent) in ids.iter().zip(got).zip(sent) {
-            self.rejected += inbox.rejected;
-            if inbox.rejected > 0 {
-                self.events.push(Event::Rejected {
-                    step,
-                    agent: id,
-                    count: inbox.rejected,
-                });
-            }
+        for ((&view, inbox), sent) in asked.iter().zip(got).zip(sent) {
+            let id = view.agent;
+            self.note_rejected(step, id, inbox.rejected);
             let reply = match inbox.input {
                 Some(Received {
                     decision: Ok(d),
                     agent_ns,
                     received_ns,
                 }) => {
-                    let s = sent.unwrap_or(0);
-                    self.hops.push(Hops {
-                        agent: id,
-                        step,
-                        ns: [
-                            s,
-                            agent_ns[0],
-                            agent_ns[1],
-                            agent_ns[2],
-                            agent_ns[3],
-                            received_ns,
-                        ],
-                    });
+                    self.hops.push(hops(id, step, sent, agent_ns, received_ns));
                     if self.rejoining.remove(&id) {
                         self.events.push(Event::Rejoined { step, agent: id });
                     }
@@ -409,7 +441,7 @@ impl Flock for Processes {
                         alive: false,
                         detected_by,
                         ..
-                    } => Err(self.bury(id, step, detected_by)),
+                    } => self.bury(view, detected_by),
                     Liveness { alive: true, .. } => Err(AgentFault::new(
                         FaultKind::MissedDeadline,
                         format!(
