@@ -1,5 +1,5 @@
-//! Fault injection over real processes: kills, stalls and corrupt inputs, each policy, an
-//! external SIGKILL, a seeded chaos run. Every test checks the records are whole: one row
+//! Fault injection over real processes: kills, stalls and corrupt inputs, each policy, the
+//! restart hold, an external SIGKILL, a seeded chaos run. Every test checks the records are whole: one row
 //! per step for every agent in the world at that step, and the fault listed at its step.
 
 use serde_json::Value;
@@ -7,7 +7,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use tether_tests::{
-    processes_with, stderr, summary, trajectory, wait_for_lines, TempRun, WorldCmd,
+    json, processes_with, stderr, summary, trajectory, trajectory_bytes, wait_for_lines, TempRun,
+    WorldCmd,
 };
 
 /// A finished run with faults; its [`TempRun`] checks, when dropped, that nothing is left.
@@ -92,6 +93,42 @@ impl Run {
     fn agents_at(&self, step: u64) -> Vec<u32> {
         self.rows[&step].clone()
     }
+
+    fn events(&self) -> Vec<Value> {
+        std::fs::read_to_string(self.dir.join("events.jsonl"))
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect()
+    }
+
+    /// The line of `events.jsonl` of the first event of `kind` for `agent` at `step`.
+    fn event_at(&self, kind: &str, agent: u64, step: u64) -> usize {
+        self.events()
+            .iter()
+            .position(|e| e["kind"] == kind && e["agent"] == agent && e["step"] == step)
+            .unwrap_or_else(|| panic!("no {kind} event of agent {agent} at step {step}"))
+    }
+
+    /// Checks that agent `agent`'s injected kill at `step`, its fault there and its rejoin at
+    /// `rejoin` come in that order in `events.jsonl`, and that `summary.json` lists the rejoin.
+    fn assert_kill_fault_rejoin(&self, agent: u64, step: u64, rejoin: u64) {
+        let kill = self.event_at("injected", agent, step);
+        let fault = self.event_at("fault", agent, step);
+        let back = self.event_at("rejoined", agent, rejoin);
+        assert!(
+            kill < fault && fault < back,
+            "lines {kill}, {fault}, {back}"
+        );
+        let rejoined = self.summary["rejoined"].as_array().unwrap();
+        assert_eq!(
+            rejoined
+                .iter()
+                .map(|r| (r["agent"].as_u64(), r["step"].as_u64()))
+                .collect::<Vec<_>>(),
+            vec![(Some(agent), Some(rejoin))]
+        );
+    }
 }
 
 #[test]
@@ -152,6 +189,101 @@ fn a_killed_follower_is_frozen_removed_or_restarted() {
         restart.summary["outcome"], "reached",
         "the flock carries on"
     );
+}
+
+#[test]
+fn a_restart_hold_costs_the_killed_agent_no_step() {
+    let free = faulty(&["ch2-open"], "hfree");
+    assert_eq!(
+        (
+            free.summary["outcome"].as_str(),
+            free.summary["steps"].as_u64()
+        ),
+        (Some("reached"), Some(91))
+    );
+    // Without the hold agent 4 loses step 8 and the leader opens the link past D_n.
+    let lost = faulty(
+        &["ch2-open", "--kill", "4@8", "--on-fault", "restart"],
+        "hlost",
+    );
+    assert_eq!(
+        (
+            lost.summary["outcome"].as_str(),
+            lost.summary["steps"].as_u64()
+        ),
+        (Some("disconnected"), Some(9))
+    );
+    assert_eq!(lost.status[&(8, 4)], "frozen");
+
+    let args = [
+        "ch2-open",
+        "--kill",
+        "4@8",
+        "--on-fault",
+        "restart",
+        "--restart-hold-ms",
+        "20000",
+    ];
+    let held = faulty(&args, "hheld");
+    assert_eq!(held.summary["outcome"], "reached");
+    assert_eq!(held.status[&(8, 4)], "solved", "step 8 has agent 4's input");
+    let f = held.fault(4, 8);
+    assert_eq!(
+        (f["kind"].as_str(), f["action"].as_str()),
+        (Some("dead"), Some("restart")),
+        "the kill is still a fault"
+    );
+    held.assert_kill_fault_rejoin(4, 8, 8);
+    assert!(
+        trajectory_bytes(&held.dir) == trajectory_bytes(&free.dir),
+        "caught up on its predecessor's views, the new process decides as the dead one would"
+    );
+    assert_eq!(
+        json(&held.dir.join("world.json"))["run"]["restart_hold_ms"],
+        20000
+    );
+    WorldCmd::new(["check"]).arg(&held.dir).succeeds();
+    // replay reads the hold from world.json: without it, the replay would end at step 9
+    let again = held._run.join("again");
+    WorldCmd::new(["replay"])
+        .arg(&held.dir)
+        .out(&again)
+        .succeeds();
+}
+
+#[test]
+fn a_restarted_agent_that_misses_the_hold_loses_the_step_as_without_it() {
+    // The new process stalls 1.5 s on the step it is asked again: the 300 ms hold runs out.
+    let args = [
+        "fig3-13",
+        "--kill",
+        "2@20",
+        "--stall",
+        "2@20:1500",
+        "--on-fault",
+        "restart",
+        "--restart-hold-ms",
+        "300",
+    ];
+    let r = faulty(&args, "hmiss");
+    let f = r.fault(2, 20);
+    assert_eq!(
+        (f["kind"].as_str(), f["action"].as_str()),
+        (Some("dead"), Some("restart"))
+    );
+    let detail = f["detail"].as_str().unwrap();
+    assert!(
+        detail.contains("restart hold of 300 ms") && detail.contains("went on without it"),
+        "{detail}"
+    );
+    assert_eq!(r.status[&(20, 2)], "frozen", "step 20 went on without it");
+    let rejoin = r.summary["rejoined"][0]["step"]
+        .as_u64()
+        .expect("it came back");
+    assert!(rejoin > 20, "rejoined at step {rejoin}");
+    assert_eq!(r.status[&(rejoin, 2)], "solved");
+    r.assert_kill_fault_rejoin(2, 20, rejoin);
+    assert_eq!(r.summary["outcome"], "reached", "the flock carries on");
 }
 
 #[test]
@@ -270,13 +402,15 @@ fn a_seeded_chaos_run_records_every_fault_and_leaves_nothing_behind() {
         "3:0.01",
         "--on-fault",
         "restart",
+        // Without a hold a restarted agent must answer its first view within the 300 ms
+        // deadline, a wall-clock race: on a loaded machine one came back a step late, the
+        // trajectory diverged and the second run drew fewer faults. With it, a restarted
+        // agent always answers the step it died in, and kills no longer depend on timing.
+        "--restart-hold-ms",
+        "20000",
     ];
     let r = faulty(&args, "chaos");
-    let events: Vec<Value> = std::fs::read_to_string(r.dir.join("events.jsonl"))
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+    let events = r.events();
     let injected: Vec<&Value> = events.iter().filter(|e| e["kind"] == "injected").collect();
     let kills = injected.iter().filter(|e| e["fault"] == "kill").count();
     let stalls = injected.iter().filter(|e| e["fault"] == "stall").count();
@@ -294,8 +428,18 @@ fn a_seeded_chaos_run_records_every_fault_and_leaves_nothing_behind() {
         };
         assert_eq!(f["kind"], expected, "agent {agent} step {step}");
     }
-    let rejoined = r.summary["rejoined"].as_array().unwrap().len();
-    assert_eq!(rejoined, kills, "every killed agent came back");
+    let rejoined = r.summary["rejoined"].as_array().unwrap();
+    assert_eq!(rejoined.len(), kills, "every killed agent came back");
+    for e in injected.iter().filter(|e| e["fault"] == "kill") {
+        let (agent, step) = (e["agent"].as_u64().unwrap(), e["step"].as_u64().unwrap());
+        assert!(
+            rejoined
+                .iter()
+                .any(|j| j["agent"] == agent && j["step"] == step),
+            "agent {agent} answered step {step}, the one it died in"
+        );
+        assert_ne!(r.status[&(step, agent as u32)], "frozen");
+    }
     for step in 0..=r.summary["steps"].as_u64().unwrap() {
         assert_eq!(
             r.agents_at(step),
@@ -305,10 +449,9 @@ fn a_seeded_chaos_run_records_every_fault_and_leaves_nothing_behind() {
     }
     // The same seed gives the same storm.
     let again = faulty(&args, "chaos2");
-    let same: Vec<Value> = std::fs::read_to_string(again.dir.join("events.jsonl"))
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str::<Value>(l).unwrap())
+    let same: Vec<Value> = again
+        .events()
+        .into_iter()
         .filter(|e| e["kind"] == "injected")
         .collect();
     assert_eq!(same.len(), injected.len());
@@ -348,6 +491,21 @@ fn fault_flags_are_checked() {
                 "--quiet",
             ],
             "need --mode processes",
+        ),
+        (
+            vec!["run", "fig3-12", "--restart-hold-ms", "300", "--quiet"],
+            "needs --on-fault restart",
+        ),
+        (
+            vec![
+                "run",
+                "fig3-12",
+                "--on-fault",
+                "restart",
+                "--restart-hold-ms",
+                "NaN",
+            ],
+            "not a whole number",
         ),
     ] {
         let o = WorldCmd::new(&args).output();
