@@ -173,13 +173,8 @@ fn a_killed_follower_is_frozen_removed_or_restarted() {
         "kx",
     );
     assert_eq!(restart.fault(2, 20)["action"], "restart");
-    let rejoined = restart.summary["rejoined"].as_array().unwrap();
-    assert_eq!(rejoined.len(), 1);
-    assert_eq!(
-        (rejoined[0]["agent"].as_u64(), rejoined[0]["step"].as_u64()),
-        (Some(2), Some(21)),
-        "rejoins at the next step"
-    );
+    // rejoins at the next step, after its kill and its fault
+    restart.assert_kill_fault_rejoin(2, 20, 21);
     assert_eq!(
         restart.status[&(21, 2)],
         "solved",

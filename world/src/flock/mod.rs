@@ -22,7 +22,8 @@ pub enum FaultAction {
     Freeze,
     /// The agent is taken out of the world.
     Remove,
-    /// A new process was started for the agent, with fresh controller state.
+    /// A new process was started for the agent, with fresh controller state (or, with a
+    /// restart hold, caught up on its predecessor's views: see `processes`).
     Restart,
 }
 
@@ -101,7 +102,8 @@ pub trait Flock {
         Vec::new()
     }
 
-    /// Events of the flock's own since the last call (an agent that rejoined).
+    /// Events of the flock's own since the last call, in causal order (an injected kill, a
+    /// rejected message, the fault of a restart held within the step, an agent that rejoined).
     fn take_events(&mut self) -> Vec<Event> {
         Vec::new()
     }
