@@ -1,6 +1,7 @@
 //! The soak test (ignored by default: `cargo test --release -p tether-tests --test soak --
 //! --ignored --nocapture`): 200 runs back to back, each with a seeded `--chaos` storm of kills
-//! and stalls under `--on-fault restart`, most of them stopped by a SIGINT at a random
+//! and stalls under `--on-fault restart` (every other run with `--restart-hold-ms`), most of
+//! them stopped by a SIGINT at a random
 //! moment. Afterwards no process and no iceoryx2 file of any of them is left (in /dev/shm
 //! or under the user's root path), every run folder passes `tether-world check`, and no
 //! interrupted run recorded a fault the interrupt caused. It prints its figures.
@@ -30,14 +31,16 @@ fn two_hundred_chaotic_interrupted_runs_leave_nothing_behind_and_all_check() {
         let t = TempRun::new(&format!("soak{k}"));
         names.push(t.name().to_string());
         let out = t.join("run");
-        let mut w = t
+        let mut world = t
             .world("ch2-open")
             .out(&out)
             .quiet()
             .deadline_ms(300)
-            .args(["--chaos", &format!("{k}:0.01"), "--on-fault", "restart"])
-            .stderr(Stdio::null())
-            .spawn();
+            .args(["--chaos", &format!("{k}:0.01"), "--on-fault", "restart"]);
+        if k % 2 == 1 {
+            world = world.args(["--restart-hold-ms", "5000"]);
+        }
+        let mut w = world.stderr(Stdio::null()).spawn();
         // 3 runs in 4 get a SIGINT at a random moment of their first 1.5 s
         if rng.chance(0.75) {
             wait_for_lines(&out, 2);
