@@ -14,7 +14,8 @@
 //! - [`study`]: sweeps, benchmarks and the runtime's latency floor;
 //! - [`plot`]: the figures, one file each;
 //! - [`progress`]: the progress of long jobs on stderr (a bar, plain lines, or nothing);
-//! - [`cli`]: the `tether-world` command line.
+//! - [`cli`]: the `tether-world` command line;
+//! - [`supervisor`]: the parent of `tether-world run` that records a world engine's death.
 #![warn(missing_docs)]
 
 pub mod cli;
@@ -25,3 +26,4 @@ pub mod record;
 pub mod scenario;
 pub mod simulation;
 pub mod study;
+pub mod supervisor;

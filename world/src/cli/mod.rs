@@ -224,10 +224,18 @@ pub struct RunArgs {
 
 /// Runs the command line; returns the exit code: 0 done, 1 a replay or check that found a
 /// difference, 2 an error (printed on stderr), 3 a run whose outcome is not the one
-/// `--expect` named.
+/// `--expect` named, 4 a run whose world engine died of a signal (recorded as `crashed`,
+/// see [`crate::supervisor`]).
 pub fn main() -> i32 {
     tether_common::ipc::init_logging();
-    match dispatch(Cli::parse().command) {
+    let cli = Cli::parse();
+    if let Command::Run(args) = &cli.command {
+        // the supervising parent returns here; the engine goes on below
+        if let Some(code) = crate::supervisor::supervise(args) {
+            return code;
+        }
+    }
+    match dispatch(cli.command) {
         Ok(code) => code,
         Err(e) => {
             eprintln!("tether-world: {e}");

@@ -51,17 +51,39 @@ fn rows(dir: &Path, n: usize) -> Result<BTreeMap<u64, BTreeMap<u32, TrajectoryRo
     Ok(out)
 }
 
-/// Checks the run in `dir`.
-pub fn check(dir: &Path) -> Result<Report, String> {
+/// The ground-truth figures of a run recomputed from its `world.json` and `trajectory.csv`
+/// alone, with the world's own code: what `check` compares with `summary.json`, and what
+/// the supervisor writes into the summary of a run whose engine crashed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recomputed {
+    /// The run's `world.json`.
+    pub world: WorldFile,
+    /// Steps in the trajectory (states, the final one included).
+    pub states: usize,
+    /// The step of the last state in the trajectory (0 when it has none).
+    pub last: u64,
+    /// The outcome the rules gave, and the step they gave it at; `None` when they ended
+    /// nothing (an interrupted or crashed run).
+    pub ended: Option<(Outcome, u64)>,
+    /// Collisions over every state, as `summary.json` counts them.
+    pub collisions: u64,
+    /// Smallest distance between two agents (m).
+    pub min_agent_distance: f64,
+    /// Smallest agent-obstacle surface distance (m); `None` without obstacles.
+    pub min_obstacle_distance: Option<f64>,
+    /// Smallest Fiedler value of `L_n` (3.10).
+    pub min_fiedler: f64,
+    /// Mean input magnitude per agent id over the rows of a step (not the final state's),
+    /// summed in step order as `summary.json`'s `mean_input` (Table 3.1).
+    pub mean_input: BTreeMap<String, f64>,
+}
+
+/// Recomputes the figures of the run in `dir` (see [`Recomputed`]).
+pub fn recompute(dir: &Path) -> Result<Recomputed, String> {
     let world = WorldFile::read(dir)?;
     let scenario = world
         .scenario()
         .map_err(|e| format!("{}: {e}", dir.join("world.json").display()))?;
-    let path = dir.join("summary.json");
-    let summary: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?,
-    )
-    .map_err(|e| format!("{}: {e}", path.display()))?;
     let n = scenario.agents();
     let steps = rows(dir, n)?;
     let p = &scenario.params;
@@ -69,10 +91,10 @@ pub fn check(dir: &Path) -> Result<Report, String> {
     let (mut min_pair, mut min_obstacle, mut min_fiedler) =
         (f64::INFINITY, f64::INFINITY, f64::INFINITY);
     let mut collisions = 0;
-    let mut outcome = None;
-    let mut last = 0;
     let mut ended = None;
+    let mut last = 0;
     let mut positions = scenario.initial.clone();
+    let (mut input_sum, mut input_steps) = (vec![0.0; n], vec![0u64; n]);
     for (&step, agents) in &steps {
         last = step;
         let present: Vec<bool> = (1..=n as u32).map(|id| agents.contains_key(&id)).collect();
@@ -90,12 +112,11 @@ pub fn check(dir: &Path) -> Result<Report, String> {
         let here: Vec<Vec2> = agents.values().map(|r| r.position()).collect();
         collisions += count_collisions(&scenario, &here);
         let arrived = (positions[n - 1] - scenario.target).norm() < 1e-9;
-        if outcome.is_none() {
-            outcome = referee.judge(&scenario, step, &positions, &present, &truth, arrived);
-            if outcome.is_some() {
-                // the step the rules end the run at; rows beyond it are a disagreement
-                ended = Some(step);
-            }
+        if ended.is_none() {
+            // the step the rules end the run at; rows beyond it are a disagreement
+            ended = referee
+                .judge(&scenario, step, &positions, &present, &truth, arrived)
+                .map(|o| (o, step));
         }
         let inputs: Vec<Option<(Vec2, SolveStatus)>> = (1..=n as u32)
             .map(|id| {
@@ -105,12 +126,54 @@ pub fn check(dir: &Path) -> Result<Report, String> {
                 })
             })
             .collect();
+        for (i, d) in inputs.iter().enumerate() {
+            if let Some((u, _)) = d {
+                input_sum[i] += u.norm();
+                input_steps[i] += 1;
+            }
+        }
         referee.observe(&scenario, &inputs);
     }
+    let mean_input = input_sum
+        .iter()
+        .zip(&input_steps)
+        .enumerate()
+        .map(|(i, (sum, &count))| {
+            let mean = if count > 0 { sum / count as f64 } else { 0.0 };
+            ((i + 1).to_string(), mean)
+        })
+        .collect();
+    Ok(Recomputed {
+        world,
+        states: steps.len(),
+        last,
+        ended,
+        collisions,
+        min_agent_distance: min_pair,
+        min_obstacle_distance: (!scenario.obstacles.is_empty()).then_some(min_obstacle),
+        min_fiedler,
+        mean_input,
+    })
+}
+
+/// Checks the run in `dir`.
+pub fn check(dir: &Path) -> Result<Report, String> {
+    let r = recompute(dir)?;
+    let path = dir.join("summary.json");
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?,
+    )
+    .map_err(|e| format!("{}: {e}", path.display()))?;
+    let (last, collisions, min_pair, min_fiedler) =
+        (r.last, r.collisions, r.min_agent_distance, r.min_fiedler);
+    let ended = r.ended.map(|(_, step)| step);
+    let outcome = r.ended.map(|(o, _)| o);
     let outcome = match (outcome, summary["outcome"].as_str()) {
         (Some(o), _) => o.as_str().to_string(),
         // a run stopped from outside ends at a state its rules did not end
         (None, Some("interrupted")) => Outcome::Interrupted.as_str().to_string(),
+        // a run whose engine died ends at the last state it recorded whole
+        (None, Some("crashed")) => Outcome::Crashed.as_str().to_string(),
         (None, _) => "(none: the run did not end by its rules)".to_string(),
     };
     let number = |key: &str| summary[key].as_f64();
@@ -152,18 +215,15 @@ pub fn check(dir: &Path) -> Result<Report, String> {
         summary["min_agent_distance"].to_string(),
         close(min_pair, number("min_agent_distance")),
     );
-    let obstacle_ok = if scenario.obstacles.is_empty() {
-        summary["min_obstacle_distance"].is_null()
-    } else {
-        close(min_obstacle, number("min_obstacle_distance"))
+    let obstacle_ok = match r.min_obstacle_distance {
+        None => summary["min_obstacle_distance"].is_null(),
+        Some(d) => close(d, number("min_obstacle_distance")),
     };
     // a run without obstacles has no obstacle distance: `none` on both sides, not `inf`
     // recomputed beside `null` in the summary
-    let recomputed_obstacle = if scenario.obstacles.is_empty() {
-        "none".to_string()
-    } else {
-        min_obstacle.to_string()
-    };
+    let recomputed_obstacle = r
+        .min_obstacle_distance
+        .map_or_else(|| "none".to_string(), |d| d.to_string());
     let summary_obstacle = match &summary["min_obstacle_distance"] {
         serde_json::Value::Null => "none".to_string(),
         v => v.to_string(),
@@ -181,7 +241,7 @@ pub fn check(dir: &Path) -> Result<Report, String> {
         close(min_fiedler, number("min_fiedler")),
     );
     Ok(Report {
-        states: steps.len(),
+        states: r.states,
         facts,
         disagreements,
     })

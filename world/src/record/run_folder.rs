@@ -208,7 +208,9 @@ impl RunFolder {
     ) -> Result<(), RunFolderError> {
         let path = self.dir.join("world.json");
         let text = serde_json::to_string_pretty(world).expect("world.json serialises");
-        std::fs::write(&path, text + "\n").map_err(|e| RunFolderError::Io(path, e))
+        std::fs::write(&path, text + "\n").map_err(|e| RunFolderError::Io(path, e))?;
+        crate::supervisor::report_folder(&self.dir);
+        Ok(())
     }
 
     /// Also profiles the run: `latency.csv` step by step, `latency` in the summary.
@@ -292,8 +294,9 @@ impl Sink for RunFolder {
             p.step(r);
         }
         if self.error.is_none() {
-            if let Err(e) = self.write_step(r) {
-                self.error = Some(RunFolderError::Io(self.dir.join(trajectory::FILE), e));
+            match self.write_step(r) {
+                Ok(()) => crate::supervisor::report_step(r.step),
+                Err(e) => self.error = Some(RunFolderError::Io(self.dir.join(trajectory::FILE), e)),
             }
         }
     }

@@ -67,10 +67,26 @@ pub struct Summary {
     /// Stage times (µs), with `--profile`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub latency: Option<crate::record::latency::Latency>,
+    /// How the world engine died, for the outcome `crashed` only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub crash: Option<Crash>,
+}
+
+/// The death of a run's world engine, as its supervisor saw it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Crash {
+    /// The signal that killed the engine (e.g. 11); `None` when it panicked.
+    pub signal: Option<i32>,
+    /// What killed it: the signal's name (e.g. `SIGSEGV`), or `panic` (a Rust panic, exit
+    /// code 101, its message on stderr).
+    pub cause: String,
+    /// The last step the engine recorded whole (`None`: it died before its first state was
+    /// written); `steps` and every figure of the summary stop there.
+    pub last_step: Option<u64>,
 }
 
 /// One fault as `summary.json` lists it.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct FaultRecord {
     /// The faulty agent's id.
     pub agent: u32,
@@ -87,7 +103,7 @@ pub struct FaultRecord {
 }
 
 /// A restarted agent's return.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Rejoin {
     /// The restarted agent's id.
     pub agent: u32,
@@ -132,6 +148,7 @@ impl SummaryBuilder {
                 faults: Vec::new(),
                 rejoined: Vec::new(),
                 latency: None,
+                crash: None,
             },
             input_sum: vec![0.0; n],
             input_steps: vec![0; n],

@@ -9,6 +9,7 @@
 //! - `deadlock`: an agent had K consecutive deadlock (`fallback`) steps, or every follower
 //!   moved less than `stall_fraction * u_N` for W consecutive steps.
 //! - `timeout`: the step limit.
+//! - `interrupted` (Ctrl-C) and `crashed` (the world engine died) are not the rules' ends.
 
 use crate::scenario::Scenario;
 use crate::simulation::metrics::GroundTruth;
@@ -36,6 +37,9 @@ pub enum Outcome {
     Timeout,
     /// The run was interrupted (Ctrl-C) before any of the above.
     Interrupted,
+    /// The world engine died (a signal: SIGSEGV, SIGKILL, abort, out of memory); its
+    /// supervisor recorded the run up to the last complete step (see `crate::supervisor`).
+    Crashed,
 }
 
 impl Outcome {
@@ -48,6 +52,7 @@ impl Outcome {
             Self::Deadlock => "deadlock",
             Self::Timeout => "timeout",
             Self::Interrupted => "interrupted",
+            Self::Crashed => "crashed",
         }
     }
 }

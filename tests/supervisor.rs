@@ -1,0 +1,210 @@
+//! The supervisor of `tether-world run` over real processes: an engine killed with SIGKILL or
+//! SIGSEGV mid-run, shared memory overwritten by a peer, and Ctrl-C through the supervisor.
+//! Each run must end with a record that `check` accepts and leave no agent process and no
+//! iceoryx2 file behind (the [`TempRun`] checks that when dropped).
+
+use serde_json::Value;
+use std::os::unix::process::CommandExt;
+use std::path::Path;
+use std::process::Child;
+use std::time::{Duration, Instant};
+use tether_tests::{
+    describe, shm_prefix, summary, trajectory, wait_for_exit, wait_for_lines, RowStatus, TempRun,
+    WorldCmd,
+};
+
+/// The exit code of a run whose world engine crashed (README, "Exit codes").
+const CRASHED: i32 = 4;
+
+/// The parent of a process, from `/proc/PID/stat` (after the command name in parentheses).
+fn parent_of(pid: u32) -> Option<u32> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    stat[stat.rfind(')')? + 2..]
+        .split_whitespace()
+        .nth(1)?
+        .parse()
+        .ok()
+}
+
+/// The world engine under the supervisor `supervisor`: its one child that is a
+/// `tether-world` (the agents are the engine's children).
+fn engine_of(supervisor: u32) -> u32 {
+    let until = Instant::now() + Duration::from_secs(10);
+    loop {
+        let found = std::fs::read_dir("/proc")
+            .expect("/proc")
+            .flatten()
+            .filter_map(|e| e.file_name().to_str()?.parse::<u32>().ok())
+            .find(|&pid| {
+                parent_of(pid) == Some(supervisor)
+                    && std::fs::read(format!("/proc/{pid}/cmdline"))
+                        .is_ok_and(|c| c.split(|&b| b == 0).any(|a| a == b"run"))
+            });
+        if let Some(pid) = found {
+            return pid;
+        }
+        assert!(
+            Instant::now() < until,
+            "supervisor {supervisor} has no world engine"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Whether process `pid` still exists (a zombie counts until it is reaped).
+fn alive(pid: u32) -> bool {
+    Path::new(&format!("/proc/{pid}")).exists()
+}
+
+/// `tether-world check DIR` passes.
+fn assert_checks(dir: &Path) {
+    let o = WorldCmd::new(["check".as_ref(), dir.as_os_str()]).output();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "check {}\n{}",
+        dir.display(),
+        describe(&o)
+    );
+}
+
+/// A run of fig3-13 as processes that stops at step 30 for 3 s (agent 2 stalls within the
+/// 5 s deadline), started, with at least a few whole steps recorded.
+fn stalled_run(t: &TempRun, out: &Path) -> Child {
+    let w = t
+        .world("fig3-13")
+        .out(out)
+        .quiet()
+        .args(["--stall", "2@30:3000"])
+        .spawn();
+    wait_for_lines(out, 1 + 5 * 25);
+    w
+}
+
+/// The supervisor exits with [`CRASHED`], and the folder says `crashed` with `cause`, a last
+/// step and the trajectory cut to it, and passes `check`.
+fn assert_crashed(w: &mut Child, out: &Path, signal: Option<i32>, cause: &str) -> Value {
+    let status = wait_for_exit(w, Duration::from_secs(20)).expect("the supervisor exits");
+    assert_eq!(status.code(), Some(CRASHED), "{status:?}");
+    let s = summary(out);
+    assert_eq!(s["outcome"], "crashed", "{s}");
+    assert_eq!(s["crash"]["cause"], cause, "{s}");
+    assert_eq!(s["crash"]["signal"].as_i64(), signal.map(i64::from), "{s}");
+    let last = s["crash"]["last_step"].as_u64().expect("a last step");
+    assert!(last >= 20, "the run got under way: last step {last}");
+    assert_eq!(s["steps"].as_u64(), Some(last), "{s}");
+    let rows = trajectory(out);
+    assert_eq!(rows.last().map(|r| r.step), Some(last));
+    assert!(rows.iter().all(|r| r.status != RowStatus::End));
+    let events = std::fs::read_to_string(out.join("events.jsonl")).expect("events.jsonl");
+    let end: Value = serde_json::from_str(events.lines().last().expect("an event")).unwrap();
+    assert_eq!(end["kind"], "end");
+    assert_eq!(end["outcome"], "crashed");
+    assert_eq!(end["step"].as_u64(), Some(last));
+    assert_checks(out);
+    s
+}
+
+#[test]
+fn an_engine_killed_with_sigkill_is_recorded_as_crashed_and_leaves_nothing() {
+    let t = TempRun::new("sigkill");
+    let out = t.join("run");
+    let mut w = stalled_run(&t, &out);
+    let engine = engine_of(w.id());
+    // SAFETY: SIGKILL to our own grandchild, the world engine, as the OOM killer would.
+    unsafe { libc::kill(engine as libc::pid_t, libc::SIGKILL) };
+    assert_crashed(&mut w, &out, Some(libc::SIGKILL), "SIGKILL");
+}
+
+#[test]
+fn an_engine_dying_of_sigsegv_is_recorded_as_crashed_and_leaves_nothing() {
+    let t = TempRun::new("sigsegv");
+    let out = t.join("run");
+    let mut w = stalled_run(&t, &out);
+    let engine = engine_of(w.id());
+    // Rust's runtime handles a first SIGSEGV to tell a stack overflow apart; one sent by
+    // kill has no faulting address, so it resets the handler and returns: the second kills,
+    // as a real fault (which recurs) does at once.
+    for _ in 0..2 {
+        // SAFETY: SIGSEGV to our own grandchild, the world engine.
+        unsafe { libc::kill(engine as libc::pid_t, libc::SIGSEGV) };
+        std::thread::sleep(Duration::from_millis(200));
+        if parent_of(engine) != Some(w.id()) || !alive(engine) {
+            break;
+        }
+    }
+    assert_crashed(&mut w, &out, Some(libc::SIGSEGV), "SIGSEGV");
+}
+
+/// Overwrites every shared-memory file of run `run` with `byte`-seeded garbage through plain
+/// writes, as a same-user peer could; returns how many files.
+fn overwrite_segments(run: &str, seed: u8) -> usize {
+    use std::io::Write;
+    let prefix = shm_prefix(run);
+    let mut n = 0;
+    for e in std::fs::read_dir("/dev/shm").expect("/dev/shm").flatten() {
+        if !e.file_name().to_string_lossy().starts_with(&prefix) {
+            continue;
+        }
+        let Ok(mut f) = std::fs::OpenOptions::new().write(true).open(e.path()) else {
+            continue;
+        };
+        let len = f.metadata().map(|m| m.len()).unwrap_or(0) as usize;
+        let garbage: Vec<u8> = (0..len)
+            .map(|i| (i as u8).wrapping_mul(31).wrapping_add(seed) ^ 0xa5)
+            .collect();
+        if f.write_all(&garbage).is_ok() {
+            n += 1;
+        }
+    }
+    n
+}
+
+#[test]
+fn shared_memory_overwritten_by_a_peer_ends_in_a_record_and_leaves_nothing() {
+    for seed in [1u8, 2] {
+        let t = TempRun::new("corrupt");
+        let out = t.join("run");
+        // the world waits at step 30 for agent 2: the garbage is read when it answers
+        let mut w = stalled_run(&t, &out);
+        let files = overwrite_segments(t.name(), seed);
+        assert!(files > 0, "the live run has shared-memory files");
+        let status = wait_for_exit(&mut w, Duration::from_secs(60)).expect("the run ends");
+        let s = summary(&out);
+        match status.code() {
+            // detected: rejected messages or faults on record
+            Some(0) => assert!(
+                s["fault_count"].as_u64() > Some(0) || s["rejected_messages"].as_u64() > Some(0),
+                "{files} segments overwritten went unnoticed: {s}"
+            ),
+            // contained: the supervisor recorded the engine's death
+            Some(CRASHED) => assert_eq!(s["outcome"], "crashed", "{s}"),
+            other => panic!("the run ended with {other:?}: {s}"),
+        }
+        assert_checks(&out);
+    }
+}
+
+#[test]
+fn ctrl_c_to_the_whole_group_stops_the_run_once_as_interrupted() {
+    let t = TempRun::new("group");
+    let out = t.join("run");
+    let mut cmd = t
+        .world("fig3-13")
+        .out(&out)
+        .quiet()
+        .args(["--stall", "2@30:3000"])
+        .command();
+    // its own group, as a shell's job: SIGINT goes to the supervisor and the engine
+    cmd.process_group(0);
+    let mut w = cmd.spawn().expect("the world starts");
+    wait_for_lines(&out, 1 + 5 * 25);
+    // SAFETY: SIGINT to the process group of our own child, as a terminal's Ctrl-C.
+    unsafe { libc::kill(-(w.id() as libc::pid_t), libc::SIGINT) };
+    let status = wait_for_exit(&mut w, Duration::from_secs(20)).expect("the run stops");
+    assert_eq!(status.code(), Some(0), "{status:?}");
+    let s = summary(&out);
+    assert_eq!(s["outcome"], "interrupted", "{s}");
+    assert!(s.get("crash").is_none(), "{s}");
+    assert_checks(&out);
+}

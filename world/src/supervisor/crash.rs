@@ -1,0 +1,189 @@
+//! The record of a run whose engine died: the trajectory cut to its last complete step,
+//! an `end` event, and `summary.json` with the outcome `crashed`, its ground-truth figures
+//! recomputed from `world.json` and the trajectory by [`crate::record::check::recompute`].
+
+use crate::record::summary::{Crash, FaultRecord, Rejoin, SolveTimes, Summary};
+use crate::simulation::outcome::Outcome;
+use crate::simulation::Event;
+use serde_json::Value;
+use std::path::Path;
+use tether_common::trajectory;
+
+/// How the engine died: of a signal, or of a panic (exit code [`PANIC`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Death {
+    /// Killed by this signal.
+    Signal(i32),
+    /// A Rust panic unwound out of `main`.
+    Panic,
+}
+
+/// The exit code of a Rust program whose `main` panicked.
+pub(super) const PANIC: i32 = 101;
+
+impl Death {
+    /// `SIGSEGV`, `SIGKILL`, ..., or `panic`.
+    pub(super) fn name(self) -> String {
+        match self {
+            Self::Signal(s) => signal_name(s),
+            Self::Panic => "panic".to_string(),
+        }
+    }
+}
+
+/// The name of a signal, e.g. `SIGSEGV` for 11.
+fn signal_name(signal: i32) -> String {
+    let known = [
+        (libc::SIGHUP, "SIGHUP"),
+        (libc::SIGINT, "SIGINT"),
+        (libc::SIGQUIT, "SIGQUIT"),
+        (libc::SIGILL, "SIGILL"),
+        (libc::SIGTRAP, "SIGTRAP"),
+        (libc::SIGABRT, "SIGABRT"),
+        (libc::SIGBUS, "SIGBUS"),
+        (libc::SIGFPE, "SIGFPE"),
+        (libc::SIGKILL, "SIGKILL"),
+        (libc::SIGSEGV, "SIGSEGV"),
+        (libc::SIGPIPE, "SIGPIPE"),
+        (libc::SIGALRM, "SIGALRM"),
+        (libc::SIGTERM, "SIGTERM"),
+        (libc::SIGXCPU, "SIGXCPU"),
+        (libc::SIGXFSZ, "SIGXFSZ"),
+        (libc::SIGSYS, "SIGSYS"),
+    ];
+    known
+        .iter()
+        .find(|(s, _)| *s == signal)
+        .map_or_else(|| format!("signal {signal}"), |(_, n)| (*n).to_string())
+}
+
+/// The complete lines of `text` (a last line without its newline is cut short: dropped).
+fn whole_lines(text: &str) -> impl Iterator<Item = &str> {
+    let end = text.rfind('\n').map_or(0, |i| i + 1);
+    text[..end].lines()
+}
+
+/// The step of a trajectory row (its first column).
+fn row_step(line: &str) -> Option<u64> {
+    line.split(',').next()?.parse().ok()
+}
+
+/// Rewrites `path` with the whole lines `keep` accepts (and the first, with `header`);
+/// returns the kept lines.
+fn rewrite(path: &Path, header: bool, keep: impl Fn(&str) -> bool) -> Result<String, String> {
+    let io = |e: std::io::Error| format!("{}: {e}", path.display());
+    let text = std::fs::read_to_string(path).map_err(io)?;
+    let mut out = String::with_capacity(text.len());
+    for (i, line) in whole_lines(&text).enumerate() {
+        if (header && i == 0) || keep(line) {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    if out != text {
+        std::fs::write(path, &out).map_err(io)?;
+    }
+    Ok(out)
+}
+
+/// What `events.jsonl` says of faults, deadlock steps, deactivated links, rejected messages
+/// and restarts, tallied as [`crate::record::summary::SummaryBuilder`] does as the run goes.
+#[derive(Debug, Default)]
+struct Tally {
+    fallback_steps: u64,
+    link_deactivations: u64,
+    rejected_messages: u64,
+    faults: Vec<FaultRecord>,
+    rejoined: Vec<Rejoin>,
+}
+
+impl Tally {
+    fn add(&mut self, e: &Value) {
+        let number = |key: &str| e[key].as_u64().unwrap_or(0);
+        match e["kind"].as_str() {
+            Some("fallback") => self.fallback_steps += 1,
+            Some("link_deactivated") => self.link_deactivations += 1,
+            Some("rejected") => self.rejected_messages += number("count"),
+            Some("rejoined") => self.rejoined.push(Rejoin {
+                agent: number("agent") as u32,
+                step: number("step"),
+            }),
+            Some("fault") => {
+                let mut f = e["fault"].clone();
+                f["agent"] = e["agent"].clone();
+                f["step"] = e["step"].clone();
+                if let Ok(record) = serde_json::from_value(f) {
+                    self.faults.push(record);
+                }
+            }
+            _ => {}
+        }
+    }
+}
+
+/// Completes the run folder `dir` of an engine that died (`death`) after writing step
+/// `last` whole (`None`: before its first): cuts `trajectory.csv` and `events.jsonl` to
+/// it, appends the `end` event and writes `summary.json`.
+pub(super) fn record(dir: &Path, last: Option<u64>, death: Death) -> Result<(), String> {
+    let upto = |step: Option<u64>| step.zip(last).is_some_and(|(s, l)| s <= l);
+    rewrite(&dir.join(trajectory::FILE), true, |l| upto(row_step(l)))?;
+    let events = dir.join("events.jsonl");
+    let step_of = |l: &str| {
+        serde_json::from_str::<Value>(l)
+            .ok()
+            .map(|e| e["step"].as_u64())
+    };
+    let mut text = if events.exists() {
+        rewrite(&events, false, |l| upto(step_of(l).flatten()))?
+    } else {
+        String::new()
+    };
+    let mut tally = Tally::default();
+    for line in text.lines() {
+        if let Ok(e) = serde_json::from_str::<Value>(line) {
+            tally.add(&e);
+        }
+    }
+    let end = Event::End {
+        step: last.unwrap_or(0),
+        outcome: Outcome::Crashed,
+    };
+    text.push_str(&serde_json::to_string(&end).map_err(|e| e.to_string())?);
+    text.push('\n');
+    std::fs::write(&events, text).map_err(|e| format!("{}: {e}", events.display()))?;
+    let r = crate::record::check::recompute(dir)?;
+    let plan = &r.world.run;
+    let summary = Summary {
+        scenario: r.world.name.clone(),
+        outcome: Outcome::Crashed,
+        steps: r.last,
+        agents: r.world.agents,
+        leader: r.world.leader,
+        update: plan.update,
+        mode: plan.mode,
+        collisions: r.collisions,
+        min_agent_distance: r.min_agent_distance,
+        min_obstacle_distance: r.min_obstacle_distance,
+        min_fiedler: r.min_fiedler,
+        mean_input: r.mean_input.clone(),
+        solve_us: SolveTimes::default(),
+        fallback_steps: tally.fallback_steps,
+        link_deactivations: tally.link_deactivations,
+        fault_count: tally.faults.len() as u64,
+        rejected_messages: tally.rejected_messages,
+        faults: tally.faults,
+        rejoined: tally.rejoined,
+        latency: None,
+        crash: Some(Crash {
+            signal: match death {
+                Death::Signal(s) => Some(s),
+                Death::Panic => None,
+            },
+            cause: death.name(),
+            last_step: last,
+        }),
+    };
+    let path = dir.join("summary.json");
+    let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
+    std::fs::write(&path, json + "\n").map_err(|e| format!("{}: {e}", path.display()))
+}

@@ -1,0 +1,260 @@
+//! The supervisor of `tether-world run`: a small parent that runs the world engine as its
+//! child and records the run when the engine dies.
+//!
+//! The parent re-executes its own binary with the same arguments (and the same `argv[0]`,
+//! so `world.json` records the same command line); the child, told apart by the
+//! [`ENGINE_FD`] environment variable, is today's `run` unchanged. The parent:
+//!
+//! - is a child subreaper (`PR_SET_CHILD_SUBREAPER`), so agents orphaned by a dead engine
+//!   become its children, to be stopped and reaped;
+//! - gives the engine `PR_SET_PDEATHSIG` = SIGKILL, so a killed supervisor leaves a world
+//!   that dies as a killed world always did (its agents exit by themselves, the next world
+//!   cleans its files);
+//! - sleeps in `waitpid` on the engine; its output, stdin and exit code pass through
+//!   unchanged when the engine exits by itself;
+//! - ignores a Ctrl-C from the terminal (the engine, in the same process group, gets its own
+//!   and stops the run), and passes a SIGINT sent to it alone (`kill -INT PID`) on to the
+//!   engine, once;
+//! - when the engine dies of a signal, or of a panic (exit code 101, which `run` never
+//!   returns on purpose): stops every agent (SIGTERM, SIGKILL after
+//!   [`GRACE`]), reaps them, removes the run's iceoryx2 files, writes the run folder's
+//!   `summary.json` with the outcome `crashed` and an `end` event ([`crash`]), and exits
+//!   with [`CRASHED`].
+//!
+//! The engine tells its supervisor, through a pipe, the run's name, its folder once
+//! `world.json` is written, and each step once its rows are flushed: the last complete
+//! step is then known exactly, not guessed from a file cut mid-row.
+
+mod crash;
+mod reap;
+
+use crate::cli::RunArgs;
+use std::fs::File;
+use std::io::{BufRead, BufReader, Write};
+use std::os::fd::{FromRawFd, RawFd};
+use std::os::unix::process::{CommandExt, ExitStatusExt};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicI32, Ordering};
+use std::sync::{Mutex, OnceLock};
+use std::time::Duration;
+
+/// The environment variable that makes `tether-world run` the engine: the number of the
+/// file descriptor of the pipe to its supervisor.
+pub const ENGINE_FD: &str = "TETHER_ENGINE_FD";
+
+/// The exit code of a run whose engine died of a signal or a panic (the run folder then
+/// says `crashed`).
+pub const CRASHED: i32 = 4;
+
+/// How long stopped agents get between SIGTERM and SIGKILL.
+pub const GRACE: Duration = Duration::from_secs(2);
+
+/// The engine's end of the pipe to its supervisor (unset when the run is not supervised).
+static REPORT: OnceLock<Mutex<File>> = OnceLock::new();
+
+/// The engine's pid, for the supervisor's SIGINT handler (0 before it starts).
+static ENGINE: AtomicI32 = AtomicI32::new(0);
+
+/// Runs `tether-world run` under a supervisor: in the supervising parent, starts the engine
+/// and returns its exit code when it is done (`Some`); in the engine, takes the pipe to the
+/// supervisor and returns `None`, for the run to go on as it always did.
+pub fn supervise(args: &RunArgs) -> Option<i32> {
+    match std::env::var(ENGINE_FD) {
+        Ok(fd) => match engine_init(&fd, args) {
+            Ok(()) => None,
+            Err(e) => {
+                eprintln!("tether-world: {e}");
+                Some(2)
+            }
+        },
+        Err(_) => Some(parent().unwrap_or_else(|e| {
+            eprintln!("tether-world: {e}");
+            2
+        })),
+    }
+}
+
+/// In the engine: keeps the pipe's descriptor (closed on exec, so no agent holds it) and
+/// reports the run's name.
+fn engine_init(value: &str, args: &RunArgs) -> Result<(), String> {
+    let bad = |why: String| format!("{ENGINE_FD}={value:?}: {why}");
+    let fd: RawFd = value
+        .parse()
+        .map_err(|_| bad("not a file descriptor number".to_string()))?;
+    // SAFETY: F_SETFD on a descriptor number; an invalid one fails with EBADF.
+    if fd < 3 || unsafe { libc::fcntl(fd, libc::F_SETFD, libc::FD_CLOEXEC) } != 0 {
+        return Err(bad(format!("{}", std::io::Error::last_os_error())));
+    }
+    // the agents and any other tether-world started from here are not engines
+    std::env::remove_var(ENGINE_FD);
+    // SAFETY: the descriptor is open (fcntl succeeded) and owned by this process from now.
+    let file = unsafe { File::from_raw_fd(fd) };
+    let _ = REPORT.set(Mutex::new(file));
+    report(&format!("run {}", args.launch().run));
+    Ok(())
+}
+
+/// Sends one line to the supervisor, if there is one (one `write`, atomic on a pipe).
+fn report(line: &str) {
+    if let Some(pipe) = REPORT.get() {
+        if let Ok(mut f) = pipe.lock() {
+            let _ = f.write_all(format!("{line}\n").as_bytes());
+        }
+    }
+}
+
+/// Tells the supervisor the run folder, once `world.json` is in it.
+pub fn report_folder(dir: &Path) {
+    if REPORT.get().is_some() {
+        let dir = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
+        report(&format!("dir {}", dir.display()));
+    }
+}
+
+/// Tells the supervisor that step `step` is written whole and flushed.
+pub fn report_step(step: u64) {
+    report(&format!("step {step}"));
+}
+
+/// What the engine has told its supervisor so far.
+#[derive(Debug, Default, Clone)]
+struct Told {
+    run: Option<String>,
+    dir: Option<PathBuf>,
+    step: Option<u64>,
+}
+
+impl Told {
+    fn read(pipe: File) -> Self {
+        let mut told = Self::default();
+        for line in BufReader::new(pipe).lines() {
+            let Ok(line) = line else { break };
+            match line.split_once(' ') {
+                Some(("run", run)) => told.run = Some(run.to_string()),
+                Some(("dir", dir)) => told.dir = Some(PathBuf::from(dir)),
+                Some(("step", step)) => told.step = step.parse().ok().or(told.step),
+                _ => {}
+            }
+        }
+        told
+    }
+}
+
+/// The SIGINT handler of the supervisor: a terminal's Ctrl-C (sent by the kernel to the
+/// whole group, the engine included) is left to the engine; a SIGINT sent to the supervisor
+/// alone by a process is passed on to the engine.
+extern "C" fn on_sigint(_: libc::c_int, info: *mut libc::siginfo_t, _: *mut libc::c_void) {
+    // SAFETY: the kernel passes a valid siginfo to an SA_SIGINFO handler; kill is
+    // async-signal-safe.
+    unsafe {
+        let engine = ENGINE.load(Ordering::SeqCst);
+        if engine > 0 && (*info).si_code == libc::SI_USER {
+            libc::kill(engine, libc::SIGINT);
+        }
+    }
+}
+
+/// Installs [`on_sigint`] (restarting interrupted calls).
+fn handle_sigint() -> Result<(), String> {
+    // SAFETY: a zeroed sigaction with a handler of the SA_SIGINFO signature.
+    let rc = unsafe {
+        let mut sa: libc::sigaction = std::mem::zeroed();
+        sa.sa_sigaction = on_sigint as *const () as usize;
+        sa.sa_flags = libc::SA_SIGINFO | libc::SA_RESTART;
+        libc::sigemptyset(&mut sa.sa_mask);
+        libc::sigaction(libc::SIGINT, &sa, std::ptr::null_mut())
+    };
+    if rc != 0 {
+        return Err(format!(
+            "cannot handle SIGINT: {}",
+            std::io::Error::last_os_error()
+        ));
+    }
+    Ok(())
+}
+
+/// The supervising parent: starts the engine, waits for it, and records its death.
+fn parent() -> Result<i32, String> {
+    let os = |what: &str| format!("{what}: {}", std::io::Error::last_os_error());
+    // SAFETY: prctl with an integer argument; it changes only this process.
+    if unsafe { libc::prctl(libc::PR_SET_CHILD_SUBREAPER, 1, 0, 0, 0) } != 0 {
+        return Err(os("cannot become the agents' subreaper"));
+    }
+    let mut fds = [0 as RawFd; 2];
+    // SAFETY: pipe2 writes two descriptors into the array.
+    if unsafe { libc::pipe2(fds.as_mut_ptr(), libc::O_CLOEXEC) } != 0 {
+        return Err(os("cannot make the pipe to the world engine"));
+    }
+    // SAFETY: both descriptors were just made and are owned here.
+    let (read, write) = unsafe { (File::from_raw_fd(fds[0]), File::from_raw_fd(fds[1])) };
+    let exe = std::env::current_exe()
+        .map_err(|e| format!("cannot find the tether-world binary to start the engine: {e}"))?;
+    let mut argv = std::env::args_os();
+    let mut cmd = std::process::Command::new(&exe);
+    if let Some(zero) = argv.next() {
+        cmd.arg0(zero);
+    }
+    cmd.args(argv).env(ENGINE_FD, fds[1].to_string());
+    // SAFETY: getpid is async-signal-safe.
+    let me = unsafe { libc::getpid() };
+    let w = fds[1];
+    // SAFETY: only async-signal-safe calls between fork and exec.
+    unsafe {
+        cmd.pre_exec(move || {
+            // the pipe's write end is the one descriptor the engine inherits
+            if libc::fcntl(w, libc::F_SETFD, 0) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            // a killed supervisor takes the engine with it; if it is already gone, so is
+            // the engine
+            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL, 0, 0, 0);
+            if libc::getppid() != me {
+                libc::raise(libc::SIGKILL);
+            }
+            let mut none: libc::sigset_t = std::mem::zeroed();
+            libc::sigemptyset(&mut none);
+            libc::sigprocmask(libc::SIG_SETMASK, &none, std::ptr::null_mut());
+            Ok(())
+        });
+    }
+    handle_sigint()?;
+    let mut engine = cmd
+        .spawn()
+        .map_err(|e| format!("cannot start the world engine {}: {e}", exe.display()))?;
+    ENGINE.store(engine.id() as i32, Ordering::SeqCst);
+    drop(write);
+    reap::block_sigchld()?;
+    let reader = std::thread::spawn(move || Told::read(read));
+    let status = engine
+        .wait()
+        .map_err(|e| format!("cannot wait for the world engine: {e}"))?;
+    ENGINE.store(0, Ordering::SeqCst);
+    let death = match (status.code(), status.signal()) {
+        (Some(crash::PANIC), _) => crash::Death::Panic,
+        (Some(code), _) => return Ok(code),
+        (None, signal) => crash::Death::Signal(signal.unwrap_or(0)),
+    };
+    let stopped = reap::stop_children(GRACE);
+    // every holder of the pipe is gone now: the reader has seen all the engine said
+    let told = reader.join().unwrap_or_default();
+    let removed = told.run.as_deref().map_or(0, |run| {
+        tether_common::ipc::remove_run_files(run).unwrap_or(0)
+    });
+    let name = death.name();
+    let after = told.step.map_or_else(
+        || "before its first step".to_string(),
+        |s| format!("after step {s}"),
+    );
+    let record = match &told.dir {
+        Some(dir) => match crash::record(dir, told.step, death) {
+            Ok(()) => format!("{} records the run as crashed", dir.display()),
+            Err(e) => format!("the run folder could not be completed: {e}"),
+        },
+        None => "no run folder was written yet".to_string(),
+    };
+    eprintln!(
+        "tether-world: the world engine died of {name} {after}; {stopped} agent processes \
+         stopped, {removed} iceoryx2 files removed; {record}"
+    );
+    Ok(CRASHED)
+}
