@@ -187,3 +187,110 @@ pub(super) fn record(dir: &Path, last: Option<u64>, death: Death) -> Result<(), 
     let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
     std::fs::write(&path, json + "\n").map_err(|e| format!("{}: {e}", path.display()))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cli::{execute, load, Output};
+    use crate::flock::processes::Launch;
+    use tether_common::{Mode, RunPlan};
+
+    /// A whole in-process run of fig3-13 in a fresh folder.
+    fn finished_run(tag: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("tether-crash-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let scenario = load("fig3-13", &[]).unwrap();
+        let plan = RunPlan {
+            mode: Mode::Inprocess,
+            ..RunPlan::default()
+        };
+        let output = Output {
+            dir: dir.clone(),
+            force: false,
+            quiet: true,
+            profile: false,
+            trace: None,
+        };
+        execute(&scenario, &plan, &Launch::new("crashtest"), &output).unwrap();
+        dir
+    }
+
+    #[test]
+    fn a_crash_record_stops_at_the_last_whole_step_and_checks_out() {
+        let dir = finished_run("cut");
+        // what an engine killed while writing step 61 leaves: a row cut short, an event line
+        // cut short; it had reported step 60 whole
+        let path = dir.join(trajectory::FILE);
+        let text = std::fs::read_to_string(&path).unwrap();
+        let keep: String = text
+            .lines()
+            .take_while(|l| row_step(l).is_none_or(|s| s <= 61))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        std::fs::write(&path, keep + "62,1,0.12").unwrap();
+        let events = dir.join("events.jsonl");
+        std::fs::write(
+            &events,
+            "{\"kind\":\"fallback\",\"step\":3,\"agent\":1}\n{\"kind\":",
+        )
+        .unwrap();
+        std::fs::remove_file(dir.join("summary.json")).unwrap();
+        record(&dir, Some(60), Death::Signal(libc::SIGSEGV)).unwrap();
+
+        let rows = trajectory::read(&path).unwrap();
+        assert_eq!(rows.last().unwrap().step, 60);
+        assert_eq!(rows.len(), 61 * 5, "every agent at every step 0..=60");
+        let s: Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(s["outcome"], "crashed");
+        assert_eq!(s["steps"], 60);
+        assert_eq!(s["crash"]["signal"], libc::SIGSEGV);
+        assert_eq!(s["crash"]["cause"], "SIGSEGV");
+        assert_eq!(s["fallback_steps"], 1, "counted from events.jsonl");
+        let lines: Vec<String> = std::fs::read_to_string(&events)
+            .unwrap()
+            .lines()
+            .map(str::to_string)
+            .collect();
+        assert_eq!(
+            lines,
+            [
+                "{\"kind\":\"fallback\",\"step\":3,\"agent\":1}",
+                "{\"kind\":\"end\",\"step\":60,\"outcome\":\"crashed\"}"
+            ]
+        );
+        let report = crate::record::check::check(&dir).unwrap();
+        assert!(
+            report.disagreements.is_empty(),
+            "{:?}",
+            report.disagreements
+        );
+        assert_eq!(report.states, 61);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn an_engine_dead_before_its_first_step_leaves_a_header_and_an_end() {
+        let dir = finished_run("none");
+        record(&dir, None, Death::Panic).unwrap();
+        assert!(trajectory::read(&dir.join(trajectory::FILE))
+            .unwrap()
+            .is_empty());
+        let s: Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(s["outcome"], "crashed");
+        assert_eq!(s["crash"]["signal"], Value::Null);
+        assert_eq!(s["crash"]["cause"], "panic");
+        assert_eq!(s["crash"]["last_step"], Value::Null);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn signals_have_names() {
+        assert_eq!(Death::Signal(libc::SIGKILL).name(), "SIGKILL");
+        assert_eq!(Death::Signal(64).name(), "signal 64");
+        assert_eq!(Death::Panic.name(), "panic");
+    }
+}

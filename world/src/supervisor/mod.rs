@@ -34,7 +34,7 @@ use std::io::{BufRead, BufReader, Write};
 use std::os::fd::{FromRawFd, RawFd};
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicI32, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
 use std::sync::{Mutex, OnceLock};
 use std::time::Duration;
 
@@ -54,6 +54,9 @@ static REPORT: OnceLock<Mutex<File>> = OnceLock::new();
 
 /// The engine's pid, for the supervisor's SIGINT handler (0 before it starts).
 static ENGINE: AtomicI32 = AtomicI32::new(0);
+
+/// A SIGINT for the engine that came before it started, passed on once it has.
+static PENDING: AtomicBool = AtomicBool::new(false);
 
 /// Runs `tether-world run` under a supervisor: in the supervising parent, starts the engine
 /// and returns its exit code when it is done (`Some`); in the engine, takes the pipe to the
@@ -147,9 +150,13 @@ extern "C" fn on_sigint(_: libc::c_int, info: *mut libc::siginfo_t, _: *mut libc
     // SAFETY: the kernel passes a valid siginfo to an SA_SIGINFO handler; kill is
     // async-signal-safe.
     unsafe {
-        let engine = ENGINE.load(Ordering::SeqCst);
-        if engine > 0 && (*info).si_code == libc::SI_USER {
-            libc::kill(engine, libc::SIGINT);
+        if (*info).si_code == libc::SI_USER {
+            match ENGINE.load(Ordering::SeqCst) {
+                0 => PENDING.store(true, Ordering::SeqCst),
+                engine => {
+                    libc::kill(engine, libc::SIGINT);
+                }
+            }
         }
     }
 }
@@ -222,6 +229,10 @@ fn parent() -> Result<i32, String> {
         .spawn()
         .map_err(|e| format!("cannot start the world engine {}: {e}", exe.display()))?;
     ENGINE.store(engine.id() as i32, Ordering::SeqCst);
+    if PENDING.swap(false, Ordering::SeqCst) {
+        // SAFETY: a signal to our own child.
+        unsafe { libc::kill(engine.id() as libc::pid_t, libc::SIGINT) };
+    }
     drop(write);
     reap::block_sigchld()?;
     let reader = std::thread::spawn(move || Told::read(read));
@@ -257,4 +268,25 @@ fn parent() -> Result<i32, String> {
          stopped, {removed} iceoryx2 files removed; {record}"
     );
     Ok(CRASHED)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_supervisor_keeps_the_last_of_what_the_engine_told() {
+        let path = std::env::temp_dir().join(format!("tether-told-{}", std::process::id()));
+        std::fs::write(
+            &path,
+            "run w42\ndir /runs/a b\nstep 0\nstep 1\nstep x\nnoise\nstep 7\nste",
+        )
+        .unwrap();
+        let told = Told::read(File::open(&path).unwrap());
+        assert_eq!(told.run.as_deref(), Some("w42"));
+        assert_eq!(told.dir, Some(PathBuf::from("/runs/a b")));
+        assert_eq!(told.step, Some(7), "a bad or cut line changes nothing");
+        std::fs::remove_file(&path).unwrap();
+        assert_eq!(Told::read(File::open("/dev/null").unwrap()).step, None);
+    }
 }
