@@ -8,21 +8,10 @@ use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 use tether_tests::{
-    agent_cmd, assert_no_panic, assert_one_line_failure, bin, describe, json, leader_cmd, outcome,
-    stderr, stdout, trajectory_bytes, wait_for_exit, wait_for_lines, Rng, TempRun, WorldCmd,
+    agent_cmd, assert_checks, assert_no_panic, assert_one_line_failure, bin, describe, json,
+    leader_cmd, outcome, stderr, stdout, trajectory_bytes, wait_for_exit, wait_for_lines, Rng,
+    TempRun, WorldCmd,
 };
-
-/// `tether-world check DIR` passes.
-fn assert_checks(dir: &Path) {
-    let o = WorldCmd::new(["check".as_ref(), dir.as_os_str()]).output();
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "check {}\n{}",
-        dir.display(),
-        describe(&o)
-    );
-}
 
 /// A command refused at parse time: exit code 2, no panic, and the reason in one `error:`
 /// line that names `value`.

@@ -9,8 +9,8 @@ use std::path::Path;
 use std::process::Child;
 use std::time::{Duration, Instant};
 use tether_tests::{
-    describe, shm_prefix, summary, trajectory, wait_for_exit, wait_for_lines, RowStatus, TempRun,
-    WorldCmd,
+    assert_checks, shm_prefix, summary, trajectory, wait_for_exit, wait_for_lines, RowStatus,
+    TempRun, WorldCmd,
 };
 
 /// The exit code of a run whose world engine crashed (README, "Exit codes").
@@ -56,27 +56,18 @@ fn alive(pid: u32) -> bool {
     Path::new(&format!("/proc/{pid}")).exists()
 }
 
-/// `tether-world check DIR` passes.
-fn assert_checks(dir: &Path) {
-    let o = WorldCmd::new(["check".as_ref(), dir.as_os_str()]).output();
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "check {}\n{}",
-        dir.display(),
-        describe(&o)
-    );
-}
-
 /// A run of fig3-13 as processes that stops at step 30 for 3 s (agent 2 stalls within the
-/// 5 s deadline), started, with at least a few whole steps recorded.
-fn stalled_run(t: &TempRun, out: &Path) -> Child {
-    let w = t
-        .world("fig3-13")
+/// 5 s deadline), quiet, writing into `out`.
+fn stalled(t: &TempRun, out: &Path) -> WorldCmd {
+    t.world("fig3-13")
         .out(out)
         .quiet()
         .args(["--stall", "2@30:3000"])
-        .spawn();
+}
+
+/// [`stalled`], started, with at least 25 whole steps recorded.
+fn stalled_run(t: &TempRun, out: &Path) -> Child {
+    let w = stalled(t, out).spawn();
     wait_for_lines(out, 1 + 5 * 25);
     w
 }
@@ -105,35 +96,36 @@ fn assert_crashed(w: &mut Child, out: &Path, signal: Option<i32>, cause: &str) -
     s
 }
 
-#[test]
-fn an_engine_killed_with_sigkill_is_recorded_as_crashed_and_leaves_nothing() {
-    let t = TempRun::new("sigkill");
+/// Kills the engine of a stalled run with `signal`, sent up to `tries` times 200 ms apart
+/// while the engine lives, and checks the `crashed` record named `cause`.
+fn kill_engine(tag: &str, signal: libc::c_int, tries: usize, cause: &str) {
+    let t = TempRun::new(tag);
     let out = t.join("run");
     let mut w = stalled_run(&t, &out);
     let engine = engine_of(w.id());
-    // SAFETY: SIGKILL to our own grandchild, the world engine, as the OOM killer would.
-    unsafe { libc::kill(engine as libc::pid_t, libc::SIGKILL) };
-    assert_crashed(&mut w, &out, Some(libc::SIGKILL), "SIGKILL");
-}
-
-#[test]
-fn an_engine_dying_of_sigsegv_is_recorded_as_crashed_and_leaves_nothing() {
-    let t = TempRun::new("sigsegv");
-    let out = t.join("run");
-    let mut w = stalled_run(&t, &out);
-    let engine = engine_of(w.id());
-    // Rust's runtime handles a first SIGSEGV to tell a stack overflow apart; one sent by
-    // kill has no faulting address, so it resets the handler and returns: the second kills,
-    // as a real fault (which recurs) does at once.
-    for _ in 0..2 {
-        // SAFETY: SIGSEGV to our own grandchild, the world engine.
-        unsafe { libc::kill(engine as libc::pid_t, libc::SIGSEGV) };
+    for _ in 0..tries {
+        // SAFETY: a signal to our own grandchild, the world engine.
+        unsafe { libc::kill(engine as libc::pid_t, signal) };
         std::thread::sleep(Duration::from_millis(200));
         if parent_of(engine) != Some(w.id()) || !alive(engine) {
             break;
         }
     }
-    assert_crashed(&mut w, &out, Some(libc::SIGSEGV), "SIGSEGV");
+    assert_crashed(&mut w, &out, Some(signal), cause);
+}
+
+#[test]
+fn an_engine_killed_with_sigkill_is_recorded_as_crashed_and_leaves_nothing() {
+    // as the out-of-memory killer would
+    kill_engine("sigkill", libc::SIGKILL, 1, "SIGKILL");
+}
+
+#[test]
+fn an_engine_dying_of_sigsegv_is_recorded_as_crashed_and_leaves_nothing() {
+    // Rust's runtime handles a first SIGSEGV to tell a stack overflow apart; one sent by
+    // kill has no faulting address, so it resets the handler and returns: the second kills,
+    // as a real fault (which recurs) does at once.
+    kill_engine("sigsegv", libc::SIGSEGV, 2, "SIGSEGV");
 }
 
 /// Overwrites every shared-memory file of run `run` with `byte`-seeded garbage through plain
@@ -189,12 +181,7 @@ fn shared_memory_overwritten_by_a_peer_ends_in_a_record_and_leaves_nothing() {
 fn ctrl_c_to_the_whole_group_stops_the_run_once_as_interrupted() {
     let t = TempRun::new("group");
     let out = t.join("run");
-    let mut cmd = t
-        .world("fig3-13")
-        .out(&out)
-        .quiet()
-        .args(["--stall", "2@30:3000"])
-        .command();
+    let mut cmd = stalled(&t, &out).command();
     // its own group, as a shell's job: SIGINT goes to the supervisor and the engine
     cmd.process_group(0);
     let mut w = cmd.spawn().expect("the world starts");

@@ -23,8 +23,8 @@ pub use cmd::{
     leader_cmd, lines, stderr, stdout, wait_for_exit, WorldCmd,
 };
 pub use records::{
-    json, outcome, summary, trajectory, trajectory_bytes, wait_for_lines, write_trajectory,
-    RowStatus, TrajectoryRow,
+    assert_checks, json, outcome, summary, trajectory, trajectory_bytes, wait_for_lines,
+    write_trajectory, RowStatus, TrajectoryRow,
 };
 pub use rng::Rng;
 pub use run::{iceoryx_files, processes_with, run_name, shm_prefix, uid, TempRun};

@@ -77,3 +77,15 @@ pub fn outcome(dir: &Path) -> String {
         .unwrap_or_else(|| panic!("{}: no outcome in {s}", dir.display()))
         .to_string()
 }
+
+/// Asserts that `tether-world check DIR` passes (exit code 0), showing its output if not.
+pub fn assert_checks(dir: &Path) {
+    let o = crate::WorldCmd::new(["check".as_ref(), dir.as_os_str()]).output();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "check {}\n{}",
+        dir.display(),
+        crate::describe(&o)
+    );
+}
