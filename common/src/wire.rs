@@ -209,6 +209,22 @@ pub enum WireError {
     /// The configuration is not valid UTF-8 JSON of the right shape.
     #[error("run configuration: {0}")]
     Config(String),
+    /// An agent id that no agent can have (ids are 1 to [`MAX_SENSED`]).
+    #[error("{field} names agent {id}, not an agent id (1 to {MAX_SENSED})")]
+    AgentId {
+        /// Where the id stands (`inactive link`, `weight`).
+        field: &'static str,
+        /// The id received.
+        id: AgentId,
+    },
+}
+
+/// `id` if an agent can have it.
+fn agent_id(field: &'static str, id: AgentId) -> Result<AgentId, WireError> {
+    if id == 0 || id as usize > MAX_SENSED {
+        return Err(WireError::AgentId { field, id });
+    }
+    Ok(id)
 }
 
 fn count(field: &'static str, n: u32, capacity: usize) -> Result<usize, WireError> {
@@ -363,7 +379,10 @@ impl InputMsg {
     }
 
     /// Decodes the decision. The input itself may be non-finite (the world rejects it as an
-    /// invalid input, a fault of the agent); everything else must be well formed.
+    /// invalid input, a fault of the agent); everything else must be well formed: known
+    /// status, counts within their arrays, agent ids that an agent can have, finite weights
+    /// (2.18)-(2.20). Garbage written over the message by a peer fails here, and the world
+    /// records it as an invalid input.
     pub fn to_decision(&self) -> Result<Decision, WireError> {
         let status = u8::try_from(self.status)
             .ok()
@@ -374,17 +393,27 @@ impl InputMsg {
             })?;
         let n_inactive = count("n_inactive", self.n_inactive, MAX_SENSED)?;
         let n_weights = count("n_weights", self.n_weights, MAX_SENSED)?;
+        let inactive_links = self.inactive[..n_inactive]
+            .iter()
+            .map(|&id| agent_id("inactive link", id))
+            .collect::<Result<_, _>>()?;
+        let weights = self.weights[..n_weights]
+            .iter()
+            .map(|w| {
+                if !w.weight.is_finite() {
+                    return Err(WireError::NotFinite { field: "weight" });
+                }
+                Ok((agent_id("weight", w.id)?, w.weight))
+            })
+            .collect::<Result<_, _>>()?;
         Ok(Decision {
             input: Vec2::new(self.input[0], self.input[1]),
             status,
             scp_iterations: self.scp_iterations,
             solver_iterations: self.solver_iterations,
             solve_us: self.solve_us,
-            inactive_links: self.inactive[..n_inactive].to_vec(),
-            weights: self.weights[..n_weights]
-                .iter()
-                .map(|w| (w.id, w.weight))
-                .collect(),
+            inactive_links,
+            weights,
         })
     }
 }
@@ -504,6 +533,37 @@ mod tests {
         m.status = 0;
         m.n_weights = 1000;
         assert!(m.to_decision().is_err());
+        m.n_weights = 2;
+        m.weights[1].weight = f64::NAN;
+        assert_eq!(
+            m.to_decision(),
+            Err(WireError::NotFinite { field: "weight" })
+        );
+        m.weights[1].weight = 0.75;
+        for bad in [0, MAX_SENSED as u32 + 1, u32::MAX] {
+            m.weights[0].id = bad;
+            let e = m.to_decision().unwrap_err();
+            assert_eq!(
+                e,
+                WireError::AgentId {
+                    field: "weight",
+                    id: bad
+                }
+            );
+            assert!(e.to_string().contains(&format!("agent {bad}")), "{e}");
+        }
+        m.weights[0].id = 2;
+        m.inactive[0] = 0;
+        assert!(matches!(
+            m.to_decision(),
+            Err(WireError::AgentId {
+                field: "inactive link",
+                id: 0
+            })
+        ));
+        m.inactive[0] = 4;
+        m.status = d.status as u32;
+        assert_eq!(m.to_decision().unwrap(), d);
     }
 
     #[test]
