@@ -93,30 +93,40 @@ fn engine_init(value: &str, args: &RunArgs) -> Result<(), String> {
     // SAFETY: the descriptor is open (fcntl succeeded) and owned by this process from now.
     let file = unsafe { File::from_raw_fd(fd) };
     let _ = REPORT.set(Mutex::new(file));
-    report(&format!("run {}", args.launch().run));
+    report("run", args.launch().run.as_bytes());
     Ok(())
 }
 
-/// Sends one line to the supervisor, if there is one (one `write`, atomic on a pipe).
-fn report(line: &str) {
+/// Sends one line, `key value`, to the supervisor if there is one (one `write`, atomic on
+/// a pipe up to 4096 bytes).
+fn report(key: &str, value: &[u8]) {
     if let Some(pipe) = REPORT.get() {
         if let Ok(mut f) = pipe.lock() {
-            let _ = f.write_all(format!("{line}\n").as_bytes());
+            let line = [key.as_bytes(), b" ", value, b"\n"].concat();
+            let _ = f.write_all(&line);
         }
     }
 }
 
-/// Tells the supervisor the run folder, once `world.json` is in it.
+/// Tells the supervisor the run folder, once `world.json` is in it. A folder whose path
+/// holds a newline is not told (the line would be misread): its run, should the engine
+/// die, is cleaned up but not recorded.
 pub fn report_folder(dir: &Path) {
+    use std::os::unix::ffi::OsStrExt;
     if REPORT.get().is_some() {
         let dir = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
-        report(&format!("dir {}", dir.display()));
+        let bytes = dir.as_os_str().as_bytes();
+        if !bytes.contains(&b'\n') {
+            report("dir", bytes);
+        }
     }
 }
 
 /// Tells the supervisor that step `step` is written whole and flushed.
 pub fn report_step(step: u64) {
-    report(&format!("step {step}"));
+    if REPORT.get().is_some() {
+        report("step", step.to_string().as_bytes());
+    }
 }
 
 /// What the engine has told its supervisor so far.
@@ -128,14 +138,32 @@ struct Told {
 }
 
 impl Told {
+    /// Reads the pipe to its end (when every process holding its write end is gone). It
+    /// never stops early, so the engine never blocks on a full pipe; a line it cannot read
+    /// changes nothing.
     fn read(pipe: File) -> Self {
+        use std::os::unix::ffi::OsStrExt;
         let mut told = Self::default();
-        for line in BufReader::new(pipe).lines() {
-            let Ok(line) = line else { break };
-            match line.split_once(' ') {
-                Some(("run", run)) => told.run = Some(run.to_string()),
-                Some(("dir", dir)) => told.dir = Some(PathBuf::from(dir)),
-                Some(("step", step)) => told.step = step.parse().ok().or(told.step),
+        let mut reader = BufReader::new(pipe);
+        let mut line = Vec::new();
+        loop {
+            line.clear();
+            match reader.read_until(b'\n', &mut line) {
+                Ok(0) => break,
+                Ok(_) => {}
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                Err(_) => break,
+            }
+            let line = line.strip_suffix(b"\n").unwrap_or(&line);
+            let Some(space) = line.iter().position(|&b| b == b' ') else {
+                continue;
+            };
+            let (key, value) = (&line[..space], &line[space + 1..]);
+            let text = || std::str::from_utf8(value).ok();
+            match key {
+                b"run" => told.run = text().map(str::to_string).or(told.run.take()),
+                b"dir" => told.dir = Some(PathBuf::from(std::ffi::OsStr::from_bytes(value))),
+                b"step" => told.step = text().and_then(|t| t.parse().ok()).or(told.step),
                 _ => {}
             }
         }
@@ -288,5 +316,15 @@ mod tests {
         assert_eq!(told.step, Some(7), "a bad or cut line changes nothing");
         std::fs::remove_file(&path).unwrap();
         assert_eq!(Told::read(File::open("/dev/null").unwrap()).step, None);
+        // a folder's name need not be UTF-8, and a bad line does not stop the reading
+        std::fs::write(&path, b"dir /runs/\xff\nstep \xfe\nstep 3\n").unwrap();
+        let told = Told::read(File::open(&path).unwrap());
+        use std::os::unix::ffi::OsStrExt;
+        assert_eq!(
+            told.dir.as_deref().map(|d| d.as_os_str().as_bytes()),
+            Some(&b"/runs/\xff"[..])
+        );
+        assert_eq!(told.step, Some(3));
+        std::fs::remove_file(&path).unwrap();
     }
 }
