@@ -193,6 +193,21 @@ fn cpu_ticks(pid: u32) -> u64 {
     f[11].parse::<u64>().expect("utime") + f[12].parse::<u64>().expect("stime")
 }
 
+/// The processes whose parent is `pid`.
+fn children_of(pid: u32) -> Vec<u32> {
+    std::fs::read_dir("/proc")
+        .expect("/proc")
+        .flatten()
+        .filter_map(|e| e.file_name().to_str()?.parse::<u32>().ok())
+        .filter(|&p| {
+            std::fs::read_to_string(format!("/proc/{p}/stat")).is_ok_and(|stat| {
+                let rest = &stat[stat.rfind(')').map_or(0, |i| i + 2)..];
+                rest.split_whitespace().nth(1) == Some(pid.to_string().as_str())
+            })
+        })
+        .collect()
+}
+
 #[test]
 fn a_waiting_agent_and_a_waiting_world_sleep() {
     let t = TempRun::new("idle");
@@ -200,9 +215,23 @@ fn a_waiting_agent_and_a_waiting_world_sleep() {
     let mut w = waiting_world(&t, "r", 6.0);
     let mut agent = agent_cmd(t.name(), 1).spawn().expect("an agent starts");
     std::thread::sleep(Duration::from_millis(1000));
-    let (a0, w0) = (cpu_ticks(agent.id()), cpu_ticks(w.id()));
+    // `tether-world run` is a supervisor; the world engine is its one child
+    let engine = children_of(w.id());
+    assert_eq!(
+        engine.len(),
+        1,
+        "one engine under the supervisor: {engine:?}"
+    );
+    let ticks = || {
+        (
+            cpu_ticks(agent.id()),
+            cpu_ticks(w.id()),
+            cpu_ticks(engine[0]),
+        )
+    };
+    let (a0, s0, e0) = ticks();
     std::thread::sleep(Duration::from_millis(3000));
-    let (a1, w1) = (cpu_ticks(agent.id()), cpu_ticks(w.id()));
+    let (a1, s1, e1) = ticks();
     // A clock tick is 10 ms: a spinning process would use about 300 ticks in 3 s.
     assert!(
         a1 - a0 <= 5,
@@ -210,9 +239,14 @@ fn a_waiting_agent_and_a_waiting_world_sleep() {
         a1 - a0
     );
     assert!(
-        w1 - w0 <= 10,
-        "the waiting world used {} ticks in 3 s",
-        w1 - w0
+        e1 - e0 <= 10,
+        "the waiting world engine used {} ticks in 3 s",
+        e1 - e0
+    );
+    assert!(
+        s1 - s0 <= 2,
+        "the supervisor, asleep in waitpid, used {} ticks in 3 s",
+        s1 - s0
     );
     let _ = w.wait();
     assert!(wait_for_exit(&mut agent, Duration::from_secs(5)).is_some());
