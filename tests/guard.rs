@@ -282,7 +282,7 @@ fn ctrl_c_at_random_moments_never_records_a_fault_and_always_ends_interrupted() 
     // ch2-open with a slow leader: some 2,300 steps (then a collision) of well under 1 ms as processes, so that a
     // signal at a random moment of its first 0.3 s (some 750 steps) lands inside a step, in any of its stages
     let mut rng = Rng::seeded(16);
-    for k in 0..10 {
+    for k in 0..20 {
         let t = TempRun::new(&format!("sigint{k}"));
         let out = t.join("run");
         let mut w = t

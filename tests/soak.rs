@@ -23,6 +23,9 @@ fn runs() -> u64 {
 #[ignore = "a soak of 200 runs: minutes; run it with --ignored"]
 fn two_hundred_chaotic_interrupted_runs_leave_nothing_behind_and_all_check() {
     let started = Instant::now();
+    let nodes = std::path::PathBuf::from(format!("/tmp/tether-{}/nodes", tether_tests::uid()));
+    let folders = || std::fs::read_dir(&nodes).map_or(0, |d| d.count());
+    let folders_before = folders();
     let mut rng = Rng::seeded(200);
     let mut outcomes: BTreeMap<String, u64> = BTreeMap::new();
     let (mut faults, mut injected, mut interrupts) = (0, 0, 0);
@@ -67,6 +70,13 @@ fn two_hundred_chaotic_interrupted_runs_leave_nothing_behind_and_all_check() {
         .map(|p| p.display().to_string())
         .collect();
     assert!(left.is_empty(), "files left: {left:?}");
+    assert!(
+        folders() <= folders_before,
+        "node folders left in {}: {} before, {} after",
+        nodes.display(),
+        folders_before,
+        folders()
+    );
     eprintln!(
         "soak: {} runs in {:.0} s, {interrupts} SIGINTs, {injected} injections, {faults} faults, outcomes {outcomes:?}",
         runs(),

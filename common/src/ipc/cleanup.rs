@@ -96,7 +96,13 @@ fn sweep(dir: &Path, prefix: &str, removed: &mut usize, recurse: bool) -> std::i
         let name = e.file_name();
         if e.file_type().map(|t| t.is_dir()).unwrap_or(false) {
             if recurse {
+                let before = *removed;
                 sweep(&path, prefix, removed, true)?;
+                // a node's folder (`nodes/<id>/`) that held only the run's files goes too;
+                // one that still holds anything stays (remove_dir refuses it)
+                if *removed > before {
+                    let _ = std::fs::remove_dir(&path);
+                }
             }
         } else if name.to_string_lossy().starts_with(prefix)
             && e.metadata().is_ok_and(|m| m.uid() == uid())
@@ -125,11 +131,25 @@ mod tests {
         ] {
             std::fs::write(f, b"x").unwrap();
         }
+        std::fs::create_dir_all(dir.join("shared")).unwrap();
+        let theirs = dir
+            .join("shared")
+            .join(format!("tether_other{}_d", std::process::id()));
+        std::fs::write(&theirs, b"x").unwrap();
+        std::fs::write(dir.join("shared").join(format!("{mine}e")), b"x").unwrap();
         let mut removed = 0;
         sweep(&dir, &mine, &mut removed, false).unwrap();
         assert_eq!(removed, 1, "only the top folder without recursion");
         sweep(&dir, &mine, &mut removed, true).unwrap();
-        assert_eq!(removed, 2);
+        assert_eq!(removed, 3);
+        assert!(
+            !dir.join("nested").exists(),
+            "a folder emptied of the run's files goes"
+        );
+        assert!(
+            theirs.exists(),
+            "a folder holding another run's file stays, with it"
+        );
         assert!(dir
             .join(format!("tether_other{}_c", std::process::id()))
             .exists());

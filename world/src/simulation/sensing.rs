@@ -15,6 +15,31 @@ pub const ARC_SAMPLES: usize = 6;
 /// another: far above the rounding of a clearance, far below any distance that matters.
 pub const CONE_MARGIN: f64 = 1e-6;
 
+/// The points of circle `c`'s outline tested from `x`, in order: the closest point (twice,
+/// as angle 0 and -0), then [`ARC_SAMPLES`] pairs at growing angles on either side, short of
+/// the tangent points (3.15).
+fn arc_samples(x: Vec2, c: &Circle) -> impl Iterator<Item = Vec2> + '_ {
+    let towards = unit_or_x(c.center, x);
+    let distance = (x - c.center).norm();
+    // half-angle of the arc facing x, from the closest point to a tangent point
+    let half = if distance > c.radius {
+        (c.radius / distance).acos()
+    } else {
+        0.0
+    };
+    (0..=ARC_SAMPLES).flat_map(move |s| {
+        let angle = half * s as f64 / (ARC_SAMPLES as f64 + 1.0);
+        [angle, -angle].into_iter().map(move |a| {
+            let (sin, cos) = a.sin_cos();
+            let dir = Vec2::new(
+                cos * towards.x - sin * towards.y,
+                sin * towards.x + cos * towards.y,
+            );
+            c.center + dir * c.radius
+        })
+    })
+}
+
 /// The directions from a point `x` in which a circle lies: within `half` of `angle`, or
 /// every direction when `x` is in (or next to) it.
 #[derive(Debug, Clone, Copy)]
@@ -160,26 +185,7 @@ impl<'a> Sensors<'a> {
                     None => true,
                 }
             };
-            let towards = unit_or_x(c.center, x);
-            let distance = (x - c.center).norm();
-            // half-angle of the arc facing x, from the closest point to a tangent point
-            let half = if distance > c.radius {
-                (c.radius / distance).acos()
-            } else {
-                0.0
-            };
-            let sees = (0..=ARC_SAMPLES).any(|s| {
-                let angle = half * s as f64 / (ARC_SAMPLES as f64 + 1.0);
-                [angle, -angle].iter().any(|&a| {
-                    let (sin, cos) = a.sin_cos();
-                    let dir = Vec2::new(
-                        cos * towards.x - sin * towards.y,
-                        sin * towards.x + cos * towards.y,
-                    );
-                    visible(c.center + dir * c.radius)
-                })
-            });
-            if sees {
+            if arc_samples(x, c).any(visible) {
                 seen.push(k);
             }
         }
@@ -278,27 +284,7 @@ mod tests {
         };
         let mut seen: Vec<usize> = near
             .iter()
-            .filter(|&&(k, _)| {
-                let c = &s.obstacles[k];
-                let towards = unit_or_x(c.center, x);
-                let distance = (x - c.center).norm();
-                let half = if distance > c.radius {
-                    (c.radius / distance).acos()
-                } else {
-                    0.0
-                };
-                (0..=ARC_SAMPLES).any(|s| {
-                    let angle = half * s as f64 / (ARC_SAMPLES as f64 + 1.0);
-                    [angle, -angle].iter().any(|&a| {
-                        let (sin, cos) = a.sin_cos();
-                        let dir = Vec2::new(
-                            cos * towards.x - sin * towards.y,
-                            sin * towards.x + cos * towards.y,
-                        );
-                        visible(k, c.center + dir * c.radius)
-                    })
-                })
-            })
+            .filter(|&&(k, _)| arc_samples(x, &s.obstacles[k]).any(|point| visible(k, point)))
             .map(|&(k, _)| k)
             .collect();
         seen.sort_unstable();
