@@ -45,12 +45,13 @@ impl Legend {
     ) -> DrawResult {
         let dots = self.dots;
         // An agent: a ringed dot of radius `r`, on a track unless the map shows dots only.
+        // Parts added to an `EmptyElement` are drawn relative to it: the track starts at 0.
         let agent = |colour: RGBColor, width: u32, r: i32| {
             move |(x, y): (i32, i32)| {
                 let track = if dots {
-                    vec![(x, y)]
+                    vec![(0, 0)]
                 } else {
-                    vec![(x, y), (x + 20, y)]
+                    vec![(0, 0), (20, 0)]
                 };
                 EmptyElement::at((x, y))
                     + PathElement::new(track, colour.stroke_width(width))

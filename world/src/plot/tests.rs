@@ -216,3 +216,52 @@ fn decimation_bounds_the_points() {
     assert_eq!(pick_snapshots(1000), vec![0, 250, 500, 749, 999]);
     assert_eq!(pick_snapshots(3), vec![0, 1, 2]);
 }
+
+#[test]
+fn legend_glyphs_sit_on_their_labels_rows() {
+    let dir = temp_dir("legend");
+    let obstacles = obstacles();
+    let scene = Scene {
+        title: "legend".into(),
+        obstacles: &obstacles,
+        centre_line: &[],
+        target: None,
+        leader: 0,
+    };
+    let path = dir.join("snapshots.svg");
+    snapshots(&path, &scene, &run(50, 4)).unwrap();
+    let svg = read(&path);
+    // the y of the text element that holds `label`, and of the first polyline drawn in
+    // `colour` after the legend box
+    let label_y = |label: &str| -> i32 {
+        let at = svg.find(&format!("\n{label}\n")).expect(label);
+        let tag = &svg[svg[..at].rfind("<text").unwrap()..at];
+        tag.split(" y=\"")
+            .nth(1)
+            .unwrap()
+            .split('"')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let legend = svg.rfind("<rect").unwrap();
+    let track_y = |colour: &str| -> i32 {
+        let after = &svg[legend..];
+        let line = after
+            .split("<polyline")
+            .find(|l| l.contains(&format!("stroke=\"{colour}\"")))
+            .expect(colour);
+        let points = line.split("points=\"").nth(1).unwrap();
+        points.split([',', ' ']).nth(1).unwrap().parse().unwrap()
+    };
+    for (label, colour) in [("leader", "#DC1414"), ("followers", "#1F77B4")] {
+        let (text, track) = (label_y(label), track_y(colour));
+        // the label's top is at `y`; its row is about one font size high
+        assert!(
+            (text..text + 16).contains(&track),
+            "{label}: track at y {track}, label at y {text}"
+        );
+    }
+    std::fs::remove_dir_all(dir).ok();
+}
