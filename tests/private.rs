@@ -108,11 +108,7 @@ fn every_file_of_a_run_is_closed_to_other_users() {
             m.mode() & 0o777
         );
     }
-    let mut agents = t.start_agents(5);
-    assert!(w.wait().expect("the world").success());
-    for a in &mut agents {
-        assert!(a.wait().expect("an agent").success());
-    }
+    t.finish_attached(w);
 }
 
 #[test]
@@ -172,11 +168,7 @@ fn another_users_run_of_the_same_name_coexists_and_cannot_open_ours() {
         .unwrap();
     assert!(!ls.status.success(), "nobody listed root's root path");
 
-    let mut agents = t.start_agents(5);
-    assert!(w.wait().expect("the world").success());
-    for a in &mut agents {
-        assert!(a.wait().expect("an agent").success());
-    }
+    t.finish_attached(w);
 }
 
 #[test]

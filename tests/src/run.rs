@@ -24,15 +24,10 @@ pub fn run_name(tag: &str) -> String {
 }
 
 /// This user's id, as the iceoryx2 prefix and root path of its runs hold it.
-pub fn uid() -> u32 {
-    // SAFETY: geteuid takes nothing and cannot fail.
-    unsafe { libc::geteuid() }
-}
+pub use tether_common::ipc::private::uid;
 
 /// The prefix of run `run`'s shared-memory files: `tether_<uid>_<run>_`.
-pub fn shm_prefix(run: &str) -> String {
-    format!("tether_{}_{run}_", uid())
-}
+pub use tether_common::ipc::prefix as shm_prefix;
 
 /// The iceoryx2 files of run `run` still on disk (under `/dev/shm` and this user's root
 /// path `/tmp/tether-<uid>/`).
@@ -52,12 +47,12 @@ pub fn iceoryx_files(run: &str) -> Vec<PathBuf> {
             }
         }
     }
-    walk(Path::new("/dev/shm"), &prefix, &mut found);
     walk(
-        Path::new(&format!("/tmp/tether-{}", uid())),
+        Path::new(tether_common::ipc::private::SHM),
         &prefix,
         &mut found,
     );
+    walk(&tether_common::ipc::private::root(), &prefix, &mut found);
     found
 }
 
@@ -176,6 +171,16 @@ impl TempRun {
                 .unwrap_or_else(|e| panic!("tether-leader: cannot start: {e}")),
         );
         agents
+    }
+
+    /// Starts the 5 agents of attached world `w`'s run by hand and asserts that the run
+    /// ends well: the world and every agent exit 0.
+    pub fn finish_attached(&self, mut w: Child) {
+        let mut agents = self.start_agents(5);
+        assert!(w.wait().expect("the world").success(), "the attached world");
+        for a in &mut agents {
+            assert!(a.wait().expect("an agent").success(), "an attached agent");
+        }
     }
 
     /// Asserts that attach-mode world `w` (started with its stderr piped, writing into `out`)
