@@ -193,21 +193,6 @@ fn cpu_ticks(pid: u32) -> u64 {
     f[11].parse::<u64>().expect("utime") + f[12].parse::<u64>().expect("stime")
 }
 
-/// The processes whose parent is `pid`.
-fn children_of(pid: u32) -> Vec<u32> {
-    std::fs::read_dir("/proc")
-        .expect("/proc")
-        .flatten()
-        .filter_map(|e| e.file_name().to_str()?.parse::<u32>().ok())
-        .filter(|&p| {
-            std::fs::read_to_string(format!("/proc/{p}/stat")).is_ok_and(|stat| {
-                let rest = &stat[stat.rfind(')').map_or(0, |i| i + 2)..];
-                rest.split_whitespace().nth(1) == Some(pid.to_string().as_str())
-            })
-        })
-        .collect()
-}
-
 #[test]
 fn a_waiting_agent_and_a_waiting_world_sleep() {
     let t = TempRun::new("idle");
@@ -215,20 +200,9 @@ fn a_waiting_agent_and_a_waiting_world_sleep() {
     let mut w = waiting_world(&t, "r", 6.0);
     let mut agent = agent_cmd(t.name(), 1).spawn().expect("an agent starts");
     std::thread::sleep(Duration::from_millis(1000));
-    // `tether-world run` is a supervisor; the world engine is its one child
-    let engine = children_of(w.id());
-    assert_eq!(
-        engine.len(),
-        1,
-        "one engine under the supervisor: {engine:?}"
-    );
-    let ticks = || {
-        (
-            cpu_ticks(agent.id()),
-            cpu_ticks(w.id()),
-            cpu_ticks(engine[0]),
-        )
-    };
+    // `tether-world run` is a supervisor; the world engine is its child
+    let engine = tether_tests::engine_of(w.id());
+    let ticks = || (cpu_ticks(agent.id()), cpu_ticks(w.id()), cpu_ticks(engine));
     let (a0, s0, e0) = ticks();
     std::thread::sleep(Duration::from_millis(3000));
     let (a1, s1, e1) = ticks();

@@ -7,49 +7,14 @@ use serde_json::Value;
 use std::os::unix::process::CommandExt;
 use std::path::Path;
 use std::process::Child;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 use tether_tests::{
-    assert_checks, shm_prefix, summary, trajectory, wait_for_exit, wait_for_lines, RowStatus,
-    TempRun, WorldCmd,
+    assert_checks, engine_of, parent_of, shm_prefix, summary, trajectory, wait_for_exit,
+    wait_for_lines, RowStatus, TempRun, WorldCmd,
 };
 
 /// The exit code of a run whose world engine crashed (README, "Exit codes").
 const CRASHED: i32 = 4;
-
-/// The parent of a process, from `/proc/PID/stat` (after the command name in parentheses).
-fn parent_of(pid: u32) -> Option<u32> {
-    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
-    stat[stat.rfind(')')? + 2..]
-        .split_whitespace()
-        .nth(1)?
-        .parse()
-        .ok()
-}
-
-/// The world engine under the supervisor `supervisor`: its one child that is a
-/// `tether-world` (the agents are the engine's children).
-fn engine_of(supervisor: u32) -> u32 {
-    let until = Instant::now() + Duration::from_secs(10);
-    loop {
-        let found = std::fs::read_dir("/proc")
-            .expect("/proc")
-            .flatten()
-            .filter_map(|e| e.file_name().to_str()?.parse::<u32>().ok())
-            .find(|&pid| {
-                parent_of(pid) == Some(supervisor)
-                    && std::fs::read(format!("/proc/{pid}/cmdline"))
-                        .is_ok_and(|c| c.split(|&b| b == 0).any(|a| a == b"run"))
-            });
-        if let Some(pid) = found {
-            return pid;
-        }
-        assert!(
-            Instant::now() < until,
-            "supervisor {supervisor} has no world engine"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
 
 /// Whether process `pid` still exists (a zombie counts until it is reaped).
 fn alive(pid: u32) -> bool {

@@ -27,7 +27,9 @@ pub use records::{
     write_trajectory, RowStatus, TrajectoryRow,
 };
 pub use rng::Rng;
-pub use run::{iceoryx_files, processes_with, run_name, shm_prefix, uid, TempRun};
+pub use run::{
+    engine_of, iceoryx_files, parent_of, processes_with, run_name, shm_prefix, uid, TempRun,
+};
 
 use std::path::{Path, PathBuf};
 

@@ -5,6 +5,7 @@ use crate::cmd::{agent_cmd, assert_all_exit, leader_cmd, WorldCmd};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Stdio};
 use std::sync::atomic::{AtomicU32, Ordering};
+use std::time::{Duration, Instant};
 
 static COUNTER: AtomicU32 = AtomicU32::new(0);
 
@@ -240,6 +241,42 @@ impl Drop for TempRun {
             }
             Some(left) => panic!("{left} (folder kept: {})", self.dir.display()),
         }
+    }
+}
+
+/// The parent of a process, from `/proc/PID/stat` (after the command name in parentheses).
+pub fn parent_of(pid: u32) -> Option<u32> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    stat[stat.rfind(')')? + 2..]
+        .split_whitespace()
+        .nth(1)?
+        .parse()
+        .ok()
+}
+
+/// The world engine under the supervisor `supervisor` (a `tether-world run` the test
+/// started): its one child running `run` (the agents are the engine's children). Waits up
+/// to 10 s for it to appear.
+pub fn engine_of(supervisor: u32) -> u32 {
+    let until = Instant::now() + Duration::from_secs(10);
+    loop {
+        let found = std::fs::read_dir("/proc")
+            .expect("/proc")
+            .flatten()
+            .filter_map(|e| e.file_name().to_str()?.parse::<u32>().ok())
+            .find(|&pid| {
+                parent_of(pid) == Some(supervisor)
+                    && std::fs::read(format!("/proc/{pid}/cmdline"))
+                        .is_ok_and(|c| c.split(|&b| b == 0).any(|a| a == b"run"))
+            });
+        if let Some(pid) = found {
+            return pid;
+        }
+        assert!(
+            Instant::now() < until,
+            "supervisor {supervisor} has no world engine"
+        );
+        std::thread::sleep(Duration::from_millis(20));
     }
 }
 
