@@ -16,9 +16,14 @@ use tether_tests::{
 /// The exit code of a run whose world engine crashed (README, "Exit codes").
 const CRASHED: i32 = 4;
 
-/// Whether process `pid` still exists (a zombie counts until it is reaped).
+/// Whether process `pid` still runs (a zombie does not).
 fn alive(pid: u32) -> bool {
-    Path::new(&format!("/proc/{pid}")).exists()
+    // a zombie has exited: whether it is reaped is its (new) parent's business
+    std::fs::read_to_string(format!("/proc/{pid}/stat")).is_ok_and(|stat| {
+        stat.rfind(')')
+            .and_then(|i| stat[i + 2..].split_whitespace().next().map(|st| st != "Z"))
+            .unwrap_or(false)
+    })
 }
 
 /// A run of fig3-13 as processes that stops at step 30 for 3 s (agent 2 stalls within the
@@ -159,4 +164,41 @@ fn ctrl_c_to_the_whole_group_stops_the_run_once_as_interrupted() {
     assert_eq!(s["outcome"], "interrupted", "{s}");
     assert!(s.get("crash").is_none(), "{s}");
     assert_checks(&out);
+}
+
+#[test]
+fn a_killed_supervisor_takes_its_engine_and_leaves_what_a_killed_world_leaves() {
+    let t = TempRun::new("supkill");
+    let out = t.join("run");
+    let mut w = stalled_run(&t, &out);
+    let engine = engine_of(w.id());
+    wait_for_lines(&out, 10);
+    let agents = tether_tests::processes_with(&["--run", t.name()])
+        .into_iter()
+        .filter(|&p| p != engine && p != w.id())
+        .collect::<Vec<_>>();
+    assert_eq!(agents.len(), 5, "the run's five agents: {agents:?}");
+    w.kill().expect("SIGKILL the supervisor");
+    w.wait().expect("the supervisor is reaped");
+    // the engine dies with its parent (PDEATHSIG), and its agents, like those of a killed
+    // world, find their world gone and exit by themselves
+    let until = std::time::Instant::now() + Duration::from_secs(5);
+    while (alive(engine) || agents.iter().any(|&a| alive(a))) && std::time::Instant::now() < until {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    assert!(!alive(engine), "the engine outlived its supervisor");
+    let left: Vec<u32> = agents.iter().copied().filter(|&a| alive(a)).collect();
+    assert!(left.is_empty(), "agents {left:?} outlived their world");
+    // as after a killed world, its files stay until the next world of this user starts
+    assert!(!tether_tests::iceoryx_files(t.name()).is_empty());
+    std::thread::sleep(Duration::from_millis(1100)); // files younger than 1 s are left alone
+    let next = TempRun::new("supnext");
+    next.world("ch2-open")
+        .quiet()
+        .out(next.join("run"))
+        .succeeds();
+    assert!(
+        tether_tests::iceoryx_files(t.name()).is_empty(),
+        "the next world removed the dead run's files"
+    );
 }
