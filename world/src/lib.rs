@@ -11,6 +11,7 @@
 //!   iceoryx2;
 //! - [`record`]: the run folder, `summary.json`, `world.json`, the profile, the trace, and
 //!   `check`;
+//! - [`export`]: a run folder as MCAP for Foxglove;
 //! - [`study`]: sweeps, benchmarks and the runtime's latency floor;
 //! - [`plot`]: the figures, one file each;
 //! - [`progress`]: the progress of long jobs on stderr (a bar, plain lines, or nothing);
@@ -19,6 +20,7 @@
 #![warn(missing_docs)]
 
 pub mod cli;
+pub mod export;
 pub mod flock;
 pub mod plot;
 pub mod progress;

@@ -78,6 +78,16 @@ pub enum Command {
         /// The run folder to check.
         dir: PathBuf,
     },
+    /// Write a run folder as an MCAP file for Foxglove: a `foxglove.SceneUpdate` per step on
+    /// `/scene` (obstacles, agents, links, the leader's path, frame `world`), each agent's
+    /// state on `/agents/<id>/state` and the events on `/events`, step k at k * 0.1 s.
+    Export {
+        /// The run folder to export.
+        dir: PathBuf,
+        /// The MCAP file to write (created or replaced).
+        #[arg(long, value_name = "FILE")]
+        mcap: PathBuf,
+    },
     /// Run the Cartesian product of a sweep file's overrides in-process on all cores into
     /// `DIR/results.csv` (resumable: cases already there are skipped).
     Sweep {
@@ -182,6 +192,10 @@ pub struct RunArgs {
     /// Write the run as a Chrome trace (Perfetto, chrome://tracing) to this file.
     #[arg(long, value_name = "FILE")]
     pub trace: Option<PathBuf>,
+    /// At the run's end, export the run folder as MCAP for Foxglove to this file (as
+    /// `tether-world export RUN_DIR --mcap FILE` does).
+    #[arg(long, value_name = "FILE")]
+    pub mcap: Option<PathBuf>,
     /// SIGKILL agent ID's process at step STEP (processes mode; repeatable).
     #[arg(long, value_name = "ID@STEP", value_parser = parse_at)]
     pub kill: Vec<(u32, u64)>,
@@ -281,6 +295,7 @@ fn dispatch(command: Command) -> Result<i32, String> {
             force,
         } => run::replay(&dir, out, mode, force).map(|same| i32::from(!same)),
         Command::Check { dir } => check(&dir),
+        Command::Export { dir, mcap } => export(&dir, &mcap).map(|()| 0),
         Command::Sweep {
             file,
             out,
@@ -329,6 +344,20 @@ fn check(dir: &Path) -> Result<i32, String> {
         println!("DISAGREES {d}");
     }
     Ok(1)
+}
+
+/// `tether-world export`: the run folder `dir` as MCAP in `file`; prints what it wrote.
+pub(crate) fn export(dir: &Path, file: &Path) -> Result<(), String> {
+    let e = crate::export::mcap(dir, file)?;
+    println!(
+        "{}: {} steps, {} messages on {} channels, {} bytes",
+        file.display(),
+        e.steps,
+        e.messages,
+        e.channels,
+        e.bytes
+    );
+    Ok(())
 }
 
 /// `v` as indented JSON, one line at the end.

@@ -30,6 +30,10 @@ pub fn run(args: &RunArgs) -> Result<(crate::record::summary::Summary, PathBuf),
             run_folder::fresh(&Path::new("runs").join(&scenario.name)).map_err(|e| e.to_string())?
         }
     };
+    if let Some(path) = &args.mcap {
+        // before the first step: a file that cannot be written is found now, not after the run
+        super::guard::writable_file("--mcap", path)?;
+    }
     let output = Output {
         dir: dir.clone(),
         force: args.force,
@@ -41,6 +45,14 @@ pub fn run(args: &RunArgs) -> Result<(crate::record::summary::Summary, PathBuf),
         Ok(summary) => {
             if numbered {
                 run_folder::link_latest(&dir).map_err(|e| e.to_string())?;
+            }
+            if let Some(path) = &args.mcap {
+                // from the run folder alone, as `export` reads it
+                if args.quiet {
+                    crate::export::mcap(&dir, path)?;
+                } else {
+                    super::export(&dir, path)?;
+                }
             }
             Ok((summary, dir))
         }

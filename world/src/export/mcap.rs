@@ -1,0 +1,142 @@
+//! The MCAP file: its schemas and channels, and every step's messages, written with the
+//! `mcap` crate (uncompressed chunks, with the summary and indexes Foxglove seeks by).
+
+use super::playback::Playback;
+use super::{scene, state, Exported, STEP_NS};
+use mcap::records::MessageHeader;
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::Path;
+
+/// The message and schema encodings of every channel.
+const JSON: &str = "json";
+const JSON_SCHEMA: &str = "jsonschema";
+
+/// An open MCAP writer with the file's name for its errors and a sequence per channel.
+struct Out<'a> {
+    file: &'a Path,
+    writer: mcap::Writer<BufWriter<File>>,
+    sequences: BTreeMap<u16, u32>,
+    messages: u64,
+}
+
+impl Out<'_> {
+    fn fail(&self, e: impl std::fmt::Display) -> String {
+        format!("--mcap {}: cannot write: {e}", self.file.display())
+    }
+
+    /// Adds a JSON channel on `topic` with the JSON schema `schema` named `name`.
+    fn channel(&mut self, topic: &str, name: &str, schema: &Value) -> Result<u16, String> {
+        let text = serde_json::to_vec(schema).map_err(|e| self.fail(e))?;
+        let id = self
+            .writer
+            .add_schema(name, JSON_SCHEMA, &text)
+            .map_err(|e| self.fail(e))?;
+        self.writer
+            .add_channel(id, topic, JSON, &BTreeMap::new())
+            .map_err(|e| self.fail(e))
+    }
+
+    /// Writes `message` on `channel` at step `step` (log and publish time step * dt).
+    fn write(&mut self, channel: u16, step: u64, message: &Value) -> Result<(), String> {
+        let ns = log_time(step).ok_or_else(|| self.fail(format!("step {step} overflows the time")))?;
+        let sequence = self.sequences.entry(channel).or_insert(0);
+        let header = MessageHeader {
+            channel_id: channel,
+            sequence: *sequence,
+            log_time: ns,
+            publish_time: ns,
+        };
+        *sequence = sequence.wrapping_add(1);
+        let data = serde_json::to_vec(message).map_err(|e| self.fail(e))?;
+        self.writer
+            .write_to_known_channel(&header, &data)
+            .map_err(|e| self.fail(e))?;
+        self.messages += 1;
+        Ok(())
+    }
+}
+
+/// The log time of step `step` (ns), `None` past `u64`.
+pub fn log_time(step: u64) -> Option<u64> {
+    step.checked_mul(STEP_NS)
+}
+
+/// The step an `events.jsonl` line happened at; the error names the line.
+fn event_step(number: usize, event: &Value) -> Result<u64, String> {
+    event["step"]
+        .as_u64()
+        .ok_or_else(|| format!("events.jsonl line {}: no step in {event}", number + 1))
+}
+
+/// Writes `playback` into `out` (see [`super::mcap`]).
+fn write_all(out: &mut Out, playback: &Playback) -> Result<(), String> {
+    let scene_channel = out.channel("/scene", scene::SCHEMA_NAME, &scene::schema()?)?;
+    let agent_schema = state::agent_schema();
+    let mut agents = BTreeMap::new();
+    for id in 1..=playback.scenario.agents() as u32 {
+        let channel = out.channel(&state::agent_topic(id), state::AGENT_SCHEMA, &agent_schema)?;
+        agents.insert(id, channel);
+    }
+    let event_channel = out.channel(state::EVENT_TOPIC, state::EVENT_SCHEMA, &state::event_schema())?;
+    let steps: Vec<u64> = playback
+        .events
+        .iter()
+        .enumerate()
+        .map(|(i, e)| event_step(i, e))
+        .collect::<Result<_, _>>()?;
+    let mut next_event = 0;
+    for frame in &playback.steps {
+        // the events up to this step first, so messages go out in log-time order
+        while next_event < steps.len() && steps[next_event] <= frame.step {
+            out.write(event_channel, steps[next_event], &playback.events[next_event])?;
+            next_event += 1;
+        }
+        let ns = log_time(frame.step).unwrap_or(u64::MAX);
+        out.write(scene_channel, frame.step, &scene::update(playback, frame, ns))?;
+        for a in &frame.agents {
+            let channel = *agents
+                .get(&a.id)
+                .ok_or_else(|| format!("trajectory.csv: step {}: no agent {}", frame.step, a.id))?;
+            out.write(channel, frame.step, &state::agent_state(frame.step, a, playback.leader))?;
+        }
+    }
+    for i in next_event..steps.len() {
+        out.write(event_channel, steps[i], &playback.events[i])?;
+    }
+    Ok(())
+}
+
+/// Writes `playback` as MCAP to `file` (created or replaced); a file left half-written by an
+/// error is removed.
+pub fn write(playback: &Playback, file: &Path) -> Result<Exported, String> {
+    let fail = |e: std::io::Error| format!("--mcap {}: cannot write: {e}", file.display());
+    if file.is_dir() {
+        return Err(fail(std::io::Error::other("is a folder")));
+    }
+    let handle = File::create(file).map_err(fail)?;
+    let options = mcap::WriteOptions::new().compression(None).profile("");
+    let writer = options
+        .create(BufWriter::new(handle))
+        .map_err(|e| format!("--mcap {}: cannot write: {e}", file.display()))?;
+    let mut out = Out { file, writer, sequences: BTreeMap::new(), messages: 0 };
+    let done = write_all(&mut out, playback).and_then(|()| {
+        out.writer.finish().map_err(|e| out.fail(e))?;
+        Ok(())
+    });
+    let messages = out.messages;
+    drop(out);
+    if let Err(e) = done {
+        let _ = std::fs::remove_file(file);
+        return Err(e);
+    }
+    let bytes = std::fs::metadata(file).map_err(fail)?.len();
+    Ok(Exported {
+        steps: playback.steps.len(),
+        channels: playback.scenario.agents() + 2,
+        messages,
+        bytes,
+    })
+}

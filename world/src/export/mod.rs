@@ -1,0 +1,43 @@
+//! Exports of a run folder for other tools: `tether-world export RUN_DIR --mcap FILE` and
+//! `tether-world run --mcap FILE` write an MCAP file that Foxglove opens (the 3D panel in
+//! frame `world`), made from the run folder alone through the run-folder reader.
+//!
+//! Time: the thesis counts steps and has no time step, so one step is [`STEP_NS`] (0.1 s) of
+//! log time: step k is logged at k * 0.1 s.
+//!
+//! Channels, all JSON with a JSON schema:
+//! - `/scene` (`foxglove.SceneUpdate`, see [`scene`]): obstacles, agents, links and the
+//!   leader's path at every step;
+//! - `/agents/<id>/state` (`tether.AgentState`, see [`state`]): position, input and status
+//!   of agent `id` at every step it is present;
+//! - `/events` (`tether.Event`): every line of `events.jsonl` at its step.
+
+pub mod mcap;
+mod playback;
+pub mod scene;
+pub mod state;
+
+use std::path::Path;
+
+/// The log time of one step (ns): 0.1 s, the thesis giving none.
+pub const STEP_NS: u64 = 100_000_000;
+
+/// What an export wrote.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Exported {
+    /// Steps written (states of `trajectory.csv`, the final one included).
+    pub steps: usize,
+    /// Channels: the scene, one per agent, the events.
+    pub channels: usize,
+    /// Messages over every channel.
+    pub messages: u64,
+    /// The file's size (bytes).
+    pub bytes: u64,
+}
+
+/// Writes the run folder `dir` as MCAP to `file` (created or replaced). Errors name the run
+/// folder's file at fault, or `file`.
+pub fn mcap(dir: &Path, file: &Path) -> Result<Exported, String> {
+    let playback = playback::read(dir)?;
+    mcap::write(&playback, file)
+}

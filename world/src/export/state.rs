@@ -1,0 +1,77 @@
+//! The JSON channels beside the scene: `/agents/<id>/state`, one message per agent per step,
+//! and `/events`, every line of `events.jsonl` at its step. Both carry a small JSON schema of
+//! their own so that Foxglove's panels (Raw Messages, Plot, State Transitions) know the
+//! fields.
+
+use super::playback::AgentState;
+use serde_json::{json, Value};
+
+/// The schema name of an agent's state messages.
+pub const AGENT_SCHEMA: &str = "tether.AgentState";
+
+/// The schema name of the event messages.
+pub const EVENT_SCHEMA: &str = "tether.Event";
+
+/// The topic of agent `id`'s state.
+pub fn agent_topic(id: u32) -> String {
+    format!("/agents/{id}/state")
+}
+
+/// The topic of the events.
+pub const EVENT_TOPIC: &str = "/events";
+
+fn xy(title: &str) -> Value {
+    json!({
+        "type": "object",
+        "description": title,
+        "properties": { "x": { "type": "number" }, "y": { "type": "number" } },
+        "required": ["x", "y"],
+    })
+}
+
+/// The JSON schema of [`agent_state`]'s messages.
+pub fn agent_schema() -> Value {
+    json!({
+        "title": AGENT_SCHEMA,
+        "description": "One agent at step k: position x_i(k), input u_i(k) (x(k+1) = x(k) + u(k), (3.1)) and the status of its decision",
+        "type": "object",
+        "properties": {
+            "step": { "type": "integer", "minimum": 0, "description": "the step k" },
+            "id": { "type": "integer", "minimum": 1, "description": "the agent's id (the leader is N)" },
+            "leader": { "type": "boolean" },
+            "position": xy("x_i(k) (m)"),
+            "input": xy("u_i(k) (m per step)"),
+            "input_norm": { "type": "number", "description": "|u_i(k)| (m per step)" },
+            "status": { "type": "string", "description": "solved, iteration_limit, fallback, path, arrived or frozen" },
+        },
+        "required": ["step", "id", "leader", "position", "input", "input_norm", "status"],
+    })
+}
+
+/// The JSON schema of the event messages: an `events.jsonl` line, whose fields depend on its
+/// `kind`.
+pub fn event_schema() -> Value {
+    json!({
+        "title": EVENT_SCHEMA,
+        "description": "One line of events.jsonl: link deactivation and reactivation, fallback, fault, injection, stray messages, restart, the end",
+        "type": "object",
+        "properties": {
+            "kind": { "type": "string" },
+            "step": { "type": "integer", "minimum": 0 },
+        },
+        "required": ["kind", "step"],
+    })
+}
+
+/// Agent `a`'s state message at step `step`.
+pub fn agent_state(step: u64, a: &AgentState, leader: u32) -> Value {
+    json!({
+        "step": step,
+        "id": a.id,
+        "leader": a.id == leader,
+        "position": { "x": a.position.x, "y": a.position.y },
+        "input": { "x": a.input.x, "y": a.input.y },
+        "input_norm": a.input.norm(),
+        "status": a.status.as_str(),
+    })
+}
