@@ -24,7 +24,10 @@ pub struct Report {
 
 /// The rows of `dir`'s trajectory by step, then agent; every id checked against N and
 /// every (step, agent) pair once.
-fn rows(dir: &Path, n: usize) -> Result<BTreeMap<u64, BTreeMap<u32, TrajectoryRow>>, String> {
+pub(crate) fn rows(
+    dir: &Path,
+    n: usize,
+) -> Result<BTreeMap<u64, BTreeMap<u32, TrajectoryRow>>, String> {
     let path = dir.join(trajectory::FILE);
     let mut out: BTreeMap<u64, BTreeMap<u32, TrajectoryRow>> = BTreeMap::new();
     for row in trajectory::read(&path).map_err(|e| e.to_string())? {

@@ -1,10 +1,12 @@
 //! What a run leaves behind and what reads it back: the run folder written step by step
 //! ([`run_folder`]), `summary.json` ([`summary`]), `world.json` ([`world_file`]), the
-//! profile ([`latency`]) and the Chrome trace ([`trace`]), and `tether-world check`
-//! ([`check`]), which recomputes a run's facts from its files.
+//! profile ([`latency`]) and the Chrome trace ([`trace`]), `tether-world check`
+//! ([`check`]), which recomputes a run's facts from its files, and [`playback`], the folder
+//! read back frame by frame for the viewer and the MCAP export.
 
 pub mod check;
 pub mod latency;
+pub mod playback;
 pub mod run_folder;
 pub mod summary;
 pub mod trace;
