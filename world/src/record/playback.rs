@@ -34,6 +34,8 @@ pub struct Playback {
     /// The link weights `w_ij` of every follower's MPC problem, when the folder has a
     /// `problems.jsonl` (`--dump-problems`).
     pub weights: Option<Weights>,
+    /// The command line that made the run, program name first (`world.json`).
+    pub command: Vec<String>,
 }
 
 /// One state x(k) of the run.
@@ -48,6 +50,9 @@ pub struct Frame {
     /// The edges of `G_n` at x(k) that a follower at one of their ends has deactivated by
     /// the triplet rules at or before step k: pairs `(lo, hi)` of ids.
     pub inactive: Vec<(u32, u32)>,
+    /// The edges of `G_s` at x(k) (3.8), in `G_n` or not: the clear lines of sight within
+    /// `D_s`, pairs `(lo, hi)` of ids.
+    pub sensing: Vec<(u32, u32)>,
     /// The Fiedler value of `L_n` at x(k) over the agents present (3.10).
     pub fiedler: f64,
     /// Whether this is the run's final state (its rows say `end`: no input follows it).
@@ -93,8 +98,7 @@ pub fn read(dir: &Path) -> Result<Playback, String> {
         );
         let off = deactivated.until(step);
         let (mut links, mut inactive) = (Vec::new(), Vec::new());
-        for &(i, j) in &truth.neighbours {
-            let pair = (i as u32 + 1, j as u32 + 1);
+        for pair in ids(&truth.neighbours) {
             if off.contains(&pair) {
                 inactive.push(pair);
             } else {
@@ -119,6 +123,7 @@ pub fn read(dir: &Path) -> Result<Playback, String> {
             agents,
             links,
             inactive,
+            sensing: ids(&truth.sensing),
             fiedler: truth.fiedler,
             last,
         });
@@ -130,7 +135,16 @@ pub fn read(dir: &Path) -> Result<Playback, String> {
         events,
         summary: read_summary(dir)?,
         weights: read_weights(dir)?,
+        command: world.tether.command,
     })
+}
+
+/// Edges of 0-based indices as pairs of ids.
+fn ids(edges: &[tether_common::graph::Edge]) -> Vec<(u32, u32)> {
+    edges
+        .iter()
+        .map(|&(i, j)| (i as u32 + 1, j as u32 + 1))
+        .collect()
 }
 
 /// The lines of a JSON-lines file, each parsed; `None` when the file is absent.
@@ -298,13 +312,10 @@ mod tests {
             );
             let mut all: Vec<(u32, u32)> = f.links.iter().chain(&f.inactive).copied().collect();
             all.sort();
-            let want: Vec<(u32, u32)> = r
-                .truth
-                .neighbours
-                .iter()
-                .map(|&(i, j)| (i as u32 + 1, j as u32 + 1))
-                .collect();
+            let want = ids(&r.truth.neighbours);
+            assert!(want.iter().all(|e| f.sensing.contains(e)), "G_n within G_s");
             assert_eq!(all, want, "step {}", f.step);
+            assert_eq!(f.sensing, ids(&r.truth.sensing), "step {}", f.step);
             for (a, b) in f.agents.iter().zip(&r.agents) {
                 assert_eq!((a.id, a.position, a.input), (b.id, b.position, b.input));
             }
