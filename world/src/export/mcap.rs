@@ -1,8 +1,8 @@
 //! The MCAP file: its schemas and channels, and every step's messages, written with the
 //! `mcap` crate (uncompressed chunks, with the summary and indexes Foxglove seeks by).
 
-use super::playback::Playback;
 use super::{scene, state, Exported, STEP_NS};
+use crate::record::playback::Playback;
 use mcap::records::MessageHeader;
 use serde_json::Value;
 use std::collections::BTreeMap;
@@ -41,7 +41,8 @@ impl Out<'_> {
 
     /// Writes `message` on `channel` at step `step` (log and publish time step * dt).
     fn write(&mut self, channel: u16, step: u64, message: &Value) -> Result<(), String> {
-        let ns = log_time(step).ok_or_else(|| self.fail(format!("step {step} overflows the time")))?;
+        let ns =
+            log_time(step).ok_or_else(|| self.fail(format!("step {step} overflows the time")))?;
         let sequence = self.sequences.entry(channel).or_insert(0);
         let header = MessageHeader {
             channel_id: channel,
@@ -80,7 +81,11 @@ fn write_all(out: &mut Out, playback: &Playback) -> Result<(), String> {
         let channel = out.channel(&state::agent_topic(id), state::AGENT_SCHEMA, &agent_schema)?;
         agents.insert(id, channel);
     }
-    let event_channel = out.channel(state::EVENT_TOPIC, state::EVENT_SCHEMA, &state::event_schema())?;
+    let event_channel = out.channel(
+        state::EVENT_TOPIC,
+        state::EVENT_SCHEMA,
+        &state::event_schema(),
+    )?;
     let steps: Vec<u64> = playback
         .events
         .iter()
@@ -91,16 +96,28 @@ fn write_all(out: &mut Out, playback: &Playback) -> Result<(), String> {
     for frame in &playback.steps {
         // the events up to this step first, so messages go out in log-time order
         while next_event < steps.len() && steps[next_event] <= frame.step {
-            out.write(event_channel, steps[next_event], &playback.events[next_event])?;
+            out.write(
+                event_channel,
+                steps[next_event],
+                &playback.events[next_event],
+            )?;
             next_event += 1;
         }
         let ns = log_time(frame.step).unwrap_or(u64::MAX);
-        out.write(scene_channel, frame.step, &scene::update(playback, frame, ns))?;
+        out.write(
+            scene_channel,
+            frame.step,
+            &scene::update(playback, frame, ns),
+        )?;
         for a in &frame.agents {
             let channel = *agents
                 .get(&a.id)
                 .ok_or_else(|| format!("trajectory.csv: step {}: no agent {}", frame.step, a.id))?;
-            out.write(channel, frame.step, &state::agent_state(frame.step, a, playback.leader))?;
+            out.write(
+                channel,
+                frame.step,
+                &state::agent_state(frame.step, a, playback.leader, frame.last),
+            )?;
         }
     }
     for i in next_event..steps.len() {
@@ -121,7 +138,12 @@ pub fn write(playback: &Playback, file: &Path) -> Result<Exported, String> {
     let writer = options
         .create(BufWriter::new(handle))
         .map_err(|e| format!("--mcap {}: cannot write: {e}", file.display()))?;
-    let mut out = Out { file, writer, sequences: BTreeMap::new(), messages: 0 };
+    let mut out = Out {
+        file,
+        writer,
+        sequences: BTreeMap::new(),
+        messages: 0,
+    };
     let done = write_all(&mut out, playback).and_then(|()| {
         out.writer.finish().map_err(|e| out.fail(e))?;
         Ok(())

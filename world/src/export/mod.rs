@@ -13,7 +13,6 @@
 //! - `/events` (`tether.Event`): every line of `events.jsonl` at its step.
 
 pub mod mcap;
-mod playback;
 pub mod scene;
 pub mod state;
 
@@ -38,6 +37,6 @@ pub struct Exported {
 /// Writes the run folder `dir` as MCAP to `file` (created or replaced). Errors name the run
 /// folder's file at fault, or `file`.
 pub fn mcap(dir: &Path, file: &Path) -> Result<Exported, String> {
-    let playback = playback::read(dir)?;
+    let playback = crate::record::playback::read(dir)?;
     mcap::write(&playback, file)
 }

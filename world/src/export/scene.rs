@@ -6,7 +6,7 @@
 //! are inlined when it is embedded, so the file holds one self-contained document like
 //! Foxglove's own.
 
-use super::playback::{Frame, Playback};
+use crate::record::playback::{Frame, Playback};
 use serde_json::{json, Map, Value};
 use tether_common::Vec2;
 
@@ -56,7 +56,11 @@ fn inline(value: &Value, defs: &Map<String, Value>) -> Result<Value, String> {
             }
             Value::Object(out)
         }
-        Value::Array(a) => Value::Array(a.iter().map(|v| inline(v, defs)).collect::<Result<_, _>>()?),
+        Value::Array(a) => Value::Array(
+            a.iter()
+                .map(|v| inline(v, defs))
+                .collect::<Result<_, _>>()?,
+        ),
         other => other.clone(),
     })
 }
@@ -64,8 +68,8 @@ fn inline(value: &Value, defs: &Map<String, Value>) -> Result<Value, String> {
 /// The `foxglove.SceneUpdate` JSON schema as written into the MCAP file: the document with
 /// its `$ref`s inlined and its `$defs` dropped.
 pub fn schema() -> Result<Value, String> {
-    let mut doc: Value = serde_json::from_str(DOCUMENT)
-        .map_err(|e| format!("scene_update.schema.json: {e}"))?;
+    let mut doc: Value =
+        serde_json::from_str(DOCUMENT).map_err(|e| format!("scene_update.schema.json: {e}"))?;
     let defs = match doc.as_object_mut().and_then(|o| o.remove("$defs")) {
         Some(Value::Object(defs)) => defs,
         _ => return Err("scene_update.schema.json: no $defs object".to_string()),
@@ -164,7 +168,11 @@ pub fn update(playback: &Playback, frame: &Frame, ns: u64) -> Value {
         .agents
         .iter()
         .map(|a| {
-            let c = if a.id == playback.leader { LEADER } else { FOLLOWER };
+            let c = if a.id == playback.leader {
+                LEADER
+            } else {
+                FOLLOWER
+            };
             json!({
                 "pose": pose(a.position, z),
                 "size": { "x": d_c, "y": d_c, "z": d_c },
@@ -201,14 +209,162 @@ pub fn update(playback: &Playback, frame: &Frame, ns: u64) -> Value {
         entity(
             "links",
             ns,
-            vec![("lines", vec![line(2, link_points(frame, &frame.links, z), ACTIVE_LINK)])],
+            vec![(
+                "lines",
+                vec![line(2, link_points(frame, &frame.links, z), ACTIVE_LINK)],
+            )],
         ),
         entity(
             "inactive_links",
             ns,
-            vec![("lines", vec![line(2, link_points(frame, &frame.inactive, z), INACTIVE_LINK)])],
+            vec![(
+                "lines",
+                vec![line(
+                    2,
+                    link_points(frame, &frame.inactive, z),
+                    INACTIVE_LINK,
+                )],
+            )],
         ),
-        entity("leader_path", ns, vec![("lines", vec![line(0, path, PATH)])]),
+        entity(
+            "leader_path",
+            ns,
+            vec![("lines", vec![line(0, path, PATH)])],
+        ),
     ];
     json!({ "deletions": [], "entities": entities })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::record::playback::AgentState;
+    use tether_common::SolveStatus;
+
+    /// Where `value` breaks `schema` (the JSON Schema keywords the published schemas use:
+    /// `type`, `properties`, `required`, `items`, `oneOf` of `const`, `minimum`), with the
+    /// path to it; an object key the schema does not name counts as a break.
+    fn breaks(value: &Value, schema: &Value, at: &str, out: &mut Vec<String>) {
+        if let Some(options) = schema["oneOf"].as_array() {
+            if !options.iter().any(|o| o["const"] == *value) {
+                out.push(format!("{at}: {value} is none of the oneOf"));
+            }
+            return;
+        }
+        let fits = match schema["type"].as_str() {
+            Some("object") => value.is_object(),
+            Some("array") => value.is_array(),
+            Some("number") => value.is_number(),
+            Some("integer") => value.is_u64() || value.is_i64(),
+            Some("string") => value.is_string(),
+            Some("boolean") => value.is_boolean(),
+            other => {
+                out.push(format!("{at}: schema type {other:?}"));
+                return;
+            }
+        };
+        if !fits {
+            out.push(format!("{at}: {value} is not {}", schema["type"]));
+            return;
+        }
+        if let (Some(min), Some(v)) = (schema["minimum"].as_f64(), value.as_f64()) {
+            if v < min {
+                out.push(format!("{at}: {v} below {min}"));
+            }
+        }
+        if let Some(o) = value.as_object() {
+            for key in schema["required"].as_array().into_iter().flatten() {
+                if !o.contains_key(key.as_str().unwrap()) {
+                    out.push(format!("{at}: no {key}"));
+                }
+            }
+            for (k, v) in o {
+                match schema["properties"].get(k) {
+                    Some(s) => breaks(v, s, &format!("{at}.{k}"), out),
+                    None => out.push(format!("{at}.{k}: not in the schema")),
+                }
+            }
+        }
+        for (i, v) in value.as_array().into_iter().flatten().enumerate() {
+            breaks(v, &schema["items"], &format!("{at}[{i}]"), out);
+        }
+    }
+
+    fn playback() -> Playback {
+        let scenario = crate::cli::load("fig3-13", &[]).unwrap();
+        let agent = |id: u32, x: f64| AgentState {
+            id,
+            position: Vec2::new(x, 0.25),
+            input: Vec2::new(0.05, 0.0),
+            status: SolveStatus::Solved,
+        };
+        let frame = Frame {
+            step: 12,
+            agents: vec![agent(1, 0.0), agent(2, 0.5), agent(5, 1.0)],
+            links: vec![(1, 2), (2, 5)],
+            inactive: vec![(1, 5), (1, 3)],
+            sensing: vec![(1, 2), (2, 5), (1, 5)],
+            fiedler: 0.5,
+            last: false,
+        };
+        Playback {
+            leader: 5,
+            scenario,
+            steps: vec![frame],
+            events: Vec::new(),
+            summary: None,
+            weights: None,
+            command: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn the_schema_is_one_self_contained_document() {
+        let s = schema().unwrap();
+        let text = s.to_string();
+        assert!(!text.contains("$ref") && !text.contains("$defs"), "{text}");
+        assert_eq!(s["title"], SCHEMA_NAME);
+        let sphere = &s["properties"]["entities"]["items"]["properties"]["spheres"]["items"];
+        assert_eq!(sphere["title"], "foxglove.SpherePrimitive");
+        let position = &sphere["properties"]["pose"]["properties"]["position"];
+        assert_eq!(position["title"], "foxglove.Vector3");
+    }
+
+    #[test]
+    fn a_scene_holds_what_the_frame_holds_and_fits_the_schema() {
+        let p = playback();
+        let frame = &p.steps[0];
+        let v = update(&p, frame, 1_200_000_000);
+        let mut found = Vec::new();
+        breaks(&v, &schema().unwrap(), "scene", &mut found);
+        assert!(found.is_empty(), "{found:#?}");
+        let entity = |id: &str| {
+            v["entities"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|e| e["id"] == id)
+                .unwrap()
+                .clone()
+        };
+        assert_eq!(
+            entity("agents")["timestamp"],
+            json!({"sec": 1, "nsec": 200_000_000})
+        );
+        let spheres = entity("agents")["spheres"].as_array().unwrap().clone();
+        assert_eq!(spheres.len(), 3);
+        assert_eq!(spheres[1]["pose"]["position"]["x"], 0.5);
+        assert_eq!(spheres[2]["color"], color(LEADER), "the leader, id 5");
+        assert_eq!(spheres[0]["color"], color(FOLLOWER));
+        let n = p.scenario.obstacles.len();
+        assert_eq!(
+            entity("obstacles")["cylinders"].as_array().unwrap().len(),
+            n
+        );
+        let points = |id: &str| entity(id)["lines"][0]["points"].as_array().unwrap().len();
+        assert_eq!(points("links"), 4, "two links, two points each");
+        // (1, 3): agent 3 has no row in this frame, so the link is left out
+        assert_eq!(points("inactive_links"), 2);
+        assert_eq!(points("leader_path"), p.scenario.path.len() + 1);
+    }
 }

@@ -3,7 +3,7 @@
 //! their own so that Foxglove's panels (Raw Messages, Plot, State Transitions) know the
 //! fields.
 
-use super::playback::AgentState;
+use crate::record::playback::AgentState;
 use serde_json::{json, Value};
 
 /// The schema name of an agent's state messages.
@@ -42,7 +42,7 @@ pub fn agent_schema() -> Value {
             "position": xy("x_i(k) (m)"),
             "input": xy("u_i(k) (m per step)"),
             "input_norm": { "type": "number", "description": "|u_i(k)| (m per step)" },
-            "status": { "type": "string", "description": "solved, iteration_limit, fallback, path, arrived or frozen" },
+            "status": { "type": "string", "description": "solved, iteration_limit, fallback, path, arrived, frozen, or end at the final state" },
         },
         "required": ["step", "id", "leader", "position", "input", "input_norm", "status"],
     })
@@ -63,8 +63,10 @@ pub fn event_schema() -> Value {
     })
 }
 
-/// Agent `a`'s state message at step `step`.
-pub fn agent_state(step: u64, a: &AgentState, leader: u32) -> Value {
+/// Agent `a`'s state message at step `step`; at the run's final state (`last`), which has no
+/// decision, the status is `end`, as in `trajectory.csv`.
+pub fn agent_state(step: u64, a: &AgentState, leader: u32, last: bool) -> Value {
+    let status = if last { "end" } else { a.status.as_str() };
     json!({
         "step": step,
         "id": a.id,
@@ -72,6 +74,6 @@ pub fn agent_state(step: u64, a: &AgentState, leader: u32) -> Value {
         "position": { "x": a.position.x, "y": a.position.y },
         "input": { "x": a.input.x, "y": a.input.y },
         "input_norm": a.input.norm(),
-        "status": a.status.as_str(),
+        "status": status,
     })
 }
