@@ -40,7 +40,7 @@ pub enum Command {
         files: Vec<String>,
     },
     /// Run a scenario and write its run folder.
-    Run(RunArgs),
+    Run(Box<RunArgs>),
     /// Draw a scenario's initial state (obstacles, agents, sensing links) as SVG.
     Draw {
         /// Scenario file or preset name.

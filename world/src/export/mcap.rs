@@ -86,22 +86,17 @@ fn write_all(out: &mut Out, playback: &Playback) -> Result<(), String> {
         state::EVENT_SCHEMA,
         &state::event_schema(),
     )?;
-    let steps: Vec<u64> = playback
+    let stepped: Vec<(u64, &Value)> = playback
         .events
         .iter()
         .enumerate()
-        .map(|(i, e)| event_step(i, e))
+        .map(|(i, e)| event_step(i, e).map(|k| (k, e)))
         .collect::<Result<_, _>>()?;
-    let mut next_event = 0;
+    let mut events = stepped.into_iter().peekable();
     for frame in &playback.steps {
         // the events up to this step first, so messages go out in log-time order
-        while next_event < steps.len() && steps[next_event] <= frame.step {
-            out.write(
-                event_channel,
-                steps[next_event],
-                &playback.events[next_event],
-            )?;
-            next_event += 1;
+        while let Some((k, e)) = events.next_if(|&(k, _)| k <= frame.step) {
+            out.write(event_channel, k, e)?;
         }
         let ns = log_time(frame.step).unwrap_or(u64::MAX);
         out.write(
@@ -120,8 +115,8 @@ fn write_all(out: &mut Out, playback: &Playback) -> Result<(), String> {
             )?;
         }
     }
-    for i in next_event..steps.len() {
-        out.write(event_channel, steps[i], &playback.events[i])?;
+    for (k, e) in events {
+        out.write(event_channel, k, e)?;
     }
     Ok(())
 }
