@@ -274,49 +274,48 @@ fn a_processes_run_exports_at_its_end() {
     check_step(&run, &all, 1);
 }
 
+/// `export DIR --mcap FILE` fails with one line that holds `names`, and leaves no FILE
+/// behind (unless it was there before).
+fn export_fails(dir: &Path, file: &Path, names: &str) {
+    let existed = file.exists();
+    let context = format!("export {} --mcap {}", dir.display(), file.display());
+    let line = assert_one_line_failure(&export(dir, file).output(), &context);
+    assert!(line.contains(names), "{context}: {line}");
+    assert_eq!(file.exists(), existed, "{context}: nothing written");
+}
+
+/// `run short.toml --mode inprocess --out OUT --quiet`.
+fn short_run(out: &Path) -> WorldCmd {
+    WorldCmd::run(fixture("good/short.toml"))
+        .inprocess()
+        .out(out)
+        .quiet()
+}
+
 #[test]
 fn a_bad_run_folder_or_an_unwritable_file_fails_with_one_line_naming_it() {
     let t = TempRun::new("mcapbad");
     let file = t.join("out.mcap");
-    let missing = t.join("no-such-run");
-    let line = assert_one_line_failure(
-        &export(&missing, &file).output(),
-        "export of a missing folder",
-    );
-    assert!(line.contains("no-such-run"), "{line}");
-    assert!(!file.exists(), "nothing written");
+    export_fails(&t.join("no-such-run"), &file, "no-such-run");
     // a folder with world.json but no trajectory
     let run = t.join("run");
-    WorldCmd::run(fixture("good/short.toml"))
-        .inprocess()
-        .out(&run)
-        .quiet()
-        .succeeds();
+    short_run(&run).succeeds();
     let partial = t.join("partial");
     std::fs::create_dir(&partial).unwrap();
     std::fs::copy(run.join("world.json"), partial.join("world.json")).unwrap();
-    let line = assert_one_line_failure(
-        &export(&partial, &file).output(),
-        "export without trajectory.csv",
-    );
-    assert!(line.contains("trajectory.csv"), "{line}");
-    assert!(!file.exists(), "nothing written");
+    export_fails(&partial, &file, "trajectory.csv");
     let blocker = t.join("blocker");
     std::fs::write(&blocker, "a regular file\n").unwrap();
     for bad in [blocker.join("out.mcap"), t.dir().to_path_buf()] {
-        let context = format!("export --mcap {}", bad.display());
-        let line = assert_one_line_failure(&export(&run, &bad).output(), &context);
-        assert!(
-            line.contains(&format!("--mcap {}", bad.display())) && line.contains("cannot write"),
-            "{line}"
+        export_fails(
+            &run,
+            &bad,
+            &format!("--mcap {}: cannot write", bad.display()),
         );
     }
     // `run --mcap` to an unwritable file fails before the run: no run folder
     let never = t.join("never");
-    let o = WorldCmd::run(fixture("good/short.toml"))
-        .inprocess()
-        .out(&never)
-        .quiet()
+    let o = short_run(&never)
         .args(["--mcap", s(&blocker.join("x.mcap"))])
         .output();
     let line = assert_one_line_failure(&o, "run --mcap into a file under a regular file");
