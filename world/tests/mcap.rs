@@ -304,6 +304,20 @@ fn a_bad_run_folder_or_an_unwritable_file_fails_with_one_line_naming_it() {
     std::fs::create_dir(&partial).unwrap();
     std::fs::copy(run.join("world.json"), partial.join("world.json")).unwrap();
     export_fails(&partial, &file, "trajectory.csv");
+    // an event without its step: the file and the line are named
+    std::fs::copy(run.join("trajectory.csv"), partial.join("trajectory.csv")).unwrap();
+    let events = std::fs::read_to_string(run.join("events.jsonl")).unwrap();
+    let line = events.lines().count() + 1;
+    std::fs::write(
+        partial.join("events.jsonl"),
+        events + "{\"kind\":\"odd\"}\n",
+    )
+    .unwrap();
+    export_fails(
+        &partial,
+        &file,
+        &format!("events.jsonl: line {line}: no step"),
+    );
     let blocker = t.join("blocker");
     std::fs::write(&blocker, "a regular file\n").unwrap();
     for bad in [blocker.join("out.mcap"), t.dir().to_path_buf()] {

@@ -65,15 +65,21 @@ pub fn log_time(step: u64) -> Option<u64> {
     step.checked_mul(STEP_NS)
 }
 
-/// The step an `events.jsonl` line happened at; the error names the line.
-fn event_step(number: usize, event: &Value) -> Result<u64, String> {
-    event["step"]
-        .as_u64()
-        .ok_or_else(|| format!("events.jsonl line {}: no step in {event}", number + 1))
+/// The step an event of the run folder `dir` happened at; the error names the file and
+/// the line.
+fn event_step(dir: &Path, number: usize, event: &Value) -> Result<u64, String> {
+    event["step"].as_u64().ok_or_else(|| {
+        let path = dir.join("events.jsonl");
+        format!(
+            "{}: line {}: no step in {event}",
+            path.display(),
+            number + 1
+        )
+    })
 }
 
-/// Writes `playback` into `out` (see [`super::mcap`]).
-fn write_all(out: &mut Out, playback: &Playback) -> Result<(), String> {
+/// Writes `playback`, read from `dir`, into `out` (see [`super::mcap`]).
+fn write_all(out: &mut Out, playback: &Playback, dir: &Path) -> Result<(), String> {
     let scene_channel = out.channel("/scene", scene::SCHEMA_NAME, &scene::schema()?)?;
     let agent_schema = state::agent_schema();
     let mut agents = BTreeMap::new();
@@ -90,7 +96,7 @@ fn write_all(out: &mut Out, playback: &Playback) -> Result<(), String> {
         .events
         .iter()
         .enumerate()
-        .map(|(i, e)| event_step(i, e).map(|k| (k, e)))
+        .map(|(i, e)| event_step(dir, i, e).map(|k| (k, e)))
         .collect::<Result<_, _>>()?;
     let mut events = stepped.into_iter().peekable();
     for frame in &playback.steps {
@@ -121,9 +127,9 @@ fn write_all(out: &mut Out, playback: &Playback) -> Result<(), String> {
     Ok(())
 }
 
-/// Writes `playback` as MCAP to `file` (created or replaced); a file left half-written by an
-/// error is removed.
-pub fn write(playback: &Playback, file: &Path) -> Result<Exported, String> {
+/// Writes `playback`, the run folder `dir` read back, as MCAP to `file` (created or
+/// replaced); a file left half-written by an error is removed.
+pub fn write(playback: &Playback, dir: &Path, file: &Path) -> Result<Exported, String> {
     let fail = |e: std::io::Error| format!("--mcap {}: cannot write: {e}", file.display());
     if file.is_dir() {
         return Err(fail(std::io::Error::other("is a folder")));
@@ -139,7 +145,7 @@ pub fn write(playback: &Playback, file: &Path) -> Result<Exported, String> {
         sequences: BTreeMap::new(),
         messages: 0,
     };
-    let done = write_all(&mut out, playback).and_then(|()| {
+    let done = write_all(&mut out, playback, dir).and_then(|()| {
         out.writer.finish().map_err(|e| out.fail(e))?;
         Ok(())
     });

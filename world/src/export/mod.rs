@@ -38,5 +38,5 @@ pub struct Exported {
 /// folder's file at fault, or `file`.
 pub fn mcap(dir: &Path, file: &Path) -> Result<Exported, String> {
     let playback = crate::record::playback::read(dir)?;
-    mcap::write(&playback, file)
+    mcap::write(&playback, dir, file)
 }
