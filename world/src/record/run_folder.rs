@@ -260,6 +260,15 @@ impl RunFolder {
         self.events.flush()
     }
 
+    fn write_event(&mut self, e: &impl serde::Serialize) {
+        if self.error.is_none() {
+            let line = serde_json::to_string(e).expect("events serialise");
+            if let Err(err) = writeln!(self.events, "{line}") {
+                self.error = Some(RunFolderError::Io(self.dir.join("events.jsonl"), err));
+            }
+        }
+    }
+
     /// Writes `summary.json` and the plots; returns the summary.
     pub fn finish(mut self, scenario: &Scenario, end: &RunEnd) -> Result<Summary, RunFolderError> {
         if let Some(e) = self.error.take() {
@@ -289,6 +298,9 @@ impl RunFolder {
 impl Sink for RunFolder {
     fn step(&mut self, r: &StepRecord) {
         self.summary.step(r);
+        if let Some(e) = self.summary.disconnection_event() {
+            self.write_event(&e);
+        }
         self.memory.step(r);
         if let Some(p) = &mut self.profile {
             p.step(r);
@@ -303,11 +315,6 @@ impl Sink for RunFolder {
 
     fn event(&mut self, e: &Event) {
         self.summary.event(e);
-        if self.error.is_none() {
-            let line = serde_json::to_string(e).expect("events serialise");
-            if let Err(err) = writeln!(self.events, "{line}") {
-                self.error = Some(RunFolderError::Io(self.dir.join("events.jsonl"), err));
-            }
-        }
+        self.write_event(e);
     }
 }

@@ -1,13 +1,14 @@
 //! `summary.json`: the run in a few numbers, accumulated step by step.
 
 use crate::scenario::Scenario;
+use crate::simulation::diagnosis::{self, Context, Disconnection, DisconnectionEvent};
+use crate::simulation::failure::{self, Failure};
 use crate::simulation::outcome::{Outcome, COLLISION_TOLERANCE};
 use crate::simulation::{Event, RunEnd, Sink, StepRecord};
 use hdrhistogram::Histogram;
 use serde::Serialize;
 use std::collections::BTreeMap;
-use tether_common::SolveStatus;
-use tether_common::{Mode, UpdateMode};
+use tether_common::{Mode, SolveStatus, SolverSettings, UpdateMode};
 
 /// Percentiles of the followers' solve times (µs).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
@@ -64,6 +65,13 @@ pub struct Summary {
     pub faults: Vec<FaultRecord>,
     /// Restarted agents: when each answered again.
     pub rejoined: Vec<Rejoin>,
+    /// The first loss of connectivity of `G_n`: its components, the link that broke, what
+    /// its agents did (see [`crate::simulation::diagnosis`]); `null` when it never split.
+    pub disconnection: Option<Disconnection>,
+    /// The class of a failed run (`disconnected`, `deadlock`, `collision`, `timeout`): where,
+    /// which link, which limit, what held the stranded agent (see
+    /// [`crate::simulation::failure`]); `null` otherwise.
+    pub failure: Option<Failure>,
     /// Stage times (µs), with `--profile`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub latency: Option<crate::record::latency::Latency>,
@@ -120,6 +128,14 @@ pub struct SummaryBuilder {
     solve_max: f64,
     min_obstacle: f64,
     scenario: Scenario,
+    /// The followers' solver settings, for the safe sets the diagnosis rebuilds: every run
+    /// and sweep case solves with [`SolverSettings::default`].
+    solver: SolverSettings,
+    /// The last two records: the final state and the decisions that led to it.
+    previous: Option<StepRecord>,
+    last: Option<StepRecord>,
+    /// Whether the disconnection was handed out as an event already.
+    reported: bool,
 }
 
 impl SummaryBuilder {
@@ -147,6 +163,8 @@ impl SummaryBuilder {
                 rejected_messages: 0,
                 faults: Vec::new(),
                 rejoined: Vec::new(),
+                disconnection: None,
+                failure: None,
                 latency: None,
                 crash: None,
             },
@@ -156,7 +174,31 @@ impl SummaryBuilder {
             solve_max: 0.0,
             min_obstacle: f64::INFINITY,
             scenario: scenario.clone(),
+            solver: SolverSettings::default(),
+            previous: None,
+            last: None,
+            reported: false,
         }
+    }
+
+    fn context(&self) -> Context<'_> {
+        Context {
+            params: &self.scenario.params,
+            obstacles: &self.scenario.obstacles,
+            update: self.summary.update,
+            solver: &self.solver,
+        }
+    }
+
+    /// The `disconnection` event for `events.jsonl`, once, as soon as `G_n` has split.
+    pub fn disconnection_event(&mut self) -> Option<DisconnectionEvent> {
+        let d = self
+            .summary
+            .disconnection
+            .as_ref()
+            .filter(|_| !self.reported)?;
+        self.reported = true;
+        Some(DisconnectionEvent::new(d.clone()))
     }
 
     /// The summary of the finished run.
@@ -165,6 +207,22 @@ impl SummaryBuilder {
         s.outcome = end.outcome;
         s.steps = end.steps;
         s.min_obstacle_distance = has_obstacles.then_some(self.min_obstacle);
+        if let Some(last) = &self.last {
+            let ctx = Context {
+                params: &self.scenario.params,
+                obstacles: &self.scenario.obstacles,
+                update: s.update,
+                solver: &self.solver,
+            };
+            s.failure = failure::classify(
+                &self.scenario,
+                &ctx,
+                end.outcome,
+                s.disconnection.as_ref(),
+                self.previous.as_ref(),
+                last,
+            );
+        }
         for (i, (sum, count)) in self.input_sum.iter().zip(&self.input_steps).enumerate() {
             s.mean_input.insert(
                 (i + 1).to_string(),
@@ -185,6 +243,12 @@ impl SummaryBuilder {
 
 impl Sink for SummaryBuilder {
     fn step(&mut self, r: &StepRecord) {
+        if self.summary.disconnection.is_none() && !r.truth.connected {
+            let leader = self.scenario.leader();
+            self.summary.disconnection =
+                diagnosis::diagnose(&self.context(), leader, self.last.as_ref(), r);
+        }
+        self.previous = self.last.replace(r.clone());
         let s = &mut self.summary;
         let t = &r.truth;
         if let Some((_, _, d)) = t.closest_pair {

@@ -173,6 +173,8 @@ pub(super) fn record(dir: &Path, last: Option<u64>, death: Death) -> Result<(), 
         rejected_messages: tally.rejected_messages,
         faults: tally.faults,
         rejoined: tally.rejoined,
+        disconnection: None,
+        failure: None,
         latency: None,
         crash: Some(Crash {
             signal: match death {
