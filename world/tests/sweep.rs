@@ -27,7 +27,8 @@ fn the_ci_sweep_runs_resumes_and_plots() {
         text.lines().next(),
         Some(
             "case,angle,width,speed,controller,seed,outcome,steps,min_fiedler,collisions,\
-             solve_p50_us,solve_p99_us,half_width,path_width,formation.kind,scenario,\
+             solve_p50_us,solve_p99_us,fail_where,fail_link,fail_limit,fail_held,half_width,\
+             path_width,formation.kind,scenario,\
              corridor.half_width,params.leader_speed,corridor.first_length,mean_input_1,\
              mean_input_2,mean_input_3,mean_input_4,mean_input_5,run"
         )
@@ -374,7 +375,8 @@ fn a_labelled_axis_shares_the_column_of_the_key_each_value_sets() {
     assert_eq!(
         plan.columns.header(),
         "case,controller,narrow,outcome,steps,min_fiedler,collisions,solve_p50_us,\
-         solve_p99_us,half_width,path_width,corridor.half_width,params.leader_speed,update,\
+         solve_p99_us,fail_where,fail_link,fail_limit,fail_held,half_width,path_width,\
+         corridor.half_width,params.leader_speed,update,\
          mean_input_1,mean_input_2,mean_input_3,mean_input_4,mean_input_5,run"
     );
     // each case's scenario has what its labels set, and only that

@@ -49,6 +49,8 @@ pub(super) const TARGET: RGBColor = RGBColor(0, 140, 60);
 pub(super) const OBSTACLE_FILL: RGBColor = RGBColor(205, 205, 205);
 pub(super) const OBSTACLE_EDGE: RGBColor = RGBColor(110, 110, 110);
 pub(super) const CENTRE_LINE: RGBColor = RGBColor(150, 150, 150);
+/// The broken link of a disconnection and its label.
+pub(super) const BROKEN: RGBColor = RGBColor(200, 0, 0);
 /// Follower colours (a categorical palette without red, which is the leader's).
 pub(super) const FOLLOWERS: [RGBColor; 10] = [
     RGBColor(31, 119, 180),

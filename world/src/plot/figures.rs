@@ -3,6 +3,7 @@
 
 use super::{fiedler, inputs, snapshots, PlotError};
 use crate::scenario::Scenario;
+use crate::simulation::diagnosis::Disconnection;
 use crate::simulation::StepRecord;
 use std::path::Path;
 use tether_common::{Circle, Vec2};
@@ -34,7 +35,7 @@ pub struct Frame {
 /// The static part of a map: title, obstacles, corridor centre line, target and leader.
 #[derive(Debug, Clone)]
 pub struct Scene<'a> {
-    /// The title (usually the scenario's name).
+    /// The title: the scenario's name with its `--set` overrides ([`Scenario::title`]).
     pub title: String,
     /// Circular obstacles, drawn at true scale.
     pub obstacles: &'a [Circle],
@@ -44,16 +45,50 @@ pub struct Scene<'a> {
     pub target: Option<Vec2>,
     /// The leader's id.
     pub leader: u32,
+    /// The link whose loss split `G_n`, marked on its snapshot; `None` when it never split.
+    pub broken: Option<Broken>,
+}
+
+/// The broken link of a disconnection (see [`crate::simulation::diagnosis`]), as a map
+/// marks it: dashed red on the snapshot of the first disconnected step, labelled.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Broken {
+    /// The step k of the first disconnected state.
+    pub step: u64,
+    /// The link's two agents.
+    pub agents: [u32; 2],
+    /// The label beside it, e.g. `4-5 broke (d_n, 1.010 m)`.
+    pub label: String,
+}
+
+impl Broken {
+    /// The mark of `d`; `None` when no link broke.
+    pub fn of(d: &Disconnection) -> Option<Self> {
+        let l = d.link.as_ref()?;
+        Some(Self {
+            step: d.step,
+            agents: l.agents,
+            label: format!(
+                "{}-{} broke at k={} ({}, {:.3} m)",
+                l.agents[0],
+                l.agents[1],
+                d.step,
+                l.crossed.as_str(),
+                l.distance
+            ),
+        })
+    }
 }
 
 /// The static part of a scenario's pictures.
 pub fn scene(s: &Scenario) -> Scene<'_> {
     Scene {
-        title: s.name.clone(),
+        title: s.title(),
         obstacles: &s.obstacles,
         centre_line: &s.centre_line,
         target: Some(s.target),
         leader: s.leader(),
+        broken: None,
     }
 }
 
@@ -89,10 +124,20 @@ pub fn frames(steps: &[StepRecord]) -> Vec<Frame> {
         .collect()
 }
 
-/// Writes `snapshots.svg`, `fiedler.svg` and `inputs.svg` into `dir`.
-pub fn run_plots(dir: &Path, s: &Scenario, steps: &[StepRecord]) -> Result<(), PlotError> {
+/// Writes `snapshots.svg` (the broken link of `disconnection` marked), `fiedler.svg` and
+/// `inputs.svg` into `dir`.
+pub fn run_plots(
+    dir: &Path,
+    s: &Scenario,
+    steps: &[StepRecord],
+    disconnection: Option<&Disconnection>,
+) -> Result<(), PlotError> {
     let frames = frames(steps);
-    snapshots(&dir.join("snapshots.svg"), &scene(s), &frames)?;
-    fiedler(&dir.join("fiedler.svg"), &s.name, &frames)?;
-    inputs(&dir.join("inputs.svg"), &s.name, s.leader(), &frames)
+    let scene = Scene {
+        broken: disconnection.and_then(Broken::of),
+        ..scene(s)
+    };
+    snapshots(&dir.join("snapshots.svg"), &scene, &frames)?;
+    fiedler(&dir.join("fiedler.svg"), &scene.title, &frames)?;
+    inputs(&dir.join("inputs.svg"), &scene.title, s.leader(), &frames)
 }

@@ -3,7 +3,7 @@
 
 use super::data::{finite, Bounds};
 use super::draw::{
-    active_link, sensing_link, DrawResult, Map, CENTRE_LINE, FOLLOWERS, FONT, LEADER,
+    active_link, sensing_link, DrawResult, Map, BROKEN, CENTRE_LINE, FOLLOWERS, FONT, LEADER,
     OBSTACLE_EDGE, OBSTACLE_FILL, TARGET,
 };
 use super::figures::Scene;
@@ -24,6 +24,10 @@ pub(super) struct Legend {
     pub(super) obstacles: bool,
     pub(super) centre_line: bool,
     pub(super) target: bool,
+    /// One entry per follower id with its colour (instead of one "followers" entry).
+    pub(super) ids: Vec<(u32, RGBColor)>,
+    /// The dashed red broken link of a disconnection.
+    pub(super) broken: bool,
 }
 
 impl Legend {
@@ -64,11 +68,21 @@ impl Legend {
         if self.leader {
             entry(chart, "leader", agent(LEADER, 2, 5))?;
         }
-        if self.followers {
+        if self.followers && self.ids.is_empty() {
             entry(chart, "followers", agent(FOLLOWERS[0], 1, 4))?;
+        }
+        for &(id, colour) in &self.ids {
+            entry(chart, &format!("agent {id}"), agent(colour, 1, 4))?;
         }
         if self.links {
             entry(chart, "active links", line(active_link()))?;
+        }
+        if self.broken {
+            entry(chart, "link that broke", |(x, y)| {
+                EmptyElement::at((x, y))
+                    + PathElement::new(vec![(0, 0), (7, 0)], BROKEN.stroke_width(3))
+                    + PathElement::new(vec![(12, 0), (20, 0)], BROKEN.stroke_width(3))
+            })?;
         }
         if self.sensing {
             entry(chart, "sensing links", line(sensing_link()))?;
@@ -98,6 +112,7 @@ impl Legend {
         }
         let any = self.leader
             || self.followers
+            || self.broken
             || self.links
             || self.sensing
             || self.centre_line

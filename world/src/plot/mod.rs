@@ -32,7 +32,7 @@ mod tests;
 
 pub use draw::PlotError;
 pub use fiedler::fiedler;
-pub use figures::{frames, run_plots, scene, AgentAt, Frame, Scene};
+pub use figures::{frames, run_plots, scene, AgentAt, Broken, Frame, Scene};
 pub use initial::initial_state;
 pub use inputs::inputs;
 pub use panels::{panels, Line, Panel};

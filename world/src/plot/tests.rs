@@ -81,6 +81,7 @@ fn snapshots_draws_every_obstacle_and_the_steps() {
         centre_line: &line,
         target: Some(Vec2::new(35.0, 0.0)),
         leader: 0,
+        broken: None,
     };
     let frames = run(600, 6);
     let path = dir.join("snapshots.svg");
@@ -111,6 +112,7 @@ fn snapshots_keeps_true_scale() {
         centre_line: &[],
         target: None,
         leader: 0,
+        broken: None,
     };
     let path = dir.join("wide.svg");
     snapshots(&path, &scene, &[]).unwrap();
@@ -170,6 +172,7 @@ fn initial_state_labels_agents() {
         centre_line: &[],
         target: Some(Vec2::new(30.0, 0.0)),
         leader: 2,
+        broken: None,
     };
     let positions: Vec<(u32, Vec2)> = (0..5)
         .map(|i| (i, Vec2::new(f64::from(i), 0.5 * f64::from(i % 2))))
@@ -227,6 +230,7 @@ fn legend_glyphs_sit_on_their_labels_rows() {
         centre_line: &[],
         target: None,
         leader: 0,
+        broken: None,
     };
     let path = dir.join("snapshots.svg");
     snapshots(&path, &scene, &run(50, 4)).unwrap();

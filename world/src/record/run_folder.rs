@@ -289,7 +289,8 @@ impl RunFolder {
         let path = self.dir.join("summary.json");
         let text = serde_json::to_string_pretty(&summary).expect("summary serialises");
         std::fs::write(&path, text + "\n").map_err(|e| RunFolderError::Io(path, e))?;
-        crate::plot::run_plots(&self.dir, scenario, &self.memory.steps)
+        let split = summary.disconnection.as_ref();
+        crate::plot::run_plots(&self.dir, scenario, &self.memory.steps, split)
             .map_err(|e| RunFolderError::Io(self.dir.clone(), io::Error::other(e.to_string())))?;
         Ok(summary)
     }

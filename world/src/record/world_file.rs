@@ -85,6 +85,10 @@ pub struct WorldFile {
     pub stall_steps: u64,
     /// Stall threshold as a fraction of u_N.
     pub stall_fraction: f64,
+    /// The `--set` overrides the scenario was loaded with (`key=value`), for the figures'
+    /// titles; absent when none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub overrides: Vec<String>,
     /// How the run was made: the run plan as the command line built it.
     pub run: RunPlan,
     /// Which tether made it.
@@ -140,6 +144,7 @@ impl WorldFile {
             deadlock_steps: scenario.deadlock_steps,
             stall_steps: scenario.stall_steps,
             stall_fraction: scenario.stall_fraction,
+            overrides: scenario.overrides.clone(),
             run,
             tether: Provenance {
                 version: env!("CARGO_PKG_VERSION").to_string(),
@@ -196,6 +201,7 @@ impl WorldFile {
             deadlock_steps: self.deadlock_steps,
             stall_steps: self.stall_steps,
             stall_fraction: self.stall_fraction,
+            overrides: self.overrides.clone(),
         })
     }
 

@@ -179,7 +179,13 @@ pub fn load_str(
                     message: one_line(e.message()),
                 }
             })?;
-    resolve(file, label, stem).map_err(|e| with_line(e, text, overrides))
+    let mut scenario = resolve(file, label, stem).map_err(|e| with_line(e, text, overrides))?;
+    let shown = |o: &Override| match o.value.as_str() {
+        Some(v) => format!("{}={v}", o.key),
+        None => format!("{}={}", o.key, o.value),
+    };
+    scenario.overrides = overrides.iter().map(shown).collect();
+    Ok(scenario)
 }
 
 /// An [`ScenarioError::Invalid`] with the line of its field in `text`, unless a `--set`
@@ -533,6 +539,7 @@ fn resolve(file: ScenarioFile, label: &str, stem: &str) -> Result<Scenario, Scen
         deadlock_steps: r.deadlock_steps,
         stall_steps: r.stall_steps,
         stall_fraction: r.stall_fraction,
+        overrides: Vec::new(),
     };
     let length = scenario.path_length();
     if length.is_nan() || length > MAX_PATH {

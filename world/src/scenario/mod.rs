@@ -71,6 +71,8 @@ pub struct Scenario {
     pub stall_steps: u64,
     /// Stall threshold as a fraction of `u_N`.
     pub stall_fraction: f64,
+    /// The `--set` overrides it was loaded with, as `key=value` in the order given.
+    pub overrides: Vec<String>,
 }
 
 impl Scenario {
@@ -83,6 +85,16 @@ impl Scenario {
             .windows(2)
             .map(|w| (w[1] - w[0]).norm())
             .sum()
+    }
+
+    /// The title of its figures: the name, then the `--set` overrides in brackets when there
+    /// are any, e.g. `fig3-14 (params.los_margin=min)`.
+    pub fn title(&self) -> String {
+        if self.overrides.is_empty() {
+            self.name.clone()
+        } else {
+            format!("{} ({})", self.name, self.overrides.join(", "))
+        }
     }
 
     /// The leader's id (N).

@@ -158,6 +158,8 @@ pub struct Row {
     pub solve_p99_us: f64,
     /// Mean input magnitude per agent id (Table 3.1).
     pub mean_inputs: Vec<f64>,
+    /// The class of a failed run (`None` for one that reached).
+    pub failure: Option<crate::simulation::failure::Failure>,
 }
 
 /// Runs case `k` (from 0) of `plan` in-process. With `keep`, the run is written into that
@@ -206,6 +208,7 @@ pub fn run_case(plan: &Plan, k: usize, keep: Option<&Path>) -> Result<Row, Strin
         mean_inputs: (1..=scenario.agents())
             .map(|i| s.mean_input.get(&i.to_string()).copied().unwrap_or(0.0))
             .collect(),
+        failure: s.failure.clone(),
     })
 }
 

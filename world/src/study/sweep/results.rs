@@ -8,14 +8,20 @@ use crate::scenario::{presets, Override, Scenario, Source};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-/// The measured columns, between the axes and the key columns.
-const MEASURED: [&str; 6] = [
+/// The measured columns, between the axes and the key columns: the run's figures, then the
+/// class of a failed run (`summary.failure`: where, which link, which limit, what held the
+/// stranded agent), empty for a run that reached.
+const MEASURED: [&str; 10] = [
     "outcome",
     "steps",
     "min_fiedler",
     "collisions",
     "solve_p50_us",
     "solve_p99_us",
+    "fail_where",
+    "fail_link",
+    "fail_limit",
+    "fail_held",
 ];
 
 /// The prefix of the per-agent mean input columns (`mean_input_1`, ...).
@@ -201,6 +207,16 @@ impl Columns {
             format!("{:.1}", r.solve_p50_us),
             format!("{:.1}", r.solve_p99_us),
         ]);
+        let f = r.failure.as_ref();
+        cells.extend(
+            [
+                f.and_then(|f| f.place).map(|p| p.as_str()),
+                f.and_then(|f| f.link).map(|l| l.as_str()),
+                f.and_then(|f| f.limit).map(|l| l.as_str()),
+                f.and_then(|f| f.held).map(|h| h.as_str()),
+            ]
+            .map(|c| c.unwrap_or_default().to_string()),
+        );
         match self.half_widths[k] {
             Some(eta) => cells.extend([eta.to_string(), (2.0 * eta).to_string()]),
             None => cells.extend([String::new(), String::new()]),
