@@ -10,7 +10,8 @@
 //!   links, to check a scenario before running it.
 //!
 //! And the figures of a sweep, written by [`plot_sweep`] with [`panels()`]: against any axis,
-//! or for a thesis-shaped sweep the comparison of Figs. 3.15, 3.16 and Table 3.1.
+//! or for a thesis-shaped sweep the comparison of Figs. 3.15, 3.16 and Table 3.1; and for
+//! every sweep the failure classes per path width (`failures.svg`).
 //!
 //! Maps keep an equal scale on both axes: the picture's pixel size follows the data's extent.
 //! Long runs are decimated (at most 2000 points per line) so that files stay small.
@@ -19,12 +20,15 @@
 mod any_sweep;
 mod data;
 mod draw;
+mod failures;
 mod fiedler;
 mod figures;
 mod initial;
 mod inputs;
 mod legend;
 mod panels;
+#[cfg(test)]
+mod readable_tests;
 mod snapshots;
 mod sweep;
 #[cfg(test)]

@@ -1,11 +1,9 @@
 //! A figure of panels side by side, each with lines of points: what the sweep's comparison
 //! figures (thesis Figs. 3.15 and 3.16) are drawn with.
 
-use super::draw::{mesh, render, PlotError, FOLLOWERS, FONT};
-use super::legend::legend_box;
-use plotters::prelude::{
-    ChartBuilder, Color, LineSeries, PathElement, RGBColor, SeriesLabelPosition,
-};
+use super::draw::{bounds_of_chart, mesh, render, PlotError, FOLLOWERS, FONT};
+use super::legend::{emptiest_corner, legend_box};
+use plotters::prelude::{ChartBuilder, Color, LineSeries, PathElement, RGBColor};
 use std::path::Path;
 
 /// One line of a [`panels`] figure.
@@ -26,8 +24,49 @@ pub struct Panel {
     pub lines: Vec<Line>,
 }
 
+/// The range an axis shows for data from `a` to `b`: 5 % more on each side; a single value
+/// `a == b` gets 10 % of itself on each side (at least 0.1), so that one path width shows
+/// round its value rather than on a range of its own; no finite data, `[0, 1]`.
+pub(super) fn axis_range(a: f64, b: f64) -> (f64, f64) {
+    if !(a.is_finite() && b.is_finite()) || b < a {
+        (0.0, 1.0)
+    } else if b > a {
+        let pad = (b - a) * 0.05;
+        (a - pad, b + pad)
+    } else {
+        let pad = (a.abs() * 0.1).max(0.1);
+        (a - pad, a + pad)
+    }
+}
+
+/// Points along a panel's lines, every segment sampled at 20 points as well as its ends: what
+/// the legend must not cover.
+fn ink(panel: &Panel) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    for line in &panel.lines {
+        let pts: Vec<(f64, f64)> = line
+            .points
+            .iter()
+            .copied()
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+            .collect();
+        out.extend(pts.iter().copied());
+        for w in pts.windows(2) {
+            out.extend((1..20).map(|k| {
+                let t = f64::from(k) / 20.0;
+                (
+                    w[0].0 + t * (w[1].0 - w[0].0),
+                    w[0].1 + t * (w[1].1 - w[0].1),
+                )
+            }));
+        }
+    }
+    out
+}
+
 /// Writes `path`: panels side by side, each with lines of points (markers on every point),
-/// sharing the axes' descriptions and the y range (`y_range`, or from the data).
+/// sharing the axes' descriptions and the y range (`y_range`, or from the data). Each
+/// panel's legend goes in the corner its lines cross least.
 pub fn panels(
     path: &Path,
     title: &str,
@@ -51,15 +90,8 @@ pub fn panels(
             (a.min(p.1), b.max(p.1))
         })
     });
-    let pad = |a: f64, b: f64| {
-        if a.is_finite() && b.is_finite() && b > a {
-            ((b - a) * 0.05, a, b)
-        } else {
-            (1.0, 0.0, 1.0)
-        }
-    };
-    let (px, x0, x1) = pad(x0, x1);
-    let (py, y0, y1) = pad(y0, y1);
+    let (x0, x1) = axis_range(x0, x1);
+    let (y0, y1) = axis_range(y0, y1);
     render(path, (420 * n as u32, 460), |root| {
         let root = root.titled(title, (FONT, 22))?;
         for (area, panel) in root.split_evenly((1, n)).iter().zip(panels) {
@@ -68,7 +100,7 @@ pub fn panels(
                 .margin(10)
                 .x_label_area_size(40)
                 .y_label_area_size(55)
-                .build_cartesian_2d(x0 - px..x1 + px, y0 - py..y1 + py)?;
+                .build_cartesian_2d(x0..x1, y0..y1)?;
             mesh(&mut chart, RGBColor(235, 235, 235), 13, x_desc, y_desc).draw()?;
             for (k, line) in panel.lines.iter().enumerate() {
                 let colour = FOLLOWERS[k % FOLLOWERS.len()];
@@ -86,12 +118,8 @@ pub fn panels(
                     });
             }
             if !panel.lines.is_empty() {
-                legend_box(
-                    &mut chart,
-                    SeriesLabelPosition::UpperRight,
-                    RGBColor(180, 180, 180),
-                    12,
-                )?;
+                let corner = emptiest_corner(bounds_of_chart(&chart), &ink(panel));
+                legend_box(&mut chart, corner, RGBColor(180, 180, 180), 12)?;
             }
         }
         Ok(())

@@ -8,6 +8,9 @@
 //! - `steps.svg` (Fig. 3.16): the mean steps to reach the target over the cases that did;
 //! - `table31.md` (Table 3.1): the followers' mean input magnitudes per condition, averaged
 //!   over the reached MPC cases.
+//!
+//! Every sweep also gets `failures.svg` ([`failures`](super::failures)): its failed cases
+//! per path width, stacked by failure class.
 
 use super::{panels, Line, Panel};
 use std::collections::BTreeMap;
@@ -37,6 +40,9 @@ pub(super) struct Case {
     pub means: Vec<f64>,
     /// 2η, when the case has a corridor.
     pub path_width: Option<f64>,
+    /// The failure class, one per [`super::failures::CLASSES`] column (empty for a run that
+    /// reached, and in a results.csv of before the classes).
+    pub failure: [String; 4],
 }
 
 /// A sweep's `results.csv`, read.
@@ -68,6 +74,7 @@ fn read(dir: &Path) -> Result<Results, String> {
         .map_while(|i| col(&format!("mean_input_{i}")))
         .collect();
     let (joined, width) = (col("mean_inputs"), col("path_width"));
+    let classes = super::failures::CLASSES.map(|(name, _)| col(name));
     let axis_cols: Vec<(usize, String)> = headers
         .iter()
         .enumerate()
@@ -97,6 +104,7 @@ fn read(dir: &Path) -> Result<Results, String> {
             steps: num(&rec[steps]),
             means,
             path_width: width.map(|w| num(&rec[w])).filter(|w| w.is_finite()),
+            failure: classes.map(|c| c.map(|c| rec[c].to_string()).unwrap_or_default()),
         });
     }
     Ok(Results {
@@ -131,11 +139,15 @@ pub(super) fn steps(cs: &[&Case]) -> f64 {
 pub fn plot_sweep(dir: &Path, choice: &SweepAxes) -> Result<Vec<PathBuf>, String> {
     let results = read(dir)?;
     let thesis = THESIS.iter().all(|a| results.axes.iter().any(|h| h == a));
-    if thesis && choice.x.is_none() && choice.group.is_none() {
-        thesis_figures(dir, &results.cases)
+    let mut written = if thesis && choice.x.is_none() && choice.group.is_none() {
+        thesis_figures(dir, &results.cases)?
     } else {
-        super::any_sweep::plot(dir, &results, choice)
-    }
+        super::any_sweep::plot(dir, &results, choice)?
+    };
+    let path = dir.join("failures.svg");
+    super::failures::failures(&path, &results.cases).map_err(|e| e.to_string())?;
+    written.push(path);
+    Ok(written)
 }
 
 /// `(angle, controller + speed) -> width -> cases`.

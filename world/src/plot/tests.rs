@@ -9,7 +9,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use tether_common::{Circle, Vec2};
 
 /// A fresh directory under the system's temporary directory.
-fn temp_dir(name: &str) -> PathBuf {
+pub(super) fn temp_dir(name: &str) -> PathBuf {
     static N: AtomicUsize = AtomicUsize::new(0);
     let dir = std::env::temp_dir().join(format!(
         "tether-plot-{}-{}-{name}",
@@ -20,7 +20,7 @@ fn temp_dir(name: &str) -> PathBuf {
     dir
 }
 
-fn read(path: &Path) -> String {
+pub(super) fn read(path: &Path) -> String {
     let svg = std::fs::read_to_string(path).unwrap();
     assert!(svg.contains("<svg"), "{} is not an SVG", path.display());
     svg
@@ -259,7 +259,7 @@ fn legend_glyphs_sit_on_their_labels_rows() {
         let points = line.split("points=\"").nth(1).unwrap();
         points.split([',', ' ']).nth(1).unwrap().parse().unwrap()
     };
-    for (label, colour) in [("leader", "#DC1414"), ("followers", "#1F77B4")] {
+    for (label, colour) in [("leader", "#DC1414"), ("agent 1", "#1F77B4")] {
         let (text, track) = (label_y(label), track_y(colour));
         // the label's top is at `y`; its row is about one font size high
         assert!(
