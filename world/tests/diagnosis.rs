@@ -5,17 +5,24 @@
 use serde_json::Value;
 use tether_tests::{summary, TempRun, WorldCmd};
 
+/// Runs `preset` in-process into `t`'s `run` folder, with `--set set` when given; returns
+/// its summary.
+fn run(t: &TempRun, preset: &str, set: Option<&str>) -> Value {
+    let out = t.join("run");
+    let cmd = WorldCmd::run(preset).inprocess();
+    let cmd = match set {
+        Some(kv) => cmd.set(kv),
+        None => cmd,
+    };
+    cmd.out(&out).quiet().succeeds();
+    summary(&out)
+}
+
 #[test]
 fn fig3_14_with_the_min_margin_names_the_link_4_5_at_step_91_past_d_n() {
     let t = TempRun::new("diagnosis");
+    let s = run(&t, "fig3-14", Some(r#"params.los_margin="min""#));
     let out = t.join("run");
-    WorldCmd::run("fig3-14")
-        .inprocess()
-        .set(r#"params.los_margin="min""#)
-        .out(&out)
-        .quiet()
-        .succeeds();
-    let s = summary(&out);
     assert_eq!(s["outcome"], "disconnected");
     let d = &s["disconnection"];
     assert_eq!(d["step"], 91, "{d}");
@@ -51,13 +58,8 @@ fn fig3_14_with_the_min_margin_names_the_link_4_5_at_step_91_past_d_n() {
 #[test]
 fn a_run_that_reaches_has_no_disconnection_and_no_failure() {
     let t = TempRun::new("diagnosis-reached");
+    let s = run(&t, "fig3-12", None);
     let out = t.join("run");
-    WorldCmd::run("fig3-12")
-        .inprocess()
-        .out(&out)
-        .quiet()
-        .succeeds();
-    let s = summary(&out);
     assert_eq!(s["outcome"], "reached");
     assert_eq!(s["disconnection"], Value::Null);
     assert_eq!(s["failure"], Value::Null);

@@ -15,6 +15,14 @@ pub struct Line {
     pub points: Vec<(f64, f64)>,
 }
 
+impl Line {
+    /// Its points whose coordinates are both finite, in order.
+    fn finite_points(&self) -> Vec<(f64, f64)> {
+        let finite = |p: &(f64, f64)| p.0.is_finite() && p.1.is_finite();
+        self.points.iter().copied().filter(finite).collect()
+    }
+}
+
 /// One panel of a [`panels`] figure.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Panel {
@@ -44,12 +52,7 @@ pub(super) fn axis_range(a: f64, b: f64) -> (f64, f64) {
 fn ink(panel: &Panel) -> Vec<(f64, f64)> {
     let mut out = Vec::new();
     for line in &panel.lines {
-        let pts: Vec<(f64, f64)> = line
-            .points
-            .iter()
-            .copied()
-            .filter(|p| p.0.is_finite() && p.1.is_finite())
-            .collect();
+        let pts = line.finite_points();
         out.extend(pts.iter().copied());
         for w in pts.windows(2) {
             out.extend((1..20).map(|k| {
@@ -104,12 +107,7 @@ pub fn panels(
             mesh(&mut chart, RGBColor(235, 235, 235), 13, x_desc, y_desc).draw()?;
             for (k, line) in panel.lines.iter().enumerate() {
                 let colour = FOLLOWERS[k % FOLLOWERS.len()];
-                let pts: Vec<(f64, f64)> = line
-                    .points
-                    .iter()
-                    .copied()
-                    .filter(|p| p.0.is_finite() && p.1.is_finite())
-                    .collect();
+                let pts = line.finite_points();
                 chart
                     .draw_series(LineSeries::new(pts, colour.stroke_width(2)).point_size(4))?
                     .label(&line.label)

@@ -60,12 +60,18 @@ fn scene(leader: u32) -> Scene<'static> {
     }
 }
 
-#[test]
-fn snapshot_labels_of_a_flock_that_stands_still_do_not_overlap() {
-    let dir = temp_dir("labels");
+/// The snapshots of four agents standing still for 300 steps, in a fresh `name` folder.
+fn still_flock(name: &str) -> (std::path::PathBuf, String) {
+    let dir = temp_dir(name);
     let path = dir.join("snapshots.svg");
     snapshots(&path, &scene(4), &standing(300, 4)).unwrap();
     let svg = read(&path);
+    (dir, svg)
+}
+
+#[test]
+fn snapshot_labels_of_a_flock_that_stands_still_do_not_overlap() {
+    let (dir, svg) = still_flock("labels");
     let boxes: Vec<(String, LabelBox)> = texts(&svg)
         .into_iter()
         .filter(|t| t.2.starts_with("k="))
@@ -102,10 +108,8 @@ fn snapshot_labels_of_a_flock_that_stands_still_do_not_overlap() {
 
 #[test]
 fn each_agent_keeps_its_colour_in_every_snapshot_and_the_legend_names_it() {
-    let dir = temp_dir("ids");
+    let (dir, svg) = still_flock("ids");
     let path = dir.join("snapshots.svg");
-    snapshots(&path, &scene(4), &standing(300, 4)).unwrap();
-    let svg = read(&path);
     let names: Vec<String> = texts(&svg).into_iter().map(|t| t.2).collect();
     // the followers' colours, in id order (the palette of colour_map)
     for (id, colour) in [(1, "#1F77B4"), (2, "#FF7F0E"), (3, "#2CA02C")] {

@@ -106,6 +106,10 @@ fn a_deadlock_at_the_mouth_held_by_d_c_names_the_rearmost_follower() {
         }
     );
     assert_eq!(f.held.unwrap().as_str(), "d_c");
+    assert_eq!(
+        serde_json::to_string(&f).unwrap(),
+        r#"{"agent":1,"where":"mouth","link":null,"limit":null,"held":"d_c"}"#
+    );
     // a timeout of the same state, with agent 1 not having moved: soft terms held it
     let f = classify(&s, &ctx, Outcome::Timeout, None, Some(&r0), &r0).unwrap();
     assert_eq!((f.agent, f.held), (1, Some(Held::Soft)));
