@@ -65,6 +65,14 @@ impl Legend {
         };
         let line =
             |style: ShapeStyle| move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style);
+        // two dashes, relative to the entry
+        let dashed = |style: ShapeStyle| {
+            move |(x, y)| {
+                EmptyElement::at((x, y))
+                    + PathElement::new(vec![(0, 0), (7, 0)], style)
+                    + PathElement::new(vec![(12, 0), (20, 0)], style)
+            }
+        };
         if self.leader {
             entry(chart, "leader", agent(LEADER, 2, 5))?;
         }
@@ -78,21 +86,13 @@ impl Legend {
             entry(chart, "active links", line(active_link()))?;
         }
         if self.broken {
-            entry(chart, "link that broke", |(x, y)| {
-                EmptyElement::at((x, y))
-                    + PathElement::new(vec![(0, 0), (7, 0)], BROKEN.stroke_width(3))
-                    + PathElement::new(vec![(12, 0), (20, 0)], BROKEN.stroke_width(3))
-            })?;
+            entry(chart, "link that broke", dashed(BROKEN.stroke_width(3)))?;
         }
         if self.sensing {
             entry(chart, "sensing links", line(sensing_link()))?;
         }
         if self.centre_line {
-            entry(chart, "centre line", |(x, y)| {
-                EmptyElement::at((x, y))
-                    + PathElement::new(vec![(0, 0), (7, 0)], CENTRE_LINE.stroke_width(1))
-                    + PathElement::new(vec![(12, 0), (20, 0)], CENTRE_LINE.stroke_width(1))
-            })?;
+            entry(chart, "centre line", dashed(CENTRE_LINE.stroke_width(1)))?;
         }
         if self.obstacles {
             entry(chart, "obstacles", |(x, y)| {
