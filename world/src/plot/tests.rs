@@ -9,7 +9,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use tether_common::{Circle, Vec2};
 
 /// A fresh directory under the system's temporary directory.
-fn temp_dir(name: &str) -> PathBuf {
+pub(super) fn temp_dir(name: &str) -> PathBuf {
     static N: AtomicUsize = AtomicUsize::new(0);
     let dir = std::env::temp_dir().join(format!(
         "tether-plot-{}-{}-{name}",
@@ -20,7 +20,7 @@ fn temp_dir(name: &str) -> PathBuf {
     dir
 }
 
-fn read(path: &Path) -> String {
+pub(super) fn read(path: &Path) -> String {
     let svg = std::fs::read_to_string(path).unwrap();
     assert!(svg.contains("<svg"), "{} is not an SVG", path.display());
     svg
@@ -81,6 +81,7 @@ fn snapshots_draws_every_obstacle_and_the_steps() {
         centre_line: &line,
         target: Some(Vec2::new(35.0, 0.0)),
         leader: 0,
+        broken: None,
     };
     let frames = run(600, 6);
     let path = dir.join("snapshots.svg");
@@ -111,6 +112,7 @@ fn snapshots_keeps_true_scale() {
         centre_line: &[],
         target: None,
         leader: 0,
+        broken: None,
     };
     let path = dir.join("wide.svg");
     snapshots(&path, &scene, &[]).unwrap();
@@ -170,6 +172,7 @@ fn initial_state_labels_agents() {
         centre_line: &[],
         target: Some(Vec2::new(30.0, 0.0)),
         leader: 2,
+        broken: None,
     };
     let positions: Vec<(u32, Vec2)> = (0..5)
         .map(|i| (i, Vec2::new(f64::from(i), 0.5 * f64::from(i % 2))))
@@ -227,6 +230,7 @@ fn legend_glyphs_sit_on_their_labels_rows() {
         centre_line: &[],
         target: None,
         leader: 0,
+        broken: None,
     };
     let path = dir.join("snapshots.svg");
     snapshots(&path, &scene, &run(50, 4)).unwrap();
@@ -255,7 +259,7 @@ fn legend_glyphs_sit_on_their_labels_rows() {
         let points = line.split("points=\"").nth(1).unwrap();
         points.split([',', ' ']).nth(1).unwrap().parse().unwrap()
     };
-    for (label, colour) in [("leader", "#DC1414"), ("followers", "#1F77B4")] {
+    for (label, colour) in [("leader", "#DC1414"), ("agent 1", "#1F77B4")] {
         let (text, track) = (label_y(label), track_y(colour));
         // the label's top is at `y`; its row is about one font size high
         assert!(

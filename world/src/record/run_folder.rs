@@ -260,6 +260,15 @@ impl RunFolder {
         self.events.flush()
     }
 
+    fn write_event(&mut self, e: &impl serde::Serialize) {
+        if self.error.is_none() {
+            let line = serde_json::to_string(e).expect("events serialise");
+            if let Err(err) = writeln!(self.events, "{line}") {
+                self.error = Some(RunFolderError::Io(self.dir.join("events.jsonl"), err));
+            }
+        }
+    }
+
     /// Writes `summary.json` and the plots; returns the summary.
     pub fn finish(mut self, scenario: &Scenario, end: &RunEnd) -> Result<Summary, RunFolderError> {
         if let Some(e) = self.error.take() {
@@ -280,7 +289,8 @@ impl RunFolder {
         let path = self.dir.join("summary.json");
         let text = serde_json::to_string_pretty(&summary).expect("summary serialises");
         std::fs::write(&path, text + "\n").map_err(|e| RunFolderError::Io(path, e))?;
-        crate::plot::run_plots(&self.dir, scenario, &self.memory.steps)
+        let split = summary.disconnection.as_ref();
+        crate::plot::run_plots(&self.dir, scenario, &self.memory.steps, split)
             .map_err(|e| RunFolderError::Io(self.dir.clone(), io::Error::other(e.to_string())))?;
         Ok(summary)
     }
@@ -289,6 +299,9 @@ impl RunFolder {
 impl Sink for RunFolder {
     fn step(&mut self, r: &StepRecord) {
         self.summary.step(r);
+        if let Some(e) = self.summary.disconnection_event() {
+            self.write_event(&e);
+        }
         self.memory.step(r);
         if let Some(p) = &mut self.profile {
             p.step(r);
@@ -303,11 +316,6 @@ impl Sink for RunFolder {
 
     fn event(&mut self, e: &Event) {
         self.summary.event(e);
-        if self.error.is_none() {
-            let line = serde_json::to_string(e).expect("events serialise");
-            if let Err(err) = writeln!(self.events, "{line}") {
-                self.error = Some(RunFolderError::Io(self.dir.join("events.jsonl"), err));
-            }
-        }
+        self.write_event(e);
     }
 }
