@@ -15,7 +15,8 @@
 //! - [`plot`]: the figures, one file each;
 //! - [`progress`]: the progress of long jobs on stderr (a bar, plain lines, or nothing);
 //! - [`cli`]: the `tether-world` command line;
-//! - [`supervisor`]: the parent of `tether-world run` that records a world engine's death.
+//! - [`supervisor`]: the parent of `tether-world run` that records a world engine's death;
+//! - [`viewer`]: `viewer.html`, the page that animates a run folder.
 #![warn(missing_docs)]
 
 pub mod cli;
@@ -27,3 +28,4 @@ pub mod scenario;
 pub mod simulation;
 pub mod study;
 pub mod supervisor;
+pub mod viewer;
