@@ -132,6 +132,10 @@ fn ctrl_c_stops_the_whole_flock_and_keeps_what_was_recorded() {
         "the final state is recorded: {last:?}"
     );
     assert!(out.join("snapshots.svg").exists());
+    assert!(
+        out.join("viewer.html").exists(),
+        "an interrupted run has its viewer"
+    );
 }
 
 #[test]

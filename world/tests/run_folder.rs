@@ -6,7 +6,7 @@ use tether_tests::{
     assert_one_line_failure, describe, fixture, s, stdout, summary, TempRun, WorldCmd,
 };
 
-const RUN_FILES: [&str; 8] = [
+const RUN_FILES: [&str; 9] = [
     "world.json",
     "trajectory.csv",
     "timing.csv",
@@ -15,6 +15,7 @@ const RUN_FILES: [&str; 8] = [
     "snapshots.svg",
     "fiedler.svg",
     "inputs.svg",
+    "viewer.html",
 ];
 
 /// `run short.toml --mode inprocess --out OUT --quiet`, started in the folder of `t`.

@@ -78,6 +78,12 @@ pub enum Command {
         /// The run folder to check.
         dir: PathBuf,
     },
+    /// Write (or refresh) a run folder's `viewer.html` from its files alone and print its
+    /// path: open it in a browser to watch the run (no server, no network).
+    View {
+        /// The run folder.
+        dir: PathBuf,
+    },
     /// Run the Cartesian product of a sweep file's overrides in-process on all cores into
     /// `DIR/results.csv` (resumable: cases already there are skipped).
     Sweep {
@@ -281,6 +287,10 @@ fn dispatch(command: Command) -> Result<i32, String> {
             force,
         } => run::replay(&dir, out, mode, force).map(|same| i32::from(!same)),
         Command::Check { dir } => check(&dir),
+        Command::View { dir } => {
+            println!("{}", crate::viewer::write(&dir)?.display());
+            Ok(0)
+        }
         Command::Sweep {
             file,
             out,

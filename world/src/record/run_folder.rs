@@ -1,6 +1,6 @@
 //! The run folder: `trajectory.csv`, `timing.csv` and `events.jsonl` written step by step
-//! and flushed, so a crash loses at most the step in flight; `summary.json` and the plots at
-//! the end.
+//! and flushed, so a crash loses at most the step in flight; `summary.json`, the plots and
+//! `viewer.html` at the end.
 
 use crate::record::latency::Profile;
 use crate::record::summary::{Summary, SummaryBuilder};
@@ -260,7 +260,8 @@ impl RunFolder {
         self.events.flush()
     }
 
-    /// Writes `summary.json` and the plots; returns the summary.
+    /// Writes `summary.json`, the plots and `viewer.html` (from the folder's files, once
+    /// every other is written); returns the summary.
     pub fn finish(mut self, scenario: &Scenario, end: &RunEnd) -> Result<Summary, RunFolderError> {
         if let Some(e) = self.error.take() {
             return Err(e);
@@ -282,6 +283,13 @@ impl RunFolder {
         std::fs::write(&path, text + "\n").map_err(|e| RunFolderError::Io(path, e))?;
         crate::plot::run_plots(&self.dir, scenario, &self.memory.steps)
             .map_err(|e| RunFolderError::Io(self.dir.clone(), io::Error::other(e.to_string())))?;
+        // the viewer reads the folder: the end event must be in events.jsonl
+        self.events
+            .flush()
+            .map_err(|e| RunFolderError::Io(self.dir.join("events.jsonl"), e))?;
+        crate::viewer::write(&self.dir).map_err(|e| {
+            RunFolderError::Io(self.dir.join(crate::viewer::FILE), io::Error::other(e))
+        })?;
         Ok(summary)
     }
 }
