@@ -43,7 +43,7 @@ fn stalled_run(t: &TempRun, out: &Path) -> Child {
 }
 
 /// The supervisor exits with [`CRASHED`], and the folder says `crashed` with `cause`, a last
-/// step and the trajectory cut to it, and passes `check`.
+/// step and the trajectory cut to it, passes `check` and has its `viewer.html`.
 fn assert_crashed(w: &mut Child, out: &Path, signal: Option<i32>, cause: &str) -> Value {
     let status = wait_for_exit(w, Duration::from_secs(20)).expect("the supervisor exits");
     assert_eq!(status.code(), Some(CRASHED), "{status:?}");
@@ -63,6 +63,10 @@ fn assert_crashed(w: &mut Child, out: &Path, signal: Option<i32>, cause: &str) -
     assert_eq!(end["outcome"], "crashed");
     assert_eq!(end["step"].as_u64(), Some(last));
     assert_checks(out);
+    assert!(
+        out.join("viewer.html").exists(),
+        "a crashed run has its viewer"
+    );
     s
 }
 

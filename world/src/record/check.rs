@@ -83,10 +83,7 @@ pub struct Recomputed {
 
 /// Recomputes the figures of the run in `dir` (see [`Recomputed`]).
 pub fn recompute(dir: &Path) -> Result<Recomputed, String> {
-    let world = WorldFile::read(dir)?;
-    let scenario = world
-        .scenario()
-        .map_err(|e| format!("{}: {e}", dir.join("world.json").display()))?;
+    let (world, scenario) = WorldFile::read_scenario(dir)?;
     let n = scenario.agents();
     let steps = rows(dir, n)?;
     let p = &scenario.params;

@@ -76,10 +76,7 @@ pub struct AgentState {
 /// `events.jsonl`, `summary.json` and `problems.jsonl` are read when present. Errors name the
 /// file, and the line for line-based files.
 pub fn read(dir: &Path) -> Result<Playback, String> {
-    let world = WorldFile::read(dir)?;
-    let scenario = world
-        .scenario()
-        .map_err(|e| format!("{}: {e}", dir.join("world.json").display()))?;
+    let (world, scenario) = WorldFile::read_scenario(dir)?;
     let n = scenario.agents();
     let events = read_events(dir)?;
     let mut deactivated = Deactivated::new(&events);

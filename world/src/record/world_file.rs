@@ -199,6 +199,16 @@ impl WorldFile {
         })
     }
 
+    /// Reads `world.json` from a run folder and its scenario, checked (see
+    /// [`WorldFile::scenario`]), with an error naming the file.
+    pub fn read_scenario(dir: &std::path::Path) -> Result<(Self, Scenario), String> {
+        let world = Self::read(dir)?;
+        let scenario = world
+            .scenario()
+            .map_err(|e| format!("{}: {e}", dir.join("world.json").display()))?;
+        Ok((world, scenario))
+    }
+
     /// Reads `world.json` from a run folder, with an error naming the file.
     pub fn read(dir: &std::path::Path) -> Result<Self, String> {
         let path = dir.join("world.json");

@@ -185,7 +185,9 @@ pub(super) fn record(dir: &Path, last: Option<u64>, death: Death) -> Result<(), 
     };
     let path = dir.join("summary.json");
     let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
-    std::fs::write(&path, json + "\n").map_err(|e| format!("{}: {e}", path.display()))
+    std::fs::write(&path, json + "\n").map_err(|e| format!("{}: {e}", path.display()))?;
+    // the viewer of the run as completed, as a run that ends by its rules writes
+    crate::viewer::write(dir).map(|_| ())
 }
 
 #[cfg(test)]

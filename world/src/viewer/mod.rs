@@ -89,17 +89,18 @@ fn flat(pairs: &[(u32, u32)]) -> Vec<u32> {
     pairs.iter().flat_map(|&(i, j)| [i, j]).collect()
 }
 
-/// One array per agent, one entry per frame, of `value` (null where the agent has no row).
+/// One array per agent, one entry per frame, of `value` of the agent and whether the frame
+/// is the last (null where the agent has no row, or no value).
 fn per_agent<T: Copy>(
     frames: &[Frame],
     n: usize,
-    value: impl Fn(&playback::AgentState, bool) -> T,
+    value: impl Fn(&playback::AgentState, bool) -> Option<T>,
 ) -> Vec<Vec<Option<T>>> {
     let mut out = vec![vec![None; frames.len()]; n];
     for (t, f) in frames.iter().enumerate() {
         for a in &f.agents {
             if let Some(slot) = out.get_mut(a.id as usize - 1) {
-                slot[t] = Some(value(a, f.last));
+                slot[t] = value(a, f.last);
             }
         }
     }
@@ -149,23 +150,11 @@ fn data(p: &Playback) -> Data<'_> {
             .collect(),
         target: [round(s.target.x, pos), round(s.target.y, pos)],
         steps: frames.iter().map(|f| f.step).collect(),
-        x: per_agent(frames, n, |a, _| fixed(a.position.x, pos))
-            .into_iter()
-            .map(flatten)
-            .collect(),
-        y: per_agent(frames, n, |a, _| fixed(a.position.y, pos))
-            .into_iter()
-            .map(flatten)
-            .collect(),
-        ux: per_agent(frames, n, |a, _| fixed(a.input.x, INPUT_SCALE))
-            .into_iter()
-            .map(flatten)
-            .collect(),
-        uy: per_agent(frames, n, |a, _| fixed(a.input.y, INPUT_SCALE))
-            .into_iter()
-            .map(flatten)
-            .collect(),
-        status: per_agent(frames, n, |a, last| status_code(a.status, last)),
+        x: per_agent(frames, n, |a, _| fixed(a.position.x, pos)),
+        y: per_agent(frames, n, |a, _| fixed(a.position.y, pos)),
+        ux: per_agent(frames, n, |a, _| fixed(a.input.x, INPUT_SCALE)),
+        uy: per_agent(frames, n, |a, _| fixed(a.input.y, INPUT_SCALE)),
+        status: per_agent(frames, n, |a, last| Some(status_code(a.status, last))),
         statuses: STATUSES,
         fiedler: frames.iter().map(|f| round(f.fiedler, 1e6)).collect(),
         links: frames.iter().map(|f| flat(&f.links)).collect(),
@@ -196,10 +185,6 @@ fn data(p: &Playback) -> Data<'_> {
                 .collect()
         }),
     }
-}
-
-fn flatten(v: Vec<Option<Option<i64>>>) -> Vec<Option<i64>> {
-    v.into_iter().map(Option::flatten).collect()
 }
 
 /// The page of `p`: the asset with its style, its script and the run's data inlined.
