@@ -326,7 +326,17 @@ fn los_min(t: &TempRun) -> PathBuf {
     let events = dir.join("events.jsonl");
     let text = std::fs::read_to_string(&events).unwrap();
     if !text.contains("\"disconnection\"") {
-        std::fs::write(&events, format!("{DISCONNECTION}\n{text}")).unwrap();
+        // before the end event, where the world writes it
+        let (before, end) = text
+            .trim_end()
+            .rsplit_once('\n')
+            .unwrap_or(("", text.trim_end()));
+        let before = if before.is_empty() {
+            String::new()
+        } else {
+            format!("{before}\n")
+        };
+        std::fs::write(&events, format!("{before}{DISCONNECTION}\n{end}\n")).unwrap();
     }
     let out = WorldCmd::new(["view", s(&dir)]).succeeds();
     assert_eq!(stdout(&out).trim(), s(&dir.join("viewer.html")));

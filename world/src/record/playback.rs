@@ -207,17 +207,27 @@ fn read_weights(dir: &Path) -> Result<Option<Weights>, String> {
 }
 
 /// The links deactivated by the followers, replayed from the `link_deactivated` and
-/// `link_reactivated` events in their order.
+/// `link_reactivated` events in their order (the world writes them step by step).
 struct Deactivated<'a> {
-    events: std::iter::Peekable<std::slice::Iter<'a, Value>>,
+    /// The link events, in file order.
+    links: Vec<&'a Value>,
+    /// How many of them are replayed.
+    done: usize,
     /// `(agent, other)` links agent has deactivated.
     by: BTreeSet<(u32, u32)>,
 }
 
 impl<'a> Deactivated<'a> {
     fn new(events: &'a [Value]) -> Self {
+        let link = |e: &&Value| {
+            matches!(
+                e["kind"].as_str(),
+                Some("link_deactivated" | "link_reactivated")
+            )
+        };
         Self {
-            events: events.iter().peekable(),
+            links: events.iter().filter(link).collect(),
+            done: 0,
             by: BTreeSet::new(),
         }
     }
@@ -226,9 +236,11 @@ impl<'a> Deactivated<'a> {
     /// `k` (a decision at x(k) deactivates its links at x(k)).
     fn until(&mut self, k: u64) -> BTreeSet<(u32, u32)> {
         while let Some(e) = self
-            .events
-            .next_if(|e| e["step"].as_u64().unwrap_or(0) <= k)
+            .links
+            .get(self.done)
+            .filter(|e| e["step"].as_u64().unwrap_or(0) <= k)
         {
+            self.done += 1;
             let ends = (e["agent"].as_u64(), e["other"].as_u64());
             let (Some(a), Some(o)) = ends else { continue };
             let link = (a as u32, o as u32);
@@ -331,6 +343,8 @@ mod tests {
         let events: Vec<Value> = [
             r#"{"kind":"link_deactivated","step":3,"agent":2,"other":1}"#,
             r#"{"kind":"fallback","step":4,"agent":2}"#,
+            // a record out of step order does not hold the links back
+            r#"{"kind":"disconnection","step":9}"#,
             r#"{"kind":"link_reactivated","step":6,"agent":2,"other":1}"#,
         ]
         .iter()

@@ -99,7 +99,7 @@ fn per_agent<T: Copy>(
     let mut out = vec![vec![None; frames.len()]; n];
     for (t, f) in frames.iter().enumerate() {
         for a in &f.agents {
-            if let Some(slot) = out.get_mut(a.id as usize - 1) {
+            if let Some(slot) = (a.id as usize).checked_sub(1).and_then(|i| out.get_mut(i)) {
                 slot[t] = value(a, f.last);
             }
         }
