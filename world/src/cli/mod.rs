@@ -88,6 +88,12 @@ pub enum Command {
         #[arg(long, value_name = "FILE")]
         mcap: PathBuf,
     },
+    /// Write (or refresh) a run folder's `viewer.html` from its files alone and print its
+    /// path: open it in a browser to watch the run (no server, no network).
+    View {
+        /// The run folder.
+        dir: PathBuf,
+    },
     /// Run the Cartesian product of a sweep file's overrides in-process on all cores into
     /// `DIR/results.csv` (resumable: cases already there are skipped).
     Sweep {
@@ -296,6 +302,10 @@ fn dispatch(command: Command) -> Result<i32, String> {
         } => run::replay(&dir, out, mode, force).map(|same| i32::from(!same)),
         Command::Check { dir } => check(&dir),
         Command::Export { dir, mcap } => export(&dir, &mcap).map(|()| 0),
+        Command::View { dir } => {
+            println!("{}", crate::viewer::write(&dir)?.display());
+            Ok(0)
+        }
         Command::Sweep {
             file,
             out,
