@@ -73,6 +73,9 @@ pub enum SolveStatus {
     /// No input was applied: the agent is frozen by a fault policy, or its input was
     /// rejected.
     Frozen = 5,
+    /// The leader held its step so as not to stretch a link past `D_n` minus its margin
+    /// (option `leader_wait`).
+    Waiting = 6,
 }
 
 impl SolveStatus {
@@ -85,12 +88,13 @@ impl SolveStatus {
             Self::Path => "path",
             Self::Arrived => "arrived",
             Self::Frozen => "frozen",
+            Self::Waiting => "waiting",
         }
     }
 
     /// The status of this record name, if any (the inverse of [`SolveStatus::as_str`]).
     pub fn from_name(name: &str) -> Option<Self> {
-        (0..=5)
+        (0..=6)
             .filter_map(Self::from_code)
             .find(|s| s.as_str() == name)
     }
@@ -104,6 +108,7 @@ impl SolveStatus {
             3 => Self::Path,
             4 => Self::Arrived,
             5 => Self::Frozen,
+            6 => Self::Waiting,
             _ => return None,
         })
     }

@@ -26,10 +26,11 @@ pub struct BoundedLeader {
 
 impl BoundedLeader {
     /// A bounded leader that follows `path` (its last point is the target) at `speed` m per
-    /// step, with `u_max` from [`bounds::u_max`].
+    /// step, with `u_max` from [`bounds::u_max`]; it waits as the option `leader_wait` of
+    /// `params` says.
     pub fn new(path: Vec<Vec2>, speed: f64, params: Params, update: UpdateMode) -> Self {
         Self {
-            leader: Leader::new(path, speed),
+            leader: Leader::new(path, speed).waiting_for(&params),
             u_max: bounds::u_max(&params),
             params,
             update,

@@ -9,6 +9,7 @@ mod bounded;
 
 pub use bounded::BoundedLeader;
 
+use tether_common::geometry::min_clearance;
 use tether_common::{Briefing, Controller, ControllerKind, Decision, SolveStatus, Vec2, View};
 
 /// The leader's controller for `briefing`, the one place that chooses it (the in-process
@@ -17,13 +18,49 @@ use tether_common::{Briefing, Controller, ControllerKind, Decision, SolveStatus,
 pub fn build(briefing: &Briefing) -> Box<dyn Controller> {
     let (path, p) = (briefing.waypoints(), &briefing.params);
     match briefing.plan.controller {
-        ControllerKind::Mpc => Box::new(Leader::new(path, p.leader_speed)),
+        ControllerKind::Mpc => Box::new(Leader::new(path, p.leader_speed).waiting_for(p)),
         ControllerKind::Gradient => Box::new(BoundedLeader::new(
             path,
             p.leader_speed,
             p.clone(),
             briefing.plan.update,
         )),
+    }
+}
+
+/// The option `leader_wait`: hold the step while it would carry a link past
+/// `D_n - margin`, or bring its line of sight within `D_l + margin` of an obstacle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Wait {
+    /// `D_n` (m): the sensed agents within it are the leader's links.
+    d_n: f64,
+    /// `D_l` (m): the least clearance of a line of sight (3.5).
+    d_l: f64,
+    /// `leader_wait_margin` (m).
+    margin: f64,
+}
+
+impl Wait {
+    /// Whether `input` would carry one of the leader's links (a sensed agent within `D_n`)
+    /// farther than `D_n - margin` while lengthening it, or its line of sight nearer than
+    /// `D_l + margin` to a sensed obstacle while narrowing it. A link already past a limit
+    /// may recover; the leader's step never makes it worse.
+    fn holds(&self, view: &View, input: Vec2) -> bool {
+        let obstacles = view.finite_obstacles();
+        let clearance = |from: Vec2, to: Vec2| {
+            min_clearance(from, to, &obstacles).map_or(f64::INFINITY, |(_, c)| c)
+        };
+        view.agents
+            .iter()
+            .map(|a| a.offset)
+            .filter(|o| o.iter().all(|c| c.is_finite()) && o.norm() <= self.d_n)
+            .any(|o| {
+                let after = (o - input).norm();
+                let stretches = after > self.d_n - self.margin && after > o.norm();
+                let seen = clearance(input, o);
+                let hides = seen < self.d_l + self.margin && seen < clearance(Vec2::zeros(), o);
+                stretches || hides
+            })
     }
 }
 
@@ -35,6 +72,8 @@ pub struct Leader {
     /// Index of the waypoint being headed for; `None` until the first view places the
     /// leader on its path.
     next: Option<usize>,
+    /// The option `leader_wait`, when on.
+    wait: Option<Wait>,
 }
 
 impl Leader {
@@ -46,7 +85,19 @@ impl Leader {
             path,
             speed,
             next: None,
+            wait: None,
         }
+    }
+
+    /// The same leader, holding its step as the option `leader_wait` of `params` says (no
+    /// change when it is off).
+    pub fn waiting_for(mut self, params: &tether_common::Params) -> Self {
+        self.wait = params.leader_wait.then_some(Wait {
+            d_n: params.d_n,
+            d_l: params.d_l,
+            margin: params.leader_wait_margin,
+        });
+        self
     }
 
     /// The index of the waypoint ending the path segment nearest to `position` (the first
@@ -105,7 +156,16 @@ impl Controller for Leader {
                 ..Decision::default()
             };
         };
+        let before = self.next;
         let (input, status) = self.input_from(position);
+        if self.wait.is_some_and(|w| w.holds(view, input)) {
+            // the waypoint it did not move towards stays the one it heads for
+            self.next = before;
+            return Decision {
+                status: SolveStatus::Waiting,
+                ..Decision::default()
+            };
+        }
         Decision {
             input,
             status,

@@ -1,5 +1,6 @@
 //! Full in-process runs of the shipped presets through the binary (issue 3's acceptance):
-//! fig3-12, fig3-13, fig3-14 and ch2-open reach under both update orders; every preset is
+//! fig3-12, fig3-13, fig3-14 and ch2-open reach under both update orders (the chapter-3
+//! figures also under the balanced set `preset = "chapter3-balanced"`); every preset is
 //! collision-free under both update orders and the literal readings `los_margin = min` and
 //! `cohesion_scale = thesis`, whatever the outcome. Every run folder is checked for its
 //! format and for its consistency with itself (trajectory, summary, events), and runs are
@@ -22,6 +23,9 @@ const D_O: f64 = 0.1;
 /// state.
 const FOLLOWER_STATUSES: [&str; 5] = ["solved", "iteration_limit", "fallback", "frozen", "end"];
 const LEADER_STATUSES: [&str; 4] = ["path", "arrived", "frozen", "end"];
+
+/// The balanced parameter set (issue 18): `D_r = 0.5`, `c1 = "rule"`.
+const BALANCED: &str = "preset=\"chapter3-balanced\"";
 
 /// The options of a run besides the preset.
 const UPDATES: [&str; 2] = ["simultaneous", "sequential"];
@@ -239,18 +243,23 @@ fn check(r: &Run, dir: &Path, update: &str, context: &str) {
 }
 
 /// Every run of a preset: both update orders with the defaults (which must reach when
-/// `must_reach`), then the literal readings under both (collision-free, checked in `run`).
+/// `must_reach`), the same under the balanced set for a chapter-3 preset, then the literal
+/// readings under both (collision-free, checked in `run`).
 fn preset(name: &str, must_reach: bool) {
-    for update in UPDATES {
-        let r = run(name, update, None);
-        if must_reach {
-            assert_eq!(
-                r.summary["outcome"], "reached",
-                "{name} --update {update}: {}",
-                r.summary
-            );
+    let balanced = must_reach && name != "ch2-open";
+    let sets = [None, Some(BALANCED)];
+    for set in &sets[..if balanced { 2 } else { 1 }] {
+        for update in UPDATES {
+            let r = run(name, update, *set);
+            if must_reach {
+                assert_eq!(
+                    r.summary["outcome"], "reached",
+                    "{name} --update {update} --set {set:?}: {}",
+                    r.summary
+                );
+            }
+            drop(r.dir);
         }
-        drop(r.dir);
     }
     for set in LITERAL {
         for update in UPDATES {

@@ -57,8 +57,8 @@ struct SecondOrder;
 impl StageModel for SecondOrder {
     fn write(&self, qp: &mut Qp, t: usize, y: Vec2, stage: &Surroundings, p: &Params) {
         let (v, hess) = model(y, stage.links, p);
-        let lin = p.c1 * (v.gradient - hess * y);
-        qp.add_position_quadratic(t, p.c1 * hess, lin);
+        let lin = p.c1() * (v.gradient - hess * y);
+        qp.add_position_quadratic(t, p.c1() * hess, lin);
     }
 }
 
@@ -100,7 +100,7 @@ mod tests {
             );
             let m = Modelled::new(&F1, &s, &p, 0.4, ybar);
             assert_eq!(m.slacks, 0);
-            let g = p.c1 * value(ybar, &links, &p).gradient;
+            let g = p.c1() * value(ybar, &links, &p).gradient;
             assert!(
                 (m.slope(ybar) - g).norm() < 1e-6 * (1.0 + g.norm()),
                 "slope at ybar"
@@ -108,7 +108,7 @@ mod tests {
             // The model is quadratic: its value differences are those of the second-order
             // expansion, whose constant `c1 f1(ybar)` the QP leaves out.
             let d = v(0.03, -0.02);
-            let taylor = g.dot(&d) + 0.5 * p.c1 * (d.transpose() * h * d)[0];
+            let taylor = g.dot(&d) + 0.5 * p.c1() * (d.transpose() * h * d)[0];
             assert!((m.at(ybar + d) - m.at(ybar) - taylor).abs() < 1e-12);
         }
     }

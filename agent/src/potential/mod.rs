@@ -80,7 +80,7 @@ pub struct Terms {
 impl Terms {
     /// `U = c1 f1 + c2 f2 + c3 f3 + c4 f4` (3.11).
     pub fn total(&self, p: &Params) -> f64 {
-        p.c1 * self.f1 + p.c2 * self.f2 + p.c3 * self.f3 + p.c4 * self.f4
+        p.c1() * self.f1 + p.c2 * self.f2 + p.c3 * self.f3 + p.c4 * self.f4
     }
 
     /// Term-wise sum.
@@ -106,7 +106,7 @@ pub fn field(y: Vec2, s: &Surroundings, params: &Params) -> Terms {
 
 /// `grad U = c1 grad f1 + c2 grad f2 + c3 grad f3 + c4 grad f4` at `y` (3.11).
 pub fn gradient(y: Vec2, s: &Surroundings, params: &Params) -> Vec2 {
-    params.c1 * f1::value(y, s.links, params).gradient
+    params.c1() * f1::value(y, s.links, params).gradient
         + params.c2 * f2::value(y, s.obstacles, params).gradient
         + params.c3 * f3::value(y, s.links, s.obstacles, params).gradient
         + params.c4 * f4::value(y, s.others, s.cohesion, params).gradient
@@ -277,7 +277,7 @@ mod tests {
             f3: 3.0,
             f4: 4.0,
         };
-        assert!((t.total(&p) - (p.c1 + 2.0 * p.c2 + 3.0 * p.c3 + 4.0 * p.c4)).abs() < 1e-12);
+        assert!((t.total(&p) - (p.c1() + 2.0 * p.c2 + 3.0 * p.c3 + 4.0 * p.c4)).abs() < 1e-12);
         let u = t.add(&t);
         assert_eq!((u.f1, u.f2, u.f3, u.f4), (2.0, 4.0, 6.0, 8.0));
     }

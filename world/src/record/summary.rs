@@ -204,7 +204,10 @@ impl Sink for SummaryBuilder {
             self.input_sum[i] += a.input.norm();
             self.input_steps[i] += 1;
             if let Some(d) = &a.decision {
-                if !matches!(d.status, SolveStatus::Path | SolveStatus::Arrived) {
+                if !matches!(
+                    d.status,
+                    SolveStatus::Path | SolveStatus::Arrived | SolveStatus::Waiting
+                ) {
                     let us = d.solve_us.max(0.0);
                     self.solve.saturating_record(us.round() as u64);
                     self.solve_max = self.solve_max.max(us);

@@ -14,7 +14,8 @@ pub struct ScenarioFile {
     /// A sentence on what the scenario shows.
     #[serde(default)]
     pub description: Option<String>,
-    /// Parameter preset the `[params]` table overrides: `chapter3` (default) or `chapter2`.
+    /// Parameter preset the `[params]` table overrides: `chapter3` (default),
+    /// `chapter3-balanced` or `chapter2`.
     #[serde(default)]
     pub preset: Preset,
     /// Seed of everything random in the scenario (generated formations).
@@ -48,6 +49,9 @@ pub enum Preset {
     Chapter3,
     /// Chapter 2's obstacle-free parameters (decision 13 in docs/decisions.md).
     Chapter2,
+    /// Chapter 3's with `D_r = 0.5` and `c1 = "rule"` (`Params::chapter3_balanced`).
+    #[serde(rename = "chapter3-balanced")]
+    Chapter3Balanced,
 }
 
 /// How the initial positions are made (Assumption 3.1 asks only that `G_n` be connected).
@@ -116,6 +120,13 @@ pub struct CorridorSpec {
     /// the path is `2 eta` wide. Required when `walls` is true.
     #[serde(default)]
     pub half_width: Option<f64>,
+    /// What `half_width` is measured to: `surface` (the obstacle surface, the default),
+    /// `centres` (the wall circles' centres: the surface is `obstacle_radius` nearer) or
+    /// `clearance` (the edge of the room an agent's centre may use: the surface is `D_o`
+    /// farther). The thesis says only "the distance between the leader agent and the
+    /// obstacles on one side of the path".
+    #[serde(default)]
+    pub half_width_to: WidthTo,
     /// Whether the centre line is lined with walls. `false` gives an obstacle-free scenario
     /// whose centre line is only the leader's path. Default true.
     #[serde(default = "yes")]
@@ -127,6 +138,30 @@ pub struct CorridorSpec {
     /// the radius, so the wall has no gap. Default 0.08.
     #[serde(default = "default_spacing")]
     pub obstacle_spacing: f64,
+}
+
+/// The conventions of `corridor.half_width_to`: where the half width `eta` ends.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum WidthTo {
+    /// At the obstacle surface (decision 8). The default.
+    #[default]
+    Surface,
+    /// At the wall circles' centres.
+    Centres,
+    /// At `D_o` from the surface: `2 eta` is the width left to the agents' centres.
+    Clearance,
+}
+
+impl WidthTo {
+    /// The distance from the centre line to the obstacle surface for a half width `eta`.
+    pub fn surface(self, eta: f64, radius: f64, d_o: f64) -> f64 {
+        match self {
+            WidthTo::Surface => eta,
+            WidthTo::Centres => eta - radius,
+            WidthTo::Clearance => eta + d_o,
+        }
+    }
 }
 
 fn yes() -> bool {

@@ -6,7 +6,7 @@ use super::file::{Preset, ScenarioFile};
 use super::formation::{self, FormationError};
 use super::initial::{self, InitialFault};
 use super::lines::field_line;
-use super::{ExitLine, Scenario};
+use super::{walls, ExitLine, Scenario};
 use std::path::{Path, PathBuf};
 use tether_common::{Params, Vec2};
 
@@ -143,8 +143,13 @@ pub fn load_str(
             })?,
         None => Preset::Chapter3,
     };
-    if preset == Preset::Chapter2 {
-        let mut base = toml::Table::try_from(Params::chapter2()).expect("params serialise");
+    let preset_params = match preset {
+        Preset::Chapter3 => None,
+        Preset::Chapter2 => Some(Params::chapter2()),
+        Preset::Chapter3Balanced => Some(Params::chapter3_balanced()),
+    };
+    if let Some(params) = preset_params {
+        let mut base = toml::Table::try_from(params).expect("params serialise");
         if let Some(toml::Value::Table(user)) = table.remove("params") {
             base.extend(user);
         }
@@ -280,7 +285,7 @@ fn set(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), Str
     Ok(())
 }
 
-fn invalid(file: &str, field: &str, message: impl Into<String>) -> ScenarioError {
+pub(super) fn invalid(file: &str, field: &str, message: impl Into<String>) -> ScenarioError {
     ScenarioError::Invalid {
         file: file.into(),
         line: None,
@@ -289,7 +294,7 @@ fn invalid(file: &str, field: &str, message: impl Into<String>) -> ScenarioError
     }
 }
 
-fn positive(file: &str, field: &str, value: f64) -> Result<(), ScenarioError> {
+pub(super) fn positive(file: &str, field: &str, value: f64) -> Result<(), ScenarioError> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
@@ -380,64 +385,7 @@ fn resolve(file: ScenarioFile, label: &str, stem: &str) -> Result<Scenario, Scen
     }
     let centre = corridor::centre_line(c.first_length.max(1e-9), &turns);
     let obstacles = if c.walls {
-        let eta = c.half_width.ok_or_else(|| {
-            invalid(
-                label,
-                "corridor.half_width",
-                "missing: a walled corridor needs its half width eta",
-            )
-        })?;
-        positive(label, "corridor.half_width", eta)?;
-        positive(label, "corridor.obstacle_radius", c.obstacle_radius)?;
-        positive(label, "corridor.obstacle_spacing", c.obstacle_spacing)?;
-        if c.obstacle_spacing > 2.0 * c.obstacle_radius {
-            return Err(invalid(
-                label,
-                "corridor.obstacle_spacing",
-                format!(
-                    "{} leaves gaps in the walls: at most 2 * obstacle_radius = {}",
-                    c.obstacle_spacing,
-                    2.0 * c.obstacle_radius
-                ),
-            ));
-        }
-        if eta < params.d_o {
-            return Err(invalid(
-                label,
-                "corridor.half_width",
-                format!(
-                    "{eta} leaves no room: an agent must keep d_o = {} from the walls (eta = d_o leaves only the centre line)",
-                    params.d_o
-                ),
-            ));
-        }
-        // the walls' circles, counted before they are made: absurd sizes are an error, not
-        // an allocation of every circle they would take
-        let offset = eta + c.obstacle_radius;
-        let circles: f64 = [offset, -offset]
-            .iter()
-            .map(|&o| {
-                let wall = corridor::offset_polyline(&centre, o);
-                wall.windows(2).map(|w| (w[1] - w[0]).norm()).sum::<f64>() / c.obstacle_spacing
-            })
-            .sum();
-        if circles.is_nan() || circles > MAX_WALL_CIRCLES {
-            return Err(invalid(
-                label,
-                "corridor",
-                format!("the walls would need {circles:.3e} circles, at most {MAX_WALL_CIRCLES:.0}: shorten or narrow the corridor, or space the circles wider"),
-            ));
-        }
-        let circles = corridor::walls(&centre, eta, c.obstacle_radius, c.obstacle_spacing);
-        let angles: Vec<f64> = turns.iter().map(|t| t.0).collect();
-        corridor::check_walls(&centre, &angles, eta, &circles).map_err(|f| {
-            invalid(
-                label,
-                &format!("corridor.turns[{}]", f.turn),
-                format!("angle = {}: {}", turns[f.turn].0, f.reason),
-            )
-        })?;
-        circles
+        walls::walls(c, &centre, &turns, &params, label)?
     } else {
         Vec::new()
     };

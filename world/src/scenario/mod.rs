@@ -10,6 +10,7 @@ pub mod formation;
 mod initial;
 mod lines;
 mod load;
+mod walls;
 
 pub use error::ScenarioError;
 pub use load::{

@@ -52,7 +52,10 @@ struct Timings {
 impl Sink for Timings {
     fn step(&mut self, r: &StepRecord) {
         for d in r.agents.iter().filter_map(|a| a.decision.as_ref()) {
-            if !matches!(d.status, SolveStatus::Path | SolveStatus::Arrived) {
+            if !matches!(
+                d.status,
+                SolveStatus::Path | SolveStatus::Arrived | SolveStatus::Waiting
+            ) {
                 self.us.push(d.solve_us);
                 self.scp.push(u64::from(d.scp_iterations));
                 self.ipm.push(u64::from(d.solver_iterations));

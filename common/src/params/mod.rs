@@ -10,6 +10,10 @@
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+mod c1;
+
+pub use c1::C1;
+
 /// How the soft line-of-sight margin `f3` (3.21) combines the active links
 /// (decision 10 in docs/decisions.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -60,8 +64,10 @@ pub struct Params {
     pub eps_n: f64,
     /// `eps_c`: tolerance on `D_c` of the second triplet rule (m), (2.15). Default 0.1.
     pub eps_c: f64,
-    /// `c1`: gain of the link term `f1` (3.11). Default 9.77.
-    pub c1: f64,
+    /// `c1`: gain of the link term `f1` (3.11), a number or `"rule"`, the thesis's
+    /// normalisation `1/((N-1)(D_r - D_c)^n)` (see [`C1`]; read it with [`Params::c1`]).
+    /// Default 9.77, the thesis's value (which the rule gives at its `N`, `D_r`, `D_c`).
+    pub c1: C1,
     /// `c2`: gain of the obstacle term `f2` (3.11). Default 100.
     pub c2: f64,
     /// `c3`: gain of the line-of-sight term `f3` (3.11). Default 400.
@@ -86,6 +92,13 @@ pub struct Params {
     pub los_margin: LosMargin,
     /// How `f4` is scaled (decision 11 in docs/decisions.md). Default `tenth`.
     pub cohesion_scale: CohesionScale,
+    /// The leader that waits (not in the thesis, whose leader ignores its followers): the
+    /// leader holds its step while that step would carry one of its links, a sensed agent
+    /// within `D_n`, farther than `D_n - leader_wait_margin`, or bring the link's line of
+    /// sight within `D_l + leader_wait_margin` of an obstacle. Default `false`.
+    pub leader_wait: bool,
+    /// The margin of `leader_wait` (m), at least 0 and below `D_n`. Default 0.02.
+    pub leader_wait_margin: f64,
 }
 
 impl Default for Params {
@@ -175,7 +188,7 @@ impl Params {
             d_lr: 0.1,
             eps_n: 0.1,
             eps_c: 0.1,
-            c1: 9.77,
+            c1: C1::Value(9.77),
             c2: 100.0,
             c3: 400.0,
             c4: 0.25,
@@ -186,6 +199,19 @@ impl Params {
             leader_speed: 0.05,
             los_margin: LosMargin::Weighted,
             cohesion_scale: CohesionScale::Tenth,
+            leader_wait: false,
+            leader_wait_margin: 0.02,
+        }
+    }
+
+    /// The balanced set: chapter 3's parameters with `D_r = 0.5` and `c1` by the thesis's
+    /// own rule ([`C1::Rule`], 156.25 at N = 5), so that f1's pull at `D_n` is no longer 13
+    /// times weaker than f2 and f3 at their limits. Scenario preset `chapter3-balanced`.
+    pub fn chapter3_balanced() -> Self {
+        Self {
+            d_r: 0.5,
+            c1: C1::Rule,
+            ..Self::chapter3()
         }
     }
 
@@ -194,7 +220,7 @@ impl Params {
     /// `c4 = 0.16` at full scale, no obstacle terms (`c2 = c3 = 0`), `R = I`, `u_N = 0.1`.
     pub fn chapter2() -> Self {
         Self {
-            c1: 1.04,
+            c1: C1::Value(1.04),
             c2: 0.0,
             c3: 0.0,
             c4: 0.16,
@@ -206,6 +232,12 @@ impl Params {
         }
     }
 
+    /// The gain `c1` of `f1` (3.11): its value, or the rule's for these parameters.
+    pub fn c1(&self) -> f64 {
+        self.c1
+            .value(self.agents, self.d_r, self.d_c, self.f1_power)
+    }
+
     /// The id of the leader: N.
     pub fn leader_id(&self) -> u32 {
         self.agents as u32
@@ -214,7 +246,7 @@ impl Params {
     /// Checks every assumption the thesis makes of its parameters; the first broken one is
     /// returned.
     pub fn validate(&self) -> Result<(), ParamsError> {
-        let scalars: [(&'static str, f64); 16] = [
+        let scalars: [(&'static str, f64); 17] = [
             ("d_s", self.d_s),
             ("d_c", self.d_c),
             ("d_o", self.d_o),
@@ -225,12 +257,14 @@ impl Params {
             ("d_lr", self.d_lr),
             ("eps_n", self.eps_n),
             ("eps_c", self.eps_c),
-            ("c1", self.c1),
+            // the rule is finite and positive once D_c < D_r and N >= 2, checked below
+            ("c1", if self.c1 == C1::Rule { 1.0 } else { self.c1() }),
             ("c2", self.c2),
             ("c3", self.c3),
             ("c4", self.c4),
             ("leader_speed", self.leader_speed),
             ("r", self.r[0][0]),
+            ("leader_wait_margin", self.leader_wait_margin),
         ];
         for (field, value) in scalars {
             if !value.is_finite() {
@@ -253,16 +287,21 @@ impl Params {
                 });
             }
         }
-        if self.c1 <= 0.0 {
-            return Err(ParamsError::NotPositive {
-                field: "c1",
-                value: self.c1,
-            });
+        if let C1::Value(value) = self.c1 {
+            if value <= 0.0 {
+                return Err(ParamsError::NotPositive { field: "c1", value });
+            }
         }
         for (field, value) in [("c2", self.c2), ("c3", self.c3), ("c4", self.c4)] {
             if value < 0.0 {
                 return Err(ParamsError::Negative { field, value });
             }
+        }
+        if self.leader_wait_margin < 0.0 {
+            return Err(ParamsError::Negative {
+                field: "leader_wait_margin",
+                value: self.leader_wait_margin,
+            });
         }
         if self.leader_speed <= 0.0 {
             return Err(ParamsError::NotPositive {
@@ -289,6 +328,13 @@ impl Params {
         order("d_n", self.d_n, false, "d_s", self.d_s)?;
         order("d_o", self.d_o, true, "d_or", self.d_or)?;
         order("d_l", self.d_l, true, "d_lr", self.d_lr)?;
+        order(
+            "leader_wait_margin",
+            self.leader_wait_margin,
+            true,
+            "d_n",
+            self.d_n,
+        )?;
         let reach = (self.d_o * self.d_o + self.d_n * self.d_n).sqrt();
         if reach > self.d_s {
             return Err(ParamsError::SensingRange {
@@ -333,16 +379,27 @@ mod tests {
         );
         assert_eq!((p.d_or, p.d_lr, p.eps_n, p.eps_c), (0.2, 0.1, 0.1, 0.1));
         assert_eq!(
-            (p.c1, p.c2, p.c3, p.c4, p.f1_power),
+            (p.c1(), p.c2, p.c3, p.c4, p.f1_power),
             (9.77, 100.0, 400.0, 0.25, 4)
         );
         assert_eq!(p.r, [[0.1, 0.0], [0.0, 0.1]]);
         let p = Params::chapter2();
         p.validate().unwrap();
         assert_eq!(
-            (p.c1, p.c4, p.f1_power, p.r),
+            (p.c1(), p.c4, p.f1_power, p.r),
             (1.04, 0.16, 2, [[1.0, 0.0], [0.0, 1.0]])
         );
+        let p = Params::chapter3_balanced();
+        p.validate().unwrap();
+        assert_eq!((p.d_r, p.c1), (0.5, C1::Rule));
+        assert!((p.c1() - 156.25).abs() < 1e-9);
+        // the rule follows N and D_r
+        let p = Params {
+            agents: 10,
+            d_r: 0.6,
+            ..p
+        };
+        assert!((p.c1() - 1.0 / (9.0 * 0.3f64.powi(4))).abs() < 1e-9);
         assert_eq!(Params::default().leader_id(), 5);
     }
 
@@ -360,7 +417,7 @@ mod tests {
             matches!(e, ParamsError::NotPositive { field: "d_o", .. }),
             "{e}"
         );
-        let e = broken(|p| p.c1 = 0.0);
+        let e = broken(|p| p.c1 = C1::Value(0.0));
         assert!(
             matches!(e, ParamsError::NotPositive { field: "c1", .. }),
             "{e}"
