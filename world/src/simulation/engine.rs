@@ -8,6 +8,7 @@
 //! (decision 1 in docs/decisions.md).
 
 use super::events::{AgentStep, Event, RunEnd, Sink, StepRecord, StepTiming};
+use super::index::AgentIndex;
 use super::metrics::GroundTruth;
 use super::outcome::{Outcome, Referee};
 use super::sensing::Sensors;
@@ -44,6 +45,9 @@ pub struct World<'s> {
     inactive: Vec<Vec<AgentId>>,
     referee: Referee,
     step: u64,
+    /// The obstacles' grid, built once, and the agents by cell, kept at `positions`.
+    sensors: Sensors<'s>,
+    index: AgentIndex,
 }
 
 impl<'s> World<'s> {
@@ -59,6 +63,8 @@ impl<'s> World<'s> {
             inactive: vec![Vec::new(); n],
             referee: Referee::new(n),
             step: 0,
+            sensors: Sensors::new(&scenario.params, &scenario.obstacles),
+            index: AgentIndex::new(&scenario.initial, scenario.params.d_s),
         }
     }
 
@@ -68,17 +74,13 @@ impl<'s> World<'s> {
     }
 
     fn truth(&self) -> GroundTruth {
-        GroundTruth::measure_present(
-            &self.scenario.params,
-            &self.scenario.obstacles,
-            &self.positions,
-            &self.present,
-        )
+        GroundTruth::sense(&self.sensors, &self.index, &self.positions, &self.present)
     }
 
     fn view(&self, id: AgentId) -> View {
         let i = id as usize - 1;
-        Sensors::new(&self.scenario.params, &self.scenario.obstacles).view(
+        self.sensors.view_indexed(
+            &self.index,
             self.step,
             id,
             &self.positions,
@@ -225,6 +227,7 @@ impl<'s> World<'s> {
             Err(fault) => (Vec2::zeros(), SolveStatus::Frozen, None, Some(fault)),
         };
         self.positions[i] += input;
+        self.index.moved(i, self.positions[i]);
         self.moved[i] = input;
         AgentStep {
             id,

@@ -2,10 +2,17 @@
 //! graph `G_n` and its Laplacian `L_n` (3.9)-(3.10), the Fiedler value, the closest pair and
 //! the closest agent-obstacle distance.
 
+use crate::simulation::index::AgentIndex;
 use crate::simulation::sensing::Sensors;
 use tether_common::geometry::surface_distance;
 use tether_common::graph::{fiedler_value, is_connected, laplacian, Edge};
 use tether_common::{Circle, Params, Vec2};
+
+/// The most present agents whose Fiedler value is computed (a dense eigenvalue problem,
+/// O(N^3): 256 agents take milliseconds, 10,000 would take minutes per step). Past it the
+/// ground truth's `fiedler` is NaN, "not measured", and `connected` (a search, O(N + E))
+/// still says whether `G_n` is connected.
+pub const FIEDLER_MAX_AGENTS: usize = 256;
 
 /// What the world knows of one configuration.
 #[derive(Debug, Clone, PartialEq)]
@@ -14,7 +21,7 @@ pub struct GroundTruth {
     pub sensing: Vec<Edge>,
     /// Edges of `G_n`: sensing edges no longer than `D_n`.
     pub neighbours: Vec<Edge>,
-    /// Fiedler value of `L_n` over the present agents.
+    /// Fiedler value of `L_n` over the present agents; NaN past [`FIEDLER_MAX_AGENTS`].
     pub fiedler: f64,
     /// Whether `G_n` over the present agents is connected.
     pub connected: bool,
@@ -39,15 +46,122 @@ impl GroundTruth {
         present: &[bool],
     ) -> Self {
         let sensors = Sensors::new(params, obstacles);
+        let index = AgentIndex::new(positions, params.d_s);
+        Self::sense(&sensors, &index, positions, present)
+    }
+
+    /// [`Self::measure_present`] with the obstacles' grid of `sensors` and the agents filed
+    /// in `index` (kept at `positions`): the pairs are those of the cells around each agent,
+    /// in the same (i, j) order as over every pair, so that every field is the same.
+    pub fn sense(
+        sensors: &Sensors,
+        index: &AgentIndex,
+        positions: &[Vec2],
+        present: &[bool],
+    ) -> Self {
+        let params = sensors.params();
+        let obstacles = sensors.obstacles();
         let idx: Vec<usize> = (0..positions.len()).filter(|&i| present[i]).collect();
+        let near: Vec<Vec<usize>> = idx
+            .iter()
+            .map(|&i| sensors.circles_near(positions[i], params.d_s))
+            .collect();
         let mut sensing = Vec::new();
         let mut neighbours = Vec::new();
         let mut closest_pair: Option<(usize, usize, f64)> = None;
         for (a, &i) in idx.iter().enumerate() {
+            for j in index.around(positions[i]) {
+                if j <= i || !present[j] {
+                    continue;
+                }
+                let d = (positions[i] - positions[j]).norm();
+                if closest_pair.is_none_or(|c| d < c.2) {
+                    closest_pair = Some((i, j, d));
+                }
+                if sensors.sees_agent_among(positions[i], positions[j], &near[a]) {
+                    sensing.push((i, j));
+                    if d <= params.d_n {
+                        neighbours.push((i, j));
+                    }
+                }
+            }
+        }
+        // every pair within D_s was seen above; the closest one is farther only in a flock
+        // where no two agents are that close, and then every pair is looked at
+        if closest_pair.is_none_or(|c| c.2 > params.d_s) {
+            closest_pair = None;
+            for (a, &i) in idx.iter().enumerate() {
+                for &j in &idx[a + 1..] {
+                    let d = (positions[i] - positions[j]).norm();
+                    if closest_pair.is_none_or(|c| d < c.2) {
+                        closest_pair = Some((i, j, d));
+                    }
+                }
+            }
+        }
+        // likewise the circle nearest to some agent is among its circles within D_s unless
+        // no circle is that close to any agent
+        let nearest = |all: bool| {
+            idx.iter()
+                .zip(&near)
+                .flat_map(|(&i, ks)| {
+                    let ks: Vec<usize> = if all {
+                        (0..obstacles.len()).collect()
+                    } else {
+                        ks.clone()
+                    };
+                    ks.into_iter()
+                        .map(move |k| (i, surface_distance(positions[i], &obstacles[k])))
+                })
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+        };
+        let closest_obstacle = nearest(false).or_else(|| nearest(true));
+        // the graph over present agents only: renumber
+        let mut pos_of = vec![usize::MAX; positions.len()];
+        for (a, &i) in idx.iter().enumerate() {
+            pos_of[i] = a;
+        }
+        let renumbered: Vec<Edge> = neighbours
+            .iter()
+            .map(|&(i, j)| (pos_of[i], pos_of[j]))
+            .collect();
+        // a dense eigenvalue problem, O(N^3): past the cap it is not solved
+        let fiedler = if idx.len() <= FIEDLER_MAX_AGENTS {
+            fiedler_value(&laplacian(idx.len(), &renumbered))
+        } else {
+            f64::NAN
+        };
+        let connected = is_connected(idx.len(), &renumbered);
+        Self {
+            sensing,
+            neighbours,
+            fiedler,
+            connected,
+            closest_pair,
+            closest_obstacle,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The ground truth as first written: every pair, every circle.
+    fn brute(
+        params: &Params,
+        obstacles: &[Circle],
+        positions: &[Vec2],
+        present: &[bool],
+    ) -> GroundTruth {
+        let sensors = Sensors::new(params, obstacles);
+        let idx: Vec<usize> = (0..positions.len()).filter(|&i| present[i]).collect();
+        let (mut sensing, mut neighbours, mut closest_pair) = (Vec::new(), Vec::new(), None);
+        for (a, &i) in idx.iter().enumerate() {
             let near = sensors.circles_near(positions[i], params.d_s);
             for &j in &idx[a + 1..] {
                 let d = (positions[i] - positions[j]).norm();
-                if closest_pair.is_none_or(|c| d < c.2) {
+                if closest_pair.is_none_or(|c: (usize, usize, f64)| d < c.2) {
                     closest_pair = Some((i, j, d));
                 }
                 if sensors.sees_agent_among(positions[i], positions[j], &near) {
@@ -66,28 +180,54 @@ impl GroundTruth {
                     .map(move |c| (i, surface_distance(positions[i], c)))
             })
             .min_by(|a, b| a.1.total_cmp(&b.1));
-        // the graph over present agents only: renumber
         let pos_of = |i: usize| idx.iter().position(|&k| k == i).expect("present");
         let renumbered: Vec<Edge> = neighbours
             .iter()
             .map(|&(i, j)| (pos_of(i), pos_of(j)))
             .collect();
-        let fiedler = fiedler_value(&laplacian(idx.len(), &renumbered));
-        let connected = is_connected(idx.len(), &renumbered);
-        Self {
+        GroundTruth {
+            fiedler: fiedler_value(&laplacian(idx.len(), &renumbered)),
+            connected: is_connected(idx.len(), &renumbered),
             sensing,
             neighbours,
-            fiedler,
-            connected,
             closest_pair,
             closest_obstacle,
         }
     }
-}
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+    #[test]
+    fn the_indexed_ground_truth_is_the_one_over_every_pair() {
+        use rand::{Rng, SeedableRng};
+        let p = Params::default();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(119);
+        let (mut far, mut edges) = (0, 0);
+        for _ in 0..300 {
+            let n = rng.random_range(1..40);
+            let side = rng.random_range(0.5..15.0);
+            let positions: Vec<Vec2> = (0..n)
+                .map(|_| Vec2::new(rng.random_range(-side..side), rng.random_range(-side..side)))
+                .collect();
+            let present: Vec<bool> = (0..n).map(|_| rng.random_bool(0.85)).collect();
+            let obstacles: Vec<Circle> = (0..rng.random_range(0..12))
+                .map(|_| {
+                    Circle::new(
+                        rng.random_range(-side..side),
+                        rng.random_range(-side..side),
+                        rng.random_range(0.02..0.5),
+                    )
+                })
+                .collect();
+            let want = brute(&p, &obstacles, &positions, &present);
+            let got = GroundTruth::measure_present(&p, &obstacles, &positions, &present);
+            assert_eq!(format!("{got:?}"), format!("{want:?}"));
+            far += usize::from(want.closest_pair.is_some_and(|c| c.2 > p.d_s));
+            edges += want.sensing.len();
+        }
+        assert!(
+            far > 10 && edges > 500,
+            "{far} sparse flocks, {edges} edges"
+        );
+    }
 
     #[test]
     fn a_chain_is_connected_and_an_occluded_link_breaks_it() {
@@ -107,6 +247,17 @@ mod tests {
         let (i, d) = t.closest_obstacle.unwrap();
         assert!(i == 1 || i == 2);
         assert!((d - 0.3).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_flock_past_the_cap_is_measured_without_its_fiedler_value() {
+        let p = Params::default();
+        let line: Vec<Vec2> = (0..2000).map(|k| Vec2::new(0.7 * k as f64, 0.0)).collect();
+        let t = GroundTruth::measure(&p, &[], &line);
+        assert!(t.fiedler.is_nan() && t.connected);
+        assert_eq!(t.neighbours.len(), 1999);
+        let small = GroundTruth::measure(&p, &[], &line[..FIEDLER_MAX_AGENTS]);
+        assert!(small.fiedler > 0.0);
     }
 
     #[test]

@@ -4,6 +4,7 @@
 
 pub mod engine;
 pub mod events;
+pub mod index;
 pub mod metrics;
 pub mod outcome;
 pub mod sensing;

@@ -5,7 +5,11 @@
 //! It sees an obstacle circle when some point of its outline within `D_s` is the first
 //! obstacle point on the ray from the agent (3.6)-(3.7), see [`Sensors::visible_obstacles`].
 
-use tether_common::geometry::{line_of_sight, surface_distance, unit_or_x};
+mod occlusion;
+
+use super::index::{AgentIndex, CircleGrid};
+use occlusion::Occluders;
+use tether_common::geometry::{closest_point_on_segment, surface_distance, unit_or_x};
 use tether_common::{AgentId, Circle, Params, SensedAgent, Vec2, View};
 
 /// Points tested on each side of a circle's closest point when deciding whether it is seen.
@@ -15,9 +19,15 @@ pub const ARC_SAMPLES: usize = 6;
 /// another: far above the rounding of a clearance, far below any distance that matters.
 pub const CONE_MARGIN: f64 = 1e-6;
 
-/// The points of circle `c`'s outline tested from `x`, in order: the closest point (twice,
-/// as angle 0 and -0), then [`ARC_SAMPLES`] pairs at growing angles on either side, short of
-/// the tangent points (3.15).
+/// The order in which the sample angles are tried: the outer ones, most often seen past the
+/// circles a wall's neighbour overlaps, first. Whether a circle is seen is whether any of
+/// its samples is, so the order changes only how soon the answer comes.
+const SAMPLE_ORDER: [usize; ARC_SAMPLES + 1] = [5, 4, 6, 0, 3, 2, 1];
+
+/// The points of circle `c`'s outline tested from `x`: the closest point (3.15) and
+/// [`ARC_SAMPLES`] pairs at growing angles on either side of it, short of the tangent
+/// points, in [`SAMPLE_ORDER`]. (The closest point was once tested twice, as angles 0 and
+/// -0: the same point, the same answer.)
 fn arc_samples(x: Vec2, c: &Circle) -> impl Iterator<Item = Vec2> + '_ {
     let towards = unit_or_x(c.center, x);
     let distance = (x - c.center).norm();
@@ -27,9 +37,10 @@ fn arc_samples(x: Vec2, c: &Circle) -> impl Iterator<Item = Vec2> + '_ {
     } else {
         0.0
     };
-    (0..=ARC_SAMPLES).flat_map(move |s| {
+    SAMPLE_ORDER.into_iter().flat_map(move |s| {
         let angle = half * s as f64 / (ARC_SAMPLES as f64 + 1.0);
-        [angle, -angle].into_iter().map(move |a| {
+        let sides = if s == 0 { 1 } else { 2 };
+        [angle, -angle].into_iter().take(sides).map(move |a| {
             let (sin, cos) = a.sin_cos();
             let dir = Vec2::new(
                 cos * towards.x - sin * towards.y,
@@ -40,66 +51,62 @@ fn arc_samples(x: Vec2, c: &Circle) -> impl Iterator<Item = Vec2> + '_ {
     })
 }
 
-/// The directions from a point `x` in which a circle lies: within `half` of `angle`, or
-/// every direction when `x` is in (or next to) it.
-#[derive(Debug, Clone, Copy)]
-struct Cone {
-    angle: f64,
-    half: f64,
+/// The clearance of the segment `a`-`b` from `circle`: the `clearance` of
+/// [`line_of_sight`](tether_common::geometry::line_of_sight) (3.21), the very same arithmetic, without its obstacle point.
+fn clearance(a: Vec2, b: Vec2, circle: &Circle) -> f64 {
+    closest_point_on_segment(circle.center, a, b).distance - circle.radius
 }
 
-impl Cone {
-    /// The cone of `c` from `x`, widened by [`CONE_MARGIN`].
-    fn of(x: Vec2, c: &Circle) -> Self {
-        let to = c.center - x;
-        let d = to.norm();
-        let r = c.radius + CONE_MARGIN;
-        let half = if d > r {
-            (r / d).asin()
-        } else {
-            std::f64::consts::PI
-        };
-        Self {
-            angle: to.y.atan2(to.x),
-            half,
-        }
-    }
-
-    /// Whether a direction may lie in both cones (with a slack for the angles' rounding).
-    fn overlaps(&self, other: &Cone) -> bool {
-        let gap = (self.angle - other.angle).abs();
-        let gap = gap.min(std::f64::consts::TAU - gap);
-        gap <= self.half + other.half + 1e-9
-    }
-}
-
-/// The sensors of every agent over one static set of obstacles.
-#[derive(Debug, Clone, Copy)]
+/// The sensors of every agent over one static set of obstacles, with the obstacles' grid
+/// built once.
+#[derive(Debug, Clone)]
 pub struct Sensors<'a> {
     params: &'a Params,
     obstacles: &'a [Circle],
+    grid: CircleGrid,
 }
 
 impl<'a> Sensors<'a> {
-    /// Sensors with the ranges of `params` among `obstacles`.
+    /// Sensors with the ranges of `params` among `obstacles` (filed in a grid: O(M)).
     pub fn new(params: &'a Params, obstacles: &'a [Circle]) -> Self {
-        Self { params, obstacles }
+        Self {
+            params,
+            obstacles,
+            grid: CircleGrid::new(obstacles, params.d_s / 2.0),
+        }
     }
 
-    /// Indices of the circles whose surface is within `range` of `x`.
+    /// The ranges these sensors use.
+    pub fn params(&self) -> &Params {
+        self.params
+    }
+
+    /// The obstacle circles these sensors look at.
+    pub fn obstacles(&self) -> &[Circle] {
+        self.obstacles
+    }
+
+    /// Indices of the circles whose surface is within `range` of `x`, in increasing order.
     pub fn circles_near(&self, x: Vec2, range: f64) -> Vec<usize> {
-        (0..self.obstacles.len())
-            .filter(|&k| surface_distance(x, &self.obstacles[k]) <= range)
-            .collect()
+        self.grid.near(self.obstacles, x, range)
     }
 
     /// Whether an agent at `a` senses one at `b` (3.4)-(3.5), checking only the circles
     /// `near` (those within `D_s` of `a`; any circle close to the segment is among them).
+    ///
+    /// A circle whose centre is farther than `r + D_l +` [`CONE_MARGIN`] from the line
+    /// through `a` and `b` is farther still from the segment, so it is skipped before the
+    /// exact test of (3.5).
     pub fn sees_agent_among(&self, a: Vec2, b: Vec2, near: &[usize]) -> bool {
-        (b - a).norm() <= self.params.d_s
-            && near
-                .iter()
-                .all(|&k| line_of_sight(a, b, &self.obstacles[k]).clearance >= self.params.d_l)
+        let ab = b - a;
+        let length = ab.norm();
+        let d_l = self.params.d_l;
+        length <= self.params.d_s
+            && near.iter().all(|&k| {
+                let c = &self.obstacles[k];
+                ab.perp(&(c.center - a)).abs() > (c.radius + d_l + CONE_MARGIN) * length
+                    || clearance(a, b, c) >= d_l
+            })
     }
 
     /// Whether an agent at `a` senses one at `b` (3.4)-(3.5).
@@ -120,9 +127,10 @@ impl<'a> Sensors<'a> {
     /// [`Self::visible_obstacles`] among the circles `near` (those within `D_s` of `x`).
     ///
     /// A sample point of circle `k` is tested against the circles nearer than it, as (3.7)
-    /// says, but only against those whose cone from `x` overlaps `k`'s: every point of a
-    /// disc lies inside its cone, and a circle outside the cone of a ray keeps at least
-    /// [`CONE_MARGIN`] of clearance from it, so leaving it out never changes the answer.
+    /// says, but only against those whose cone from `x` may hold the ray's direction (its
+    /// bin of [`Occluders`]): every point of a disc lies inside its cone, and a circle
+    /// outside the cone of a ray keeps at least [`CONE_MARGIN`] of clearance from it, so
+    /// leaving it out never changes the answer.
     pub fn visible_among(&self, x: Vec2, near: &[usize]) -> Vec<usize> {
         let mut near: Vec<(usize, f64)> = near
             .iter()
@@ -130,62 +138,49 @@ impl<'a> Sensors<'a> {
             .map(|k| (k, surface_distance(x, &self.obstacles[k])))
             .collect();
         near.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
-        let cones: Vec<Cone> = near
-            .iter()
-            .map(|&(k, _)| Cone::of(x, &self.obstacles[k]))
-            .collect();
+        let occluders = Occluders::of(x, &near, self.obstacles);
+        let hides = |m: usize, point: Vec2, ray: Vec2, reach: f64| {
+            let c = &self.obstacles[m];
+            // a centre farther than r + CONE_MARGIN from the ray's line is clear of the
+            // segment too: the exact test is needed only within
+            ray.perp(&(c.center - x)).abs() <= (c.radius + CONE_MARGIN) * reach
+                && clearance(x, point, c) < -1e-9
+        };
         let mut seen = Vec::with_capacity(near.len());
-        let mut blockers: Vec<(usize, f64)> = Vec::with_capacity(near.len());
         for (i, &(k, _)) in near.iter().enumerate() {
-            let c = &self.obstacles[k];
-            // the circles that may hide a point of k, in the order of `near`: within its cone,
-            // and nearer than its farthest point
-            let farthest = (c.center - x).norm() + c.radius;
-            blockers.clear();
-            blockers.extend(
-                near.iter()
-                    .zip(&cones)
-                    .take_while(|&(&(_, d), _)| d < farthest)
-                    .filter(|&(&(m, _), cone)| m != k && cone.overlaps(&cones[i]))
-                    .map(|(&entry, _)| entry),
-            );
             // the circle that hid the last point tested: likely to hide the next one too
-            let last = std::cell::Cell::new(None::<usize>);
-            let hides = |m: usize, point: Vec2, ray: Vec2, reach: f64| {
-                let c = &self.obstacles[m];
-                // a centre farther than r + CONE_MARGIN from the ray's line is clear of the
-                // segment too: the exact test is needed only within
-                ray.perp(&(c.center - x)).abs() <= (c.radius + CONE_MARGIN) * reach
-                    && line_of_sight(x, point, c).clearance < -1e-9
-            };
-            let visible = |point: Vec2| {
+            let mut last = None::<usize>;
+            let mut visible = |point: Vec2| {
                 let ray = point - x;
                 let reach = ray.norm();
                 if reach > self.params.d_s {
                     return false;
                 }
-                // only circles nearer than the point can hide it; a tiny tolerance lets the
-                // ray graze a neighbouring circle that touches this one at the very point
-                let within = |&&(_, d): &&(usize, f64)| d < reach;
-                if let Some(b) = last.get() {
-                    let (m, d) = blockers[b];
+                if let Some(b) = last {
+                    let (m, d) = near[b];
                     if d < reach && hides(m, point, ray, reach) {
                         return false;
                     }
                 }
-                match blockers
+                // only circles nearer than the point can hide it; a tiny tolerance lets the
+                // ray graze a neighbouring circle that touches this one at the very point
+                match occluders
+                    .towards(ray)
                     .iter()
-                    .take_while(within)
-                    .position(|&(m, _)| hides(m, point, ray, reach))
+                    .map(|&b| b as usize)
+                    .take_while(|&b| near[b].1 < reach)
+                    .find(|&b| b != i && hides(near[b].0, point, ray, reach))
                 {
                     Some(b) => {
-                        last.set(Some(b));
+                        last = Some(b);
                         false
                     }
                     None => true,
                 }
             };
-            if arc_samples(x, c).any(visible) {
+            if !occluders.hidden(i, near[i].1)
+                && arc_samples(x, &self.obstacles[k]).any(&mut visible)
+            {
                 seen.push(k);
             }
         }
@@ -205,10 +200,45 @@ impl<'a> Sensors<'a> {
         odometry: Vec2,
         leader: bool,
     ) -> View {
+        let everyone: Vec<usize> = (0..positions.len()).collect();
+        self.view_among(step, id, positions, present, odometry, leader, &everyone)
+    }
+
+    /// [`Self::view`] with the agents filed in `index` (kept at `positions`): only those in
+    /// the cells around the agent are tested, O(1) per view for a bounded density.
+    pub fn view_indexed(
+        &self,
+        index: &AgentIndex,
+        step: u64,
+        id: AgentId,
+        positions: &[Vec2],
+        present: &[bool],
+        odometry: Vec2,
+        leader: bool,
+    ) -> View {
+        let candidates = index.around(positions[id as usize - 1]);
+        self.view_among(step, id, positions, present, odometry, leader, &candidates)
+    }
+
+    /// The view of agent `id` whose sensed agents are among `candidates` (increasing
+    /// indices, a superset of those within `D_s`).
+    #[allow(clippy::too_many_arguments)]
+    fn view_among(
+        &self,
+        step: u64,
+        id: AgentId,
+        positions: &[Vec2],
+        present: &[bool],
+        odometry: Vec2,
+        leader: bool,
+        candidates: &[usize],
+    ) -> View {
         let i = id as usize - 1;
         let x = positions[i];
         let near = self.circles_near(x, self.params.d_s);
-        let agents = (0..positions.len())
+        let agents = candidates
+            .iter()
+            .copied()
             .filter(|&j| j != i && present[j] && self.sees_agent_among(x, positions[j], &near))
             .map(|j| SensedAgent {
                 id: j as AgentId + 1,
@@ -234,6 +264,7 @@ impl<'a> Sensors<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use tether_common::geometry::line_of_sight;
 
     fn v(x: f64, y: f64) -> Vec2 {
         Vec2::new(x, y)
@@ -322,6 +353,75 @@ mod tests {
             differing > 1000,
             "the trials hide circles often: {differing}"
         );
+    }
+
+    /// Walls of overlapping circles, as a corridor's: `walls` lines of `per` circles.
+    fn walls(rng: &mut impl rand::Rng, walls: usize, per: usize) -> Vec<Circle> {
+        let mut out = Vec::new();
+        for _ in 0..walls {
+            let (x0, y0) = (rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0));
+            let heading: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+            let radius = rng.random_range(0.05..0.25);
+            let spacing = radius * rng.random_range(0.5..2.2);
+            for s in 0..per {
+                let t = s as f64 * spacing;
+                out.push(Circle::new(
+                    x0 + t * heading.cos(),
+                    y0 + t * heading.sin(),
+                    radius,
+                ));
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn binned_occluders_see_exactly_what_the_brute_force_sees_among_walls() {
+        use rand::{Rng, SeedableRng};
+        let p = Params::default();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(117);
+        let (mut hidden, mut seen) = (0, 0);
+        for trial in 0..300 {
+            let (count, per) = (rng.random_range(1..5), rng.random_range(2..30));
+            let obstacles = walls(&mut rng, count, per);
+            let s = Sensors::new(&p, &obstacles);
+            for _ in 0..10 {
+                let x = v(rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0));
+                let fast = s.visible_obstacles(x);
+                assert_eq!(fast, visible_brute(&s, x), "trial {trial} at {x:?}");
+                seen += fast.len();
+                hidden += s.circles_near(x, p.d_s).len() - fast.len();
+            }
+        }
+        assert!(hidden > 1000 && seen > 1000, "{hidden} hidden, {seen} seen");
+    }
+
+    #[test]
+    fn a_view_through_the_agent_index_is_the_view_over_every_agent() {
+        use rand::{Rng, SeedableRng};
+        let p = Params::default();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(118);
+        let mut sensed = 0;
+        for _ in 0..40 {
+            let obstacles = walls(&mut rng, 2, 10);
+            let s = Sensors::new(&p, &obstacles);
+            let n = rng.random_range(2..120);
+            let side = rng.random_range(1.0..12.0);
+            let positions: Vec<Vec2> = (0..n)
+                .map(|_| v(rng.random_range(-side..side), rng.random_range(-side..side)))
+                .collect();
+            let present: Vec<bool> = (0..n).map(|_| rng.random_bool(0.9)).collect();
+            let index = AgentIndex::new(&positions, p.d_s);
+            for id in 1..=n as AgentId {
+                let leader = id == n as AgentId;
+                let odometry = v(0.1, 0.0);
+                let want = s.view(7, id, &positions, &present, odometry, leader);
+                let got = s.view_indexed(&index, 7, id, &positions, &present, odometry, leader);
+                assert_eq!(got, want);
+                sensed += got.agents.len();
+            }
+        }
+        assert!(sensed > 1000, "{sensed}");
     }
 
     #[test]

@@ -1,0 +1,152 @@
+//! The directions from one agent, binned, for the visibility test of (3.6)-(3.7): which near
+//! circles a ray in a direction may pass through (their cones), and how far each direction
+//! is certainly blocked (a circle whose cone, narrowed, holds the whole bin). Both only prune
+//! the exact per-sample tests of [`super::Sensors::visible_among`]; they never decide a
+//! sample the exact test would decide otherwise.
+
+use super::CONE_MARGIN;
+use tether_common::{Circle, Vec2};
+
+/// Directions binned by [`pseudo_angle`] to find a ray's candidate occluders: 128 bins of
+/// at least 1.4 degrees.
+const BINS: usize = 128;
+
+/// Directions binned by [`pseudo_angle`] for the certain blocking depth: finer, so that a
+/// circle's cone holds whole bins.
+const DEPTH_BINS: usize = 512;
+
+/// Slack on bin edges (in bins): far above the rounding of a pseudo-angle (1e-13 bins), far
+/// below the angle [`CONE_MARGIN`] turns a cone by.
+const EDGE: f64 = 1e-7;
+
+/// A stand-in for the angle of `v` in `[0, 4]`, increasing with it counter-clockwise from
+/// +x: cheaper than `atan2`, and only compared with itself.
+fn pseudo_angle(v: Vec2) -> f64 {
+    let s = v.x.abs() + v.y.abs();
+    let p = if s > 0.0 { v.x / s } else { 1.0 };
+    if v.y >= 0.0 {
+        1.0 - p
+    } else {
+        3.0 + p
+    }
+}
+
+/// The bin of direction `v` among `bins`.
+fn bin_of(v: Vec2, bins: usize) -> usize {
+    ((pseudo_angle(v) * (bins as f64 / 4.0)) as usize).min(bins - 1)
+}
+
+/// The tangent directions from `x` of the circle at `c` of radius `r`, clockwise side first,
+/// as positions among `bins` (continuous, the second one past the first, `+ bins` when the
+/// cone holds direction +x); `None` when `x` is within `r` of the centre.
+fn tangents(x: Vec2, c: Vec2, r: f64, bins: usize) -> Option<(f64, f64)> {
+    let to = c - x;
+    let d = to.norm();
+    if !(r > 0.0 && d > r) {
+        return None;
+    }
+    // `to` turned by -+ asin(r / d)
+    let (sin, cos) = (r / d, (1.0 - (r / d) * (r / d)).sqrt());
+    let lo = Vec2::new(cos * to.x + sin * to.y, cos * to.y - sin * to.x);
+    let hi = Vec2::new(cos * to.x - sin * to.y, cos * to.y + sin * to.x);
+    let scale = bins as f64 / 4.0;
+    let (lo, mut hi) = (pseudo_angle(lo) * scale, pseudo_angle(hi) * scale);
+    if hi < lo {
+        hi += bins as f64;
+    }
+    Some((lo, hi))
+}
+
+/// The bins (among `bins`, counter-clockwise) a circle's cone from `x`, widened by
+/// [`CONE_MARGIN`], may touch, every bin when `x` is in (or next to) it.
+fn touched(x: Vec2, c: &Circle, bins: usize) -> impl Iterator<Item = usize> {
+    let (first, last) = match tangents(x, c.center, c.radius + CONE_MARGIN, bins) {
+        Some((lo, hi)) => ((lo - EDGE).floor() as i64, (hi + EDGE).floor() as i64),
+        None => (0, bins as i64 - 1),
+    };
+    let n = bins as i64;
+    (first..=last.min(first + n - 1)).map(move |b| b.rem_euclid(n) as usize)
+}
+
+/// For one agent, what may block each direction.
+pub(super) struct Occluders {
+    /// `starts[b]..starts[b + 1]` of `entries` is bin `b`'s list: the near circles (by
+    /// position in the nearest-first order) whose cone may hold a direction of the bin,
+    /// nearest first.
+    starts: Vec<usize>,
+    entries: Vec<u32>,
+    /// Per bin of [`DEPTH_BINS`]: the least centre distance of a circle whose cone, narrowed
+    /// by [`CONE_MARGIN`], holds the whole bin. A ray of the bin longer than that passes
+    /// through the circle at least `CONE_MARGIN` deep: it is hidden.
+    depth: Vec<f64>,
+    /// Per near circle: the first and last depth bins its widened cone touches, or `None`.
+    spans: Vec<Option<(i64, i64)>>,
+}
+
+impl Occluders {
+    /// Bins the circles `near` (index and surface distance, nearest first) as seen from `x`.
+    pub(super) fn of(x: Vec2, near: &[(usize, f64)], obstacles: &[Circle]) -> Self {
+        // a counting sort: each bin's list keeps the nearest-first order
+        let mut starts = vec![0usize; BINS + 1];
+        for &(k, _) in near {
+            for b in touched(x, &obstacles[k], BINS) {
+                starts[b + 1] += 1;
+            }
+        }
+        for b in 0..BINS {
+            starts[b + 1] += starts[b];
+        }
+        let mut fill = starts.clone();
+        let mut entries = vec![0u32; starts[BINS]];
+        for (p, &(k, _)) in near.iter().enumerate() {
+            for b in touched(x, &obstacles[k], BINS) {
+                entries[fill[b]] = p as u32;
+                fill[b] += 1;
+            }
+        }
+        let mut depth = vec![f64::INFINITY; DEPTH_BINS];
+        let mut spans = Vec::with_capacity(near.len());
+        let n = DEPTH_BINS as i64;
+        for &(k, _) in near {
+            let c = &obstacles[k];
+            if let Some((lo, hi)) = tangents(x, c.center, c.radius - CONE_MARGIN, DEPTH_BINS) {
+                let distance = (c.center - x).norm();
+                let (first, last) = ((lo + EDGE).ceil() as i64, (hi - EDGE).floor() as i64 - 1);
+                for b in first..=last.min(first + n - 1) {
+                    let slot = &mut depth[b.rem_euclid(n) as usize];
+                    *slot = slot.min(distance);
+                }
+            }
+            spans.push(
+                tangents(x, c.center, c.radius + CONE_MARGIN, DEPTH_BINS).map(|(lo, hi)| {
+                    let (first, last) = ((lo - EDGE).floor() as i64, (hi + EDGE).floor() as i64);
+                    (first, last.min(first + n - 1))
+                }),
+            );
+        }
+        Self {
+            starts,
+            entries,
+            depth,
+            spans,
+        }
+    }
+
+    /// The circles (positions in the nearest-first order) that may hide a point in
+    /// direction `ray`, nearest first: a ray can only pass through a circle whose cone
+    /// holds its direction.
+    pub(super) fn towards(&self, ray: Vec2) -> &[u32] {
+        let b = bin_of(ray, BINS);
+        &self.entries[self.starts[b]..self.starts[b + 1]]
+    }
+
+    /// Whether every point of near circle `p` (its surface `distance` away) is certainly
+    /// hidden: each direction of its cone is blocked, by a circle centred nearer than it,
+    /// passed through `CONE_MARGIN` deep. Every sample would fail the exact test then.
+    pub(super) fn hidden(&self, p: usize, distance: f64) -> bool {
+        let n = DEPTH_BINS as i64;
+        self.spans[p].is_some_and(|(first, last)| {
+            (first..=last).all(|b| self.depth[b.rem_euclid(n) as usize] < distance - 1e-9)
+        })
+    }
+}
