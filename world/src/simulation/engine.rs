@@ -79,8 +79,8 @@ impl<'s> World<'s> {
 
     fn view(&self, id: AgentId) -> View {
         let i = id as usize - 1;
-        self.sensors.view_indexed(
-            &self.index,
+        self.sensors.view(
+            Some(&self.index),
             self.step,
             id,
             &self.positions,

@@ -19,39 +19,116 @@ fn key(p: Vec2, cell: f64) -> (i64, i64) {
 /// The most cells one query visits before a full scan is cheaper.
 const MAX_QUERY_CELLS: i64 = 4096;
 
-/// The obstacle circles filed by the cell of their centre.
+/// The most cells of a [`CircleGrid`]: a scattered field gets wider cells.
+const MAX_GRID_CELLS: f64 = 1_048_576.0;
+
+/// The obstacle circles filed by the cell of their centre, in one dense array over their
+/// bounding box (a lookup is arithmetic, no hashing).
 #[derive(Debug, Clone)]
 pub struct CircleGrid {
     cell: f64,
     /// The largest radius: a circle within `range` of `x` has its centre within
     /// `range + widest` of it.
     widest: f64,
-    cells: HashMap<(i64, i64), Vec<u32>>,
+    /// The key of the lower-left cell and the number of cells per axis.
+    origin: (i64, i64),
+    size: (i64, i64),
+    /// `starts[c]..starts[c + 1]` of `entries` are the circles of cell `c` (row-major),
+    /// in increasing index.
+    starts: Vec<u32>,
+    entries: Vec<u32>,
     count: usize,
 }
 
 impl CircleGrid {
-    /// A grid over `circles` whose cells are `cell` wide (m; half of `D_s` suits sensing).
+    /// A grid over `circles` whose cells are about `cell` wide (m; half of `D_s` suits
+    /// sensing), wider when the circles are spread so far that the cells would exceed a
+    /// million.
     pub fn new(circles: &[Circle], cell: f64) -> Self {
-        let cell = if cell.is_finite() && cell > 0.0 {
+        let finite = || {
+            circles
+                .iter()
+                .map(|c| c.center)
+                .filter(|p| p.iter().all(|v| v.is_finite()))
+        };
+        let (lo, hi) = finite().fold(
+            (Vec2::repeat(f64::INFINITY), Vec2::repeat(f64::NEG_INFINITY)),
+            |(lo, hi), p| (lo.inf(&p), hi.sup(&p)),
+        );
+        let mut cell = if cell.is_finite() && cell > 0.0 {
             cell
         } else {
             1.0
         };
-        let mut cells: HashMap<(i64, i64), Vec<u32>> = HashMap::new();
-        for (k, c) in circles.iter().enumerate() {
-            cells.entry(key(c.center, cell)).or_default().push(k as u32);
+        if lo.x <= hi.x {
+            let (w, h) = (hi.x - lo.x, hi.y - lo.y);
+            let area = (w + cell) * (h + cell);
+            cell = cell
+                .max((area / MAX_GRID_CELLS).sqrt())
+                .max(w.max(h) / MAX_GRID_CELLS);
         }
-        Self {
+        let (mut origin, far) = if lo.x <= hi.x {
+            (key(lo, cell), key(hi, cell))
+        } else {
+            ((0, 0), (0, 0))
+        };
+        let mut size = (
+            far.0.saturating_sub(origin.0).saturating_add(1),
+            far.1.saturating_sub(origin.1).saturating_add(1),
+        );
+        if size.0.saturating_mul(size.1) > 4 * MAX_GRID_CELLS as i64 {
+            // a field too wide for any cell (an overflowing area): one cell holds it all
+            (cell, origin, size) = (f64::INFINITY, (0, 0), (1, 1));
+        }
+        let mut grid = Self {
             cell,
             widest: circles.iter().map(|c| c.radius).fold(0.0, f64::max),
-            cells,
+            origin,
+            size,
+            starts: Vec::new(),
+            entries: Vec::new(),
             count: circles.len(),
+        };
+        // a counting sort of the circles by cell, each cell's list in increasing index
+        let cells = (size.0 * size.1) as usize;
+        let slot: Vec<Option<usize>> = circles
+            .iter()
+            .map(|c| grid.slot(key(c.center, cell)))
+            .collect();
+        let mut starts = vec![0u32; cells + 1];
+        for &s in slot.iter().flatten() {
+            starts[s + 1] += 1;
         }
+        for c in 0..cells {
+            starts[c + 1] += starts[c];
+        }
+        let mut fill = starts.clone();
+        let mut entries = vec![0u32; starts[cells] as usize];
+        for (k, s) in slot.iter().enumerate() {
+            if let Some(s) = *s {
+                entries[fill[s] as usize] = k as u32;
+                fill[s] += 1;
+            }
+        }
+        grid.starts = starts;
+        grid.entries = entries;
+        grid
+    }
+
+    /// The position of the cell `k` in the array, `None` off the grid.
+    fn slot(&self, k: (i64, i64)) -> Option<usize> {
+        let (x, y) = (
+            k.0.checked_sub(self.origin.0)?,
+            k.1.checked_sub(self.origin.1)?,
+        );
+        ((0..self.size.0).contains(&x) && (0..self.size.1).contains(&y))
+            .then(|| (y * self.size.0 + x) as usize)
     }
 
     /// Indices of the circles of `circles` (the ones the grid was built over) whose surface
-    /// is within `range` of `x`, in increasing order: exactly those of a full scan.
+    /// is within `range` of `x`, in increasing order: exactly those of a full scan (a
+    /// circle with a non-finite centre is found by the scan only, and is never within range
+    /// of a finite point anyway).
     pub fn near(&self, circles: &[Circle], x: Vec2, range: f64) -> Vec<usize> {
         let within = |k: usize| surface_distance(x, &circles[k]) <= range;
         let reach = range + self.widest;
@@ -59,17 +136,34 @@ impl CircleGrid {
             key(x - Vec2::new(reach, reach), self.cell),
             key(x + Vec2::new(reach, reach), self.cell),
         );
-        let cells = (hi.0.saturating_sub(lo.0) + 1).saturating_mul(hi.1.saturating_sub(lo.1) + 1);
-        if !(reach.is_finite() && (0..=MAX_QUERY_CELLS).contains(&cells)) {
+        // the query box clipped to the grid
+        let (x0, x1) = (
+            lo.0.max(self.origin.0),
+            hi.0.min(self.origin.0 + self.size.0 - 1),
+        );
+        let (y0, y1) = (
+            lo.1.max(self.origin.1),
+            hi.1.min(self.origin.1 + self.size.1 - 1),
+        );
+        let cells = (x1.saturating_sub(x0) + 1).saturating_mul(y1.saturating_sub(y0) + 1);
+        let finite = x.iter().all(|v| v.is_finite()) && reach.is_finite();
+        if !finite || cells > MAX_QUERY_CELLS {
             return (0..self.count).filter(|&k| within(k)).collect();
         }
-        let mut out: Vec<usize> = (lo.0..=hi.0)
-            .flat_map(|cx| (lo.1..=hi.1).map(move |cy| (cx, cy)))
-            .filter_map(|k| self.cells.get(&k))
-            .flatten()
-            .map(|&k| k as usize)
-            .filter(|&k| within(k))
-            .collect();
+        let mut out = Vec::new();
+        for cy in y0..=y1 {
+            for cx in x0..=x1 {
+                if let Some(s) = self.slot((cx, cy)) {
+                    let (a, b) = (self.starts[s] as usize, self.starts[s + 1] as usize);
+                    out.extend(
+                        self.entries[a..b]
+                            .iter()
+                            .map(|&k| k as usize)
+                            .filter(|&k| within(k)),
+                    );
+                }
+            }
+        }
         out.sort_unstable();
         out
     }
@@ -173,6 +267,18 @@ mod tests {
         let circles = [Circle::new(1e6, 0.0, 1.0)];
         let grid = CircleGrid::new(&circles, 0.5);
         assert_eq!(grid.near(&circles, Vec2::zeros(), 2e6), vec![0]);
+        // fields far too wide for small cells, or for any: wider cells, the same answers
+        for far in [1e7, 1e200, f64::MAX] {
+            let circles = [
+                Circle::new(-far, 0.0, 1.0),
+                Circle::new(far, 3.0, 1.0),
+                Circle::new(0.0, 0.0, 1.0),
+            ];
+            let grid = CircleGrid::new(&circles, 1.0);
+            assert!(grid.starts.len() <= 4_200_000);
+            assert_eq!(grid.near(&circles, Vec2::new(far, 2.0), 1.0), vec![1]);
+            assert_eq!(grid.near(&circles, Vec2::new(0.5, 0.0), 1.0), vec![2]);
+        }
     }
 
     #[test]

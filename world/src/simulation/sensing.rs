@@ -190,51 +190,27 @@ impl<'a> Sensors<'a> {
 
     /// The view of agent `id` (index `id - 1` of `positions`) at `step`: the agents it
     /// senses among those `present`, relative to it, and the circles it sees. The leader's
-    /// view also carries its absolute position.
+    /// view also carries its absolute position. With an `index` of the agents (kept at
+    /// `positions`) only those in the cells around the agent are tested, O(1) per view for
+    /// a bounded density; without, every agent is.
+    #[allow(clippy::too_many_arguments)]
     pub fn view(
         &self,
+        index: Option<&AgentIndex>,
         step: u64,
         id: AgentId,
         positions: &[Vec2],
         present: &[bool],
         odometry: Vec2,
         leader: bool,
-    ) -> View {
-        let everyone: Vec<usize> = (0..positions.len()).collect();
-        self.view_among(step, id, positions, present, odometry, leader, &everyone)
-    }
-
-    /// [`Self::view`] with the agents filed in `index` (kept at `positions`): only those in
-    /// the cells around the agent are tested, O(1) per view for a bounded density.
-    pub fn view_indexed(
-        &self,
-        index: &AgentIndex,
-        step: u64,
-        id: AgentId,
-        positions: &[Vec2],
-        present: &[bool],
-        odometry: Vec2,
-        leader: bool,
-    ) -> View {
-        let candidates = index.around(positions[id as usize - 1]);
-        self.view_among(step, id, positions, present, odometry, leader, &candidates)
-    }
-
-    /// The view of agent `id` whose sensed agents are among `candidates` (increasing
-    /// indices, a superset of those within `D_s`).
-    #[allow(clippy::too_many_arguments)]
-    fn view_among(
-        &self,
-        step: u64,
-        id: AgentId,
-        positions: &[Vec2],
-        present: &[bool],
-        odometry: Vec2,
-        leader: bool,
-        candidates: &[usize],
     ) -> View {
         let i = id as usize - 1;
         let x = positions[i];
+        // increasing indices, a superset of those within D_s
+        let candidates: Vec<usize> = match index {
+            Some(index) => index.around(x),
+            None => (0..positions.len()).collect(),
+        };
         let near = self.circles_near(x, self.params.d_s);
         let agents = candidates
             .iter()
@@ -415,8 +391,8 @@ mod tests {
             for id in 1..=n as AgentId {
                 let leader = id == n as AgentId;
                 let odometry = v(0.1, 0.0);
-                let want = s.view(7, id, &positions, &present, odometry, leader);
-                let got = s.view_indexed(&index, 7, id, &positions, &present, odometry, leader);
+                let want = s.view(None, 7, id, &positions, &present, odometry, leader);
+                let got = s.view(Some(&index), 7, id, &positions, &present, odometry, leader);
                 assert_eq!(got, want);
                 sensed += got.agents.len();
             }
@@ -431,7 +407,7 @@ mod tests {
         let s = Sensors::new(&p, &obstacles);
         let positions = [v(0.0, 0.0), v(0.5, 0.0), v(2.0, 2.0), v(5.0, 0.0)];
         let present = [true, true, true, false];
-        let view = s.view(3, 1, &positions, &present, v(0.1, 0.0), false);
+        let view = s.view(None, 3, 1, &positions, &present, v(0.1, 0.0), false);
         assert_eq!(
             view.agents,
             vec![SensedAgent {
@@ -441,7 +417,7 @@ mod tests {
         );
         assert_eq!(view.obstacles, vec![Circle::new(1.0, 1.0, 0.1)]);
         assert_eq!((view.step, view.agent, view.own_position), (3, 1, None));
-        let leader = s.view(3, 2, &positions, &present, v(0.0, 0.0), true);
+        let leader = s.view(None, 3, 2, &positions, &present, v(0.0, 0.0), true);
         assert_eq!(leader.own_position, Some(v(0.5, 0.0)));
         assert_eq!(leader.obstacles[0].center, v(0.5, 1.0));
     }
