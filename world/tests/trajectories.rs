@@ -132,14 +132,24 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
 ];
 
 /// Runs one case in `mode` and returns the hash of its trajectory, or the reason it failed.
-fn hash(mode: &str, preset: &str, update: &str, controller: &str) -> Result<String, String> {
-    let dir = TempRun::new(&format!("{preset}-{update}-{controller}-{mode}"));
+fn hash(
+    mode: &str,
+    preset: &str,
+    update: &str,
+    controller: &str,
+    extra: &[&str],
+) -> Result<String, String> {
+    let dir = TempRun::new(&format!(
+        "{preset}-{update}-{controller}-{mode}{}",
+        extra.join("")
+    ));
     let out = dir.join("run");
     let cmd = WorldCmd::run(preset)
         .mode(mode)
         .update(update)
         .controller(controller)
         .out(&out)
+        .args(extra)
         .quiet()
         .cwd(dir.dir());
     let line = cmd.line();
@@ -150,10 +160,11 @@ fn hash(mode: &str, preset: &str, update: &str, controller: &str) -> Result<Stri
     Ok(format!("{:x}", Sha256::digest(trajectory_bytes(&out))))
 }
 
-fn check(mode: &str) {
+fn check(mode: &str, extra: &[&str], updates: &[&str]) {
     let mut wrong = Vec::new();
-    for (preset, update, controller, expected) in RECORDED {
-        match hash(mode, preset, update, controller) {
+    let cases: Vec<_> = RECORDED.iter().filter(|c| updates.contains(&c.1)).collect();
+    for &&(preset, update, controller, expected) in &cases {
+        match hash(mode, preset, update, controller, extra) {
             Ok(h) if h == expected => {}
             Ok(h) => wrong.push(format!(
                 "{preset} --update {update} --controller {controller} --mode {mode}: {h}, recorded {expected}"
@@ -165,17 +176,25 @@ fn check(mode: &str) {
         wrong.is_empty(),
         "{} of {} trajectories differ from the recorded ones:\n{}",
         wrong.len(),
-        RECORDED.len(),
+        cases.len(),
         wrong.join("\n")
     );
 }
 
 #[test]
 fn in_process_trajectories_match_the_recorded_hashes() {
-    check("inprocess");
+    check("inprocess", &[], &["simultaneous", "sequential"]);
+}
+
+/// The followers of a simultaneous step decide in parallel: on one thread or three, the
+/// same trajectories (the default above is every core).
+#[test]
+fn in_process_trajectories_do_not_depend_on_the_threads() {
+    check("inprocess", &["--threads", "1"], &["simultaneous"]);
+    check("inprocess", &["--threads", "3"], &["simultaneous"]);
 }
 
 #[test]
 fn process_trajectories_match_the_recorded_hashes() {
-    check("processes");
+    check("processes", &[], &["simultaneous", "sequential"]);
 }

@@ -70,6 +70,16 @@ pub(super) fn parse_chaos(arg: &str) -> Result<(u64, f64), String> {
     Ok((seed, rate))
 }
 
+/// The threads of `run --threads`: 1 to 1024.
+pub(super) fn parse_threads(arg: &str) -> Result<usize, String> {
+    args::count(arg, "threads", 1, 1024).map(|n| n as usize)
+}
+
+/// A flock size of `bench --scaling`: 2 to the scenario cap (10,000).
+pub(super) fn parse_scaling_size(arg: &str) -> Result<usize, String> {
+    args::count(arg, "agents", 2, crate::scenario::MAX_AGENTS as u64).map(|n| n as usize)
+}
+
 /// A flock size of `bench --agents`: 2 to the processes mode's cap.
 pub(super) fn parse_flock_size(arg: &str) -> Result<usize, String> {
     args::count(arg, "agents", 2, tether_common::ipc::MAX_AGENTS as u64).map(|n| n as usize)

@@ -11,7 +11,8 @@ use crate::simulation::metrics::GroundTruth;
 use crate::simulation::outcome::Outcome;
 use clap::{Parser, Subcommand};
 use flags::{
-    outcome_parser, parse_at, parse_bench_steps, parse_chaos, parse_flock_size, parse_stall,
+    outcome_parser, parse_at, parse_bench_steps, parse_chaos, parse_flock_size, parse_scaling_size,
+    parse_stall, parse_threads,
 };
 use std::path::{Path, PathBuf};
 use tether_common::args;
@@ -128,6 +129,13 @@ pub struct BenchArgs {
     /// Time the follower's MPC on presets instead of the runtime.
     #[arg(long)]
     pub solver: bool,
+    /// Time the whole step against N instead (`open-wide`, simultaneous, `--steps` steps):
+    /// each N in-process, and as processes too up to 256, with t(N)/N.
+    #[arg(long, value_delimiter = ',', value_name = "N,...", value_parser = parse_scaling_size)]
+    pub scaling: Vec<usize>,
+    /// The in-process engine's threads in `--scaling` (default: every core).
+    #[arg(long, value_parser = parse_threads)]
+    pub threads: Option<usize>,
     /// Flock sizes of the runtime bench (2 to the processes mode's cap each).
     #[arg(long, value_delimiter = ',', default_values_t = [5usize, 10, 20, 50], value_parser = parse_flock_size)]
     pub agents: Vec<usize>,
@@ -179,6 +187,11 @@ pub struct RunArgs {
     /// `summary.json` under `latency` and as a table at the end.
     #[arg(long)]
     pub profile: bool,
+    /// In-process: the threads the followers of a simultaneous step decide on (1 to 1024;
+    /// default: every core). The trajectory is the same whatever the number; a sequential
+    /// step is serial by definition.
+    #[arg(long, value_parser = parse_threads)]
+    pub threads: Option<usize>,
     /// Write the run as a Chrome trace (Perfetto, chrome://tracing) to this file.
     #[arg(long, value_name = "FILE")]
     pub trace: Option<PathBuf>,
@@ -350,6 +363,16 @@ fn bench(args: &BenchArgs) -> Result<(), String> {
             pretty(&rows)?
         } else {
             bench::solver_markdown(&rows)
+        }
+    } else if !args.scaling.is_empty() {
+        let threads = args.threads.unwrap_or_else(|| {
+            std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+        });
+        let rows = bench::scaling(&args.scaling, args.steps, threads, &settings, args.quiet)?;
+        if args.json {
+            pretty(&rows)?
+        } else {
+            bench::scaling_markdown(&rows)
         }
     } else {
         let b = bench::runtime(&args.agents, args.steps, &settings, args.quiet)?;

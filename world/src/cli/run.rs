@@ -36,6 +36,7 @@ pub fn run(args: &RunArgs) -> Result<(crate::record::summary::Summary, PathBuf),
         quiet: args.quiet,
         profile: args.profile,
         trace: args.trace.clone(),
+        threads: args.threads,
     };
     match execute(&scenario, &plan, &args.launch(), &output) {
         Ok(summary) => {
@@ -68,6 +69,8 @@ pub struct Output {
     pub profile: bool,
     /// Also write a Chrome trace here.
     pub trace: Option<PathBuf>,
+    /// The in-process engine's threads (`None`: every core); the same trajectory whatever.
+    pub threads: Option<usize>,
 }
 
 impl RunArgs {
@@ -130,7 +133,12 @@ pub fn execute(
     }
     let mut flock: Box<dyn Flock> = match plan.mode {
         Mode::Inprocess => {
-            Box::new(InProcess::new(&briefing).map_err(|e| format!("{}: {e}", dir.display()))?)
+            let threads = output.threads.unwrap_or_else(|| {
+                std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+            });
+            let engine =
+                InProcess::new(&briefing).map_err(|e| format!("{}: {e}", dir.display()))?;
+            Box::new(engine.with_threads(threads).map_err(|e| e.to_string())?)
         }
         Mode::Processes => {
             Box::new(Processes::start(&briefing, launch).map_err(|e| e.to_string())?)
@@ -213,6 +221,7 @@ pub(super) fn replay(
         quiet: true,
         profile: false,
         trace: None,
+        threads: None,
     };
     super::guard::refuse_replay_into(dir, &output.dir)?;
     let launch = Launch::new(format!("w{}", std::process::id()));

@@ -210,6 +210,7 @@ mod tests {
             quiet: true,
             profile: false,
             trace: None,
+            threads: None,
         };
         execute(&scenario, &plan, &Launch::new("crashtest"), &output).unwrap();
         dir
