@@ -226,46 +226,51 @@ fn a_waiting_agent_and_a_waiting_world_sleep() {
     assert!(wait_for_exit(&mut agent, Duration::from_secs(5)).is_some());
 }
 
-/// The largest flock the services are sized for, as processes. Slow in debug builds: run it
-/// with `cargo test --release -p tether-tests -- --ignored`.
+/// A flock past the per-view cap of 64 sensed agents, as processes (the runtime's cap is
+/// 256). Slow in debug builds: run it with `cargo test --release -p tether-tests -- --ignored`.
 #[test]
 #[ignore]
-fn sixty_four_agents_as_processes_complete_a_run() {
+fn a_hundred_and_twenty_eight_agents_as_processes_complete_a_run() {
     let t = TempRun::new("big");
     let out = t.join("r");
     let started = Instant::now();
     t.world("open-wide")
-        .set("params.agents=64")
+        .set("params.agents=128")
+        .set("run.max_steps=50")
         .out(&out)
         .quiet()
         .succeeds();
     eprintln!(
-        "64 agents: {} in {:.1} s",
+        "128 agents: {} in {:.1} s",
         outcome(&out),
         started.elapsed().as_secs_f64()
     );
-    assert_eq!(trajectory(&out).len() % 64, 0, "every step has every agent");
+    assert_eq!(
+        trajectory(&out).len() % 128,
+        0,
+        "every step has every agent"
+    );
     t.assert_clean();
     let o = t
         .world("open-wide")
-        .set("params.agents=65")
+        .set("params.agents=257")
         .out(t.join("too-many"))
         .quiet()
         .output();
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("at most 64"));
+    assert!(stderr(&o).contains("at most 256"));
 }
 
 #[test]
 fn more_agents_than_the_services_hold_or_the_limits_allow_are_refused_up_front() {
     let t = TempRun::new("limits");
     let o = WorldCmd::run("open-wide")
-        .set("params.agents=65")
+        .set("params.agents=257")
         .out(t.join("a"))
         .quiet()
         .output();
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("at most 64"));
+    assert!(stderr(&o).contains("at most 256"));
     assert!(!t.join("a").exists());
     // Too few file descriptors: the error names the limit to raise.
     let o = WorldCmd::run("open-wide")

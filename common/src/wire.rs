@@ -10,9 +10,12 @@ use crate::view::{AgentId, Decision, SensedAgent, SolveStatus, View};
 use iceoryx2::prelude::ZeroCopySend;
 use thiserror::Error;
 
-/// Most agents one view can hold (the flock size limit of the multi-process runtime).
+/// Most agents one view can hold: the per-view cap. A view is sized by what its agent
+/// senses, which the density of the flock bounds (agents at least `D_c` apart within `D_s`),
+/// not by N: the flock itself may be far larger, and agent ids run to `u32::MAX`. A view
+/// that would hold more fails to be written ([`WireError::TooMany`], naming the count).
 pub const MAX_SENSED: usize = 64;
-/// Most obstacle circles one view can hold.
+/// Most obstacle circles one view can hold (the per-view cap of circles, likewise).
 pub const MAX_CIRCLES: usize = 512;
 /// Bytes of the run configuration (JSON) in [`ConfigMsg`].
 pub const CONFIG_BYTES: usize = 64 * 1024;
@@ -209,8 +212,8 @@ pub enum WireError {
     /// The configuration is not valid UTF-8 JSON of the right shape.
     #[error("run configuration: {0}")]
     Config(String),
-    /// An agent id that no agent can have (ids are 1 to [`MAX_SENSED`]).
-    #[error("{field} names agent {id}, not an agent id (1 to {MAX_SENSED})")]
+    /// An agent id that no agent can have (ids are 1 to `u32::MAX`: 0 is none).
+    #[error("{field} names agent {id}, not an agent id (1 to {max})", max = u32::MAX)]
     AgentId {
         /// Where the id stands (`inactive link`, `weight`).
         field: &'static str,
@@ -221,7 +224,7 @@ pub enum WireError {
 
 /// `id` if an agent can have it.
 fn agent_id(field: &'static str, id: AgentId) -> Result<AgentId, WireError> {
-    if id == 0 || id as usize > MAX_SENSED {
+    if id == 0 {
         return Err(WireError::AgentId { field, id });
     }
     Ok(id)
@@ -540,7 +543,8 @@ mod tests {
             Err(WireError::NotFinite { field: "weight" })
         );
         m.weights[1].weight = 0.75;
-        for bad in [0, MAX_SENSED as u32 + 1, u32::MAX] {
+        {
+            let bad = 0;
             m.weights[0].id = bad;
             let e = m.to_decision().unwrap_err();
             assert_eq!(
@@ -551,6 +555,11 @@ mod tests {
                 }
             );
             assert!(e.to_string().contains(&format!("agent {bad}")), "{e}");
+        }
+        // ids past the per-view cap are ids of a large flock
+        for good in [MAX_SENSED as u32 + 1, 10_000, u32::MAX] {
+            m.weights[0].id = good;
+            assert_eq!(m.to_decision().unwrap().weights[0].0, good);
         }
         m.weights[0].id = 2;
         m.inactive[0] = 0;

@@ -1,8 +1,11 @@
 //! The machine's limits an iceoryx2 run needs: open files in the world and free shared
 //! memory, both growing with N.
 
-/// Most agents a run may have in processes mode (each service's limits are sized for it).
-pub const MAX_AGENTS: usize = crate::wire::MAX_SENSED;
+/// Most agents a run may have in processes mode: each service's limits are sized for the
+/// run's N, and [`check_limits`] scales the open files and shared memory it needs. It has
+/// nothing to do with the per-view cap [`crate::wire::MAX_SENSED`]: in-process flocks go to
+/// the scenario's cap of 10,000.
+pub const MAX_AGENTS: usize = 256;
 
 /// Raises the soft limit of open files to the hard limit; returns the limit in force.
 pub(crate) fn raise_fd_limit() -> u64 {
@@ -67,6 +70,9 @@ mod tests {
     #[test]
     fn limits_name_what_to_raise() {
         assert!(check_limits(5, 1024, Some(64 << 20)).is_ok());
+        // the processes cap fits a common 4096 open files and 64 MB of /dev/shm
+        assert!(check_limits(MAX_AGENTS, 4096, Some(64 << 20)).is_ok());
+        assert!(check_limits(MAX_AGENTS, 1024, Some(64 << 20)).is_err());
         let e = check_limits(64, 256, Some(64 << 20)).unwrap_err();
         assert!(
             e.contains("ulimit -n 800") && e.contains("limit is 256"),
