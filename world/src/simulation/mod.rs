@@ -8,6 +8,7 @@ pub mod diagnosis;
 pub mod engine;
 pub mod events;
 pub mod failure;
+pub mod index;
 pub mod metrics;
 pub mod outcome;
 pub mod sensing;
