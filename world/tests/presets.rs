@@ -55,7 +55,7 @@ fn u(v: &Value, key: &str) -> u64 {
 
 /// `tether-world run PRESET --update UPDATE [--set SET] --quiet` into a fresh folder, then
 /// every check that holds for any run.
-fn run(preset: &str, update: &str, set: Option<&str>) -> Run {
+fn run(preset: &str, update: &str, sets: &[&str]) -> Run {
     let dir = TempRun::new(&format!("{preset}-{update}"));
     let out = dir.join("run");
     let cmd = WorldCmd::run(preset)
@@ -64,10 +64,7 @@ fn run(preset: &str, update: &str, set: Option<&str>) -> Run {
         .out(&out)
         .quiet()
         .cwd(dir.dir());
-    let cmd = match set {
-        Some(set) => cmd.set(set),
-        None => cmd,
-    };
+    let cmd = sets.iter().fold(cmd, |cmd, set| cmd.set(set));
     let context = cmd.line();
     let o = cmd.output();
     assert_eq!(o.status.code(), Some(0), "{context}\n{}", describe(&o));
@@ -247,7 +244,7 @@ fn check(r: &Run, dir: &Path, update: &str, context: &str) {
 /// readings under both (collision-free, checked in `run`).
 fn preset(name: &str, must_reach: bool) {
     let balanced = must_reach && name != "ch2-open";
-    let sets = [None, Some(BALANCED)];
+    let sets: [&[&str]; 2] = [&[], &[BALANCED]];
     for set in &sets[..if balanced { 2 } else { 1 }] {
         for update in UPDATES {
             let r = run(name, update, *set);
@@ -263,7 +260,7 @@ fn preset(name: &str, must_reach: bool) {
     }
     for set in LITERAL {
         for update in UPDATES {
-            let r = run(name, update, Some(set));
+            let r = run(name, update, &[set]);
             eprintln!(
                 "{name} --update {update} --set {set}: {} at step {}",
                 r.summary["outcome"], r.summary["steps"]
@@ -287,6 +284,21 @@ fn fig3_14_reaches() {
     preset("fig3-14", true);
 }
 
+/// The fast leader round 90° turns (issue 18): fig3-14 at u_N = 0.1 disconnects under the
+/// thesis's values (the line of sight to the leader is cut round the second corner) and
+/// reaches under the balanced set, in both update orders.
+#[test]
+fn fig3_14_with_the_fast_leader_reaches_under_the_balanced_set() {
+    let fast = "params.leader_speed=0.1";
+    for update in UPDATES {
+        let r = run("fig3-14", update, &[fast]);
+        assert_eq!(r.summary["outcome"], "disconnected", "{}", r.summary);
+        drop(r.dir);
+        let r = run("fig3-14", update, &[BALANCED, fast]);
+        assert_eq!(r.summary["outcome"], "reached", "{}", r.summary);
+    }
+}
+
 #[test]
 fn ch2_open_reaches() {
     preset("ch2-open", true);
@@ -300,7 +312,7 @@ fn default_and_open_wide_are_collision_free() {
 
 #[test]
 fn fig3_12_ends_with_everyone_past_the_exit_and_the_leader_on_its_target() {
-    let r = run("fig3-12", "simultaneous", None);
+    let r = run("fig3-12", "simultaneous", &[]);
     assert_eq!(r.summary["outcome"], "reached");
     let n = 5;
     let last = &r.rows[r.rows.len() - n..];
@@ -324,30 +336,30 @@ fn fig3_12_ends_with_everyone_past_the_exit_and_the_leader_on_its_target() {
 #[test]
 fn runs_are_deterministic_and_default_is_fig3_13() {
     let read = |r: &Run, file: &str| std::fs::read(r.dir.join("run").join(file)).unwrap();
-    let a = run("fig3-13", "simultaneous", None);
-    let b = run("fig3-13", "simultaneous", None);
+    let a = run("fig3-13", "simultaneous", &[]);
+    let b = run("fig3-13", "simultaneous", &[]);
     assert!(
         read(&a, "trajectory.csv") == read(&b, "trajectory.csv"),
         "two runs of fig3-13 differ"
     );
     assert!(read(&a, "events.jsonl") == read(&b, "events.jsonl"));
-    let d = run("default", "simultaneous", None);
+    let d = run("default", "simultaneous", &[]);
     assert!(
         read(&a, "trajectory.csv") == read(&d, "trajectory.csv"),
         "default.toml is not fig3-13"
     );
     // the update order is not ignored
-    let s = run("fig3-13", "sequential", None);
+    let s = run("fig3-13", "sequential", &[]);
     assert!(read(&a, "trajectory.csv") != read(&s, "trajectory.csv"));
     // nor are the literal readings
     for set in LITERAL {
-        let l = run("fig3-13", "simultaneous", Some(set));
+        let l = run("fig3-13", "simultaneous", &[set]);
         assert!(
             read(&a, "trajectory.csv") != read(&l, "trajectory.csv"),
             "--set {set} changes nothing"
         );
     }
     // and sequential runs are deterministic too
-    let s2 = run("fig3-13", "sequential", None);
+    let s2 = run("fig3-13", "sequential", &[]);
     assert!(read(&s, "trajectory.csv") == read(&s2, "trajectory.csv"));
 }

@@ -11,7 +11,7 @@
 //! It balances only the repulsive side: at `D_n` a link pulls with
 //! `c1 (D_n - D_r)^n = 0.079` per unit weight at the thesis's values, about 13 times weaker.
 //! Writing `c1 = "rule"` keeps the thesis's balance when `D_r` or `N` change; with
-//! `D_r = 0.5` it gives `c1 = 156.25` (the `chapter3-balanced` preset).
+//! `D_r = 0.5` it gives `c1 = 156.25` (as in the `chapter3-balanced` preset).
 
 use serde::de::{self, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};

@@ -206,11 +206,15 @@ impl Params {
 
     /// The balanced set: chapter 3's parameters with `D_r = 0.5` and `c1` by the thesis's
     /// own rule ([`C1::Rule`], 156.25 at N = 5), so that f1's pull at `D_n` is no longer 13
-    /// times weaker than f2 and f3 at their limits. Scenario preset `chapter3-balanced`.
+    /// times weaker than f2 and f3 at their limits; and `D_lr = 0.15`, so that f3's margin
+    /// over `D_l` (0.1) exceeds the clearance one step of the fastest leader takes off a line
+    /// of sight round a corner (about 0.05 at `u_N = 0.1`, the thesis's whole margin).
+    /// Scenario preset `chapter3-balanced`.
     pub fn chapter3_balanced() -> Self {
         Self {
             d_r: 0.5,
             c1: C1::Rule,
+            d_lr: 0.15,
             ..Self::chapter3()
         }
     }
@@ -391,7 +395,7 @@ mod tests {
         );
         let p = Params::chapter3_balanced();
         p.validate().unwrap();
-        assert_eq!((p.d_r, p.c1), (0.5, C1::Rule));
+        assert_eq!((p.d_r, p.c1, p.d_lr), (0.5, C1::Rule, 0.15));
         assert!((p.c1() - 156.25).abs() < 1e-9);
         // the rule follows N and D_r
         let p = Params {
