@@ -177,23 +177,10 @@ pub struct QpSolver {
 }
 
 impl QpSolver {
-    /// A solver with Clarabel's settings taken from `settings` (verbose off, presolve off so
-    /// that data updates are allowed).
+    /// A solver with Clarabel's settings taken from `settings` ([`clarabel_settings`]).
     pub fn new(settings: &SolverSettings) -> Self {
-        let tol = settings.clarabel_tolerance;
-        let clarabel = DefaultSettingsBuilder::default()
-            .verbose(false)
-            .presolve_enable(false)
-            .max_iter(settings.clarabel_max_iterations)
-            .tol_gap_abs(tol)
-            .tol_gap_rel(tol)
-            .tol_feas(tol)
-            .iterative_refinement_enable(settings.iterative_refinement)
-            .equilibrate_enable(settings.equilibrate)
-            .build()
-            .expect("every Clarabel setting used here has a valid value");
         Self {
-            settings: clarabel,
+            settings: clarabel_settings(settings),
             reuse: settings.reuse_solver,
             cached: None,
             setups: 0,
@@ -242,6 +229,25 @@ impl QpSolver {
             solved,
         })
     }
+}
+
+/// Clarabel's settings of the follower's subproblems, taken from `settings`: verbose off,
+/// presolve off (so that data updates are allowed), the iteration limit, one tolerance for
+/// the gaps and feasibility, iterative refinement and equilibration as `settings` say. The
+/// bench's solver floor uses the same ones.
+pub fn clarabel_settings(settings: &SolverSettings) -> DefaultSettings<f64> {
+    let tol = settings.clarabel_tolerance;
+    DefaultSettingsBuilder::default()
+        .verbose(false)
+        .presolve_enable(false)
+        .max_iter(settings.clarabel_max_iterations)
+        .tol_gap_abs(tol)
+        .tol_gap_rel(tol)
+        .tol_feas(tol)
+        .iterative_refinement_enable(settings.iterative_refinement)
+        .equilibrate_enable(settings.equilibrate)
+        .build()
+        .expect("every Clarabel setting used here has a valid value")
 }
 
 /// Clarabel's form: `P` upper triangle (every entry explicit), `A z + s = b`, `s` in the

@@ -1,7 +1,9 @@
 //! Studies over many runs: parameter sweeps in-process on all cores ([`sweep`]), the
-//! solver and runtime benchmarks ([`bench`](mod@bench)), and the bare iceoryx2 ping-pong
-//! that is the runtime's latency floor ([`floor`]).
+//! solver and runtime benchmarks ([`bench`](mod@bench)), the bare iceoryx2 ping-pong
+//! that is the runtime's latency floor ([`floor`]), and the bare Clarabel solve that is the
+//! solver's ([`solver_floor`]).
 
 pub mod bench;
 pub mod floor;
+pub mod solver_floor;
 pub mod sweep;
