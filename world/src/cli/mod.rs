@@ -54,9 +54,9 @@ pub enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE", value_parser = scenario::parse_override)]
         overrides: Vec<Override>,
     },
-    /// Measure the runtime (in-process against processes, several flock sizes, and the bare
-    /// iceoryx2 floor), or with `--solver` the follower's solve time on presets; prints a
-    /// markdown table.
+    /// Measure the runtime (in-process against processes, several flock sizes and any
+    /// `--scenario`, beside the bare iceoryx2 floor), or with `--solver` the follower's solve
+    /// time on presets beside a bare Clarabel floor; prints a markdown table.
     Bench(BenchArgs),
     /// Rerun a run from its `world.json` into a new folder and say whether the trajectory is
     /// byte-identical (exit 1 if not).
@@ -142,7 +142,8 @@ pub enum Command {
 /// Options of `tether-world bench`.
 #[derive(Debug, clap::Args)]
 pub struct BenchArgs {
-    /// Time the follower's MPC on presets instead of the runtime.
+    /// Time the follower's MPC on presets instead of the runtime, beside a bare Clarabel
+    /// solve of a fixed small SOCP (the floor).
     #[arg(long)]
     pub solver: bool,
     /// Time the whole step against N instead (`open-wide`, simultaneous, `--steps` steps):
@@ -155,9 +156,14 @@ pub struct BenchArgs {
     /// Flock sizes of the runtime bench (2 to the processes mode's cap each).
     #[arg(long, value_delimiter = ',', default_values_t = [5usize, 10, 20, 50], value_parser = parse_flock_size)]
     pub agents: Vec<usize>,
-    /// Steps per run of the runtime bench.
-    #[arg(long, default_value_t = 100, value_parser = parse_bench_steps)]
-    pub steps: u64,
+    /// Steps per run of the runtime and scaling benches. Default: 100 on `open-wide`; a
+    /// `--scenario` runs to its own end unless this is given.
+    #[arg(long, value_parser = parse_bench_steps)]
+    pub steps: Option<u64>,
+    /// A scenario (preset or file) whose runtime rows, both update modes in-process and as
+    /// processes, follow `open-wide`'s (repeatable), e.g. `--scenario fig3-13`.
+    #[arg(long, value_name = "NAME")]
+    pub scenario: Vec<String>,
     /// Presets (or scenario files) of the solver bench.
     #[arg(default_values_t = ["fig3-12".to_string(), "fig3-13".to_string(), "fig3-14".to_string(), "ch2-open".to_string()])]
     pub presets: Vec<String>,
@@ -397,24 +403,31 @@ fn bench(args: &BenchArgs) -> Result<(), String> {
     let settings = SolverSettings::default();
     let text = if args.solver {
         let updates = [UpdateMode::Simultaneous, UpdateMode::Sequential];
-        let rows = bench::solver(&args.presets, &updates, &settings, args.quiet)?;
+        let b = bench::solver(&args.presets, &updates, &settings, args.quiet)?;
         if args.json {
-            pretty(&rows)?
+            pretty(&b)?
         } else {
-            bench::solver_markdown(&rows)
+            bench::solver_markdown(&b)
         }
     } else if !args.scaling.is_empty() {
         let threads = args.threads.unwrap_or_else(|| {
             std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
         });
-        let rows = bench::scaling(&args.scaling, args.steps, threads, &settings, args.quiet)?;
+        let steps = args.steps.unwrap_or(bench::RUNTIME_STEPS);
+        let rows = bench::scaling(&args.scaling, steps, threads, &settings, args.quiet)?;
         if args.json {
             pretty(&rows)?
         } else {
             bench::scaling_markdown(&rows)
         }
     } else {
-        let b = bench::runtime(&args.agents, args.steps, &settings, args.quiet)?;
+        let b = bench::runtime(
+            &args.agents,
+            args.steps,
+            &args.scenario,
+            &settings,
+            args.quiet,
+        )?;
         if args.json {
             pretty(&b)?
         } else {

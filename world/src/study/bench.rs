@@ -2,13 +2,15 @@
 //!
 //! - [`runtime`]: the flock in-process against the flock as processes, for several flock
 //!   sizes and both update modes, beside the bare iceoryx2 round trip ([`crate::study::floor`]);
-//! - [`solver`] (`--solver`): how long the follower's MPC takes per step on each preset.
+//! - [`solver`] (`--solver`): how long the follower's MPC takes per step on each preset,
+//!   beside a bare Clarabel solve of a fixed small SOCP ([`crate::study::solver_floor`]).
 
 use crate::flock::processes::{Launch, Processes};
 use crate::flock::InProcess;
 use crate::progress::Progress;
 use crate::scenario::{self, Source};
 use crate::simulation::{Event, Sink, StepRecord, World};
+use crate::study::solver_floor::{self, SolverFloor};
 use serde::Serialize;
 use std::time::Instant;
 use tether_common::{Mode, RunPlan, SolveStatus, SolverSettings, UpdateMode};
@@ -40,6 +42,17 @@ pub struct SolverRow {
     pub ipm_p50: u64,
     /// Whole run, world included (steps per second).
     pub steps_per_s: f64,
+    /// Solve p50 / the solver floor's p50.
+    pub floor_ratio: f64,
+}
+
+/// The whole solver bench: the floor and one row per preset and update mode.
+#[derive(Debug, Clone, Serialize)]
+pub struct SolverBench {
+    /// The bare Clarabel solve of the fixed SOCP, timed in the same run.
+    pub floor: SolverFloor,
+    /// One row per preset and update mode.
+    pub rows: Vec<SolverRow>,
 }
 
 #[derive(Default)]
@@ -70,14 +83,16 @@ fn median(v: &mut [u64]) -> u64 {
     v.get(v.len() / 2).copied().unwrap_or(0)
 }
 
-/// Runs each preset in each update mode and times every follower decision, showing the
-/// cases done on stderr unless `quiet`.
+/// Times the solver floor ([`solver_floor::REPEATS`] solves), then runs each preset in each
+/// update mode and times every follower decision, showing the cases done on stderr unless
+/// `quiet`.
 pub fn solver(
     presets: &[String],
     updates: &[UpdateMode],
     settings: &SolverSettings,
     quiet: bool,
-) -> Result<Vec<SolverRow>, String> {
+) -> Result<SolverBench, String> {
+    let floor = solver_floor::measure(settings, solver_floor::REPEATS)?;
     let progress = Progress::new("case", (presets.len() * updates.len()) as u64, quiet);
     let mut rows = Vec::new();
     for name in presets {
@@ -100,19 +115,21 @@ pub fn solver(
             for &us in &timings.us {
                 h.saturating_record(us.round().max(1.0) as u64);
             }
+            let p50_us = h.value_at_quantile(0.5) as f64;
             rows.push(SolverRow {
                 preset: scenario.name.clone(),
                 update: update.as_str(),
                 outcome: end.outcome.as_str(),
                 steps: end.steps,
                 solves: timings.us.len() as u64,
-                p50_us: h.value_at_quantile(0.5) as f64,
+                p50_us,
                 p90_us: h.value_at_quantile(0.9) as f64,
                 p99_us: h.value_at_quantile(0.99) as f64,
                 max_us: timings.us.iter().copied().fold(0.0, f64::max),
                 scp_p50: median(&mut timings.scp),
                 ipm_p50: median(&mut timings.ipm),
                 steps_per_s: end.steps as f64 / wall.max(1e-9),
+                floor_ratio: p50_us / floor.p50_us.max(1e-9),
             });
             progress.inc(format_args!(
                 "last {} {}: {}",
@@ -123,24 +140,30 @@ pub fn solver(
         }
     }
     progress.finish("done");
-    Ok(rows)
+    Ok(SolverBench { floor, rows })
 }
 
-/// The rows as a markdown table.
-pub fn solver_markdown(rows: &[SolverRow]) -> String {
-    let mut out = String::from(
-        "| preset | update | outcome | steps | solves | solve p50 (µs) | p90 | p99 | max | SCP it. p50 | Clarabel it. p50 | steps/s |\n\
-         |---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+/// The solver bench as a markdown table, after a line naming the floor.
+pub fn solver_markdown(b: &SolverBench) -> String {
+    let f = &b.floor;
+    let mut out = format!(
+        "Floor (a bare Clarabel solve, setup included, of a fixed SOCP: 4 variables, 8 linear rows, one 3-cone; {} Clarabel iterations): p50 {:.1} µs, p99 {:.1} µs over {} solves.\n\n",
+        f.iterations, f.p50_us, f.p99_us, f.repeats
     );
-    for r in rows {
+    out.push_str(
+        "| preset | update | outcome | steps | solves | solve p50 (µs) | p50 / floor | p90 | p99 | max | SCP it. p50 | Clarabel it. p50 | steps/s |\n\
+         |---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    for r in &b.rows {
         out.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {:.0} | {:.0} | {:.0} | {:.0} | {} | {} | {:.0} |\n",
+            "| {} | {} | {} | {} | {} | {:.0} | {:.1} | {:.0} | {:.0} | {:.0} | {} | {} | {:.0} |\n",
             r.preset,
             r.update,
             r.outcome,
             r.steps,
             r.solves,
             r.p50_us,
+            r.floor_ratio,
             r.p90_us,
             r.p99_us,
             r.max_us,
@@ -152,11 +175,16 @@ pub fn solver_markdown(rows: &[SolverRow]) -> String {
     out
 }
 
-/// One flock size and update mode, in-process and as processes.
+/// One scenario (`open-wide` with a flock size, or a `--scenario`) in one update mode,
+/// in-process and as processes.
 #[derive(Debug, Clone, Serialize)]
 pub struct RuntimeRow {
+    /// The scenario's name.
+    pub scenario: String,
     /// N.
     pub agents: usize,
+    /// Steps run (the same in both modes: the trajectories are).
+    pub steps: u64,
     /// `simultaneous` or `sequential`.
     pub update: &'static str,
     /// Steps per second, in-process.
@@ -176,14 +204,14 @@ pub struct RuntimeRow {
     pub world_us: [f64; 2],
     /// processes / in-process, step p50.
     pub step_ratio: f64,
-    /// overhead p50 / floor round-trip p50.
-    pub overhead_per_floor: f64,
+    /// IPC overhead p50 / the floor's round-trip p50.
+    pub floor_ratio: f64,
 }
 
 /// The whole runtime bench: the rows and the floor.
 #[derive(Debug, Clone, Serialize)]
 pub struct RuntimeBench {
-    /// Steps per run.
+    /// Steps per `open-wide` run.
     pub steps: u64,
     /// The bare ping-pong round trip p50 / p99 (µs).
     pub floor_rtt_us: [f64; 2],
@@ -236,95 +264,154 @@ fn p50_p99_us(v: &[u64]) -> [f64; 2] {
     ]
 }
 
-/// Runs the obstacle-free `open-wide` preset with `sizes` agents for `steps` steps, in both
-/// update modes, in-process and as processes, and the bare ping-pong floor, showing the
-/// cases done (N x update x mode) on stderr unless `quiet`.
+/// Steps per `open-wide` run of the runtime bench when `--steps` is not given.
+pub const RUNTIME_STEPS: u64 = 100;
+
+/// Runs the obstacle-free `open-wide` preset with `sizes` agents, then each of `scenarios` (a
+/// preset or a file), in both update modes, in-process and as processes, beside the bare
+/// ping-pong floor, showing the cases done (scenario x update x mode) on stderr unless
+/// `quiet`. `open-wide` runs `steps` steps ([`RUNTIME_STEPS`] if none), a scenario to its own
+/// end unless `steps` caps it.
 pub fn runtime(
     sizes: &[usize],
-    steps: u64,
+    steps: Option<u64>,
+    scenarios: &[String],
     settings: &SolverSettings,
     quiet: bool,
 ) -> Result<RuntimeBench, String> {
-    let progress = Progress::new("case", (sizes.len() * 2 * 2) as u64, quiet);
+    let progress = Progress::new(
+        "case",
+        ((sizes.len() + scenarios.len()) * 2 * 2) as u64,
+        quiet,
+    );
+    let open_steps = steps.unwrap_or(RUNTIME_STEPS);
+    let mut cases = Vec::new();
+    for &n in sizes {
+        cases.push((format!("n{n}"), open_wide(n, open_steps)?));
+    }
+    for (i, name) in scenarios.iter().enumerate() {
+        let overrides = match steps {
+            Some(k) => vec![scenario::parse_override(&format!("run.max_steps={k}"))?],
+            None => Vec::new(),
+        };
+        let s = scenario::load(&Source::from_arg(name), &overrides).map_err(|e| e.to_string())?;
+        cases.push((format!("c{i}"), s));
+    }
     let floor = crate::study::floor::ping(2000)?;
     let floor_rtt_us = p50_p99_us(&floor);
     let mut rows = Vec::new();
-    for &n in sizes {
-        let scenario = open_wide(n, steps)?;
+    for (tag, scenario) in &cases {
         for update in [UpdateMode::Simultaneous, UpdateMode::Sequential] {
-            let sequential = update == UpdateMode::Sequential;
-            let measure = |flock: &mut dyn crate::flock::Flock| {
-                let mut times = StepTimes {
-                    sequential,
-                    ..StepTimes::default()
-                };
-                let started = Instant::now();
-                let end = World::new(&scenario, update).run(flock, &mut times, &|| false);
-                (
-                    end.steps as f64 / started.elapsed().as_secs_f64().max(1e-9),
-                    times,
-                )
-            };
-            let plan = RunPlan {
+            let bench = Pair {
+                scenario,
                 update,
-                solver: settings.clone(),
-                ..RunPlan::default()
+                settings,
+                tag,
+                progress: &progress,
             };
-            let briefing = scenario.briefing(&plan, None);
-            let mut in_process = InProcess::new(&briefing).map_err(|e| e.to_string())?;
-            let (in_rate, in_times) = measure(&mut in_process);
-            progress.inc(format_args!("last N={n} {} inprocess", update.as_str()));
-            let launch = Launch::new(format!(
-                "b{}n{n}{}",
-                std::process::id(),
-                if sequential { "q" } else { "s" }
-            ));
-            let mut processes = Processes::start(&briefing, &launch).map_err(|e| e.to_string())?;
-            let (pr_rate, pr_times) = measure(&mut processes);
-            drop(processes);
-            progress.inc(format_args!("last N={n} {} processes", update.as_str()));
-            let (ins, prs, over) = (
-                p50_p99_us(&in_times.step),
-                p50_p99_us(&pr_times.step),
-                p50_p99_us(&pr_times.overhead),
-            );
-            rows.push(RuntimeRow {
-                agents: n,
-                update: update.as_str(),
-                inprocess_steps_per_s: in_rate,
-                processes_steps_per_s: pr_rate,
-                inprocess_step_us: ins,
-                processes_step_us: prs,
-                overhead_us: over,
-                world_us: p50_p99_us(&pr_times.world),
-                step_ratio: prs[0] / ins[0].max(1e-9),
-                overhead_per_floor: over[0] / floor_rtt_us[0].max(1e-9),
-            });
+            rows.push(bench.row(floor_rtt_us[0])?);
         }
     }
     progress.finish("done");
     Ok(RuntimeBench {
-        steps,
+        steps: open_steps,
         floor_rtt_us,
         rows,
     })
 }
 
+/// One row of the runtime bench: a scenario in one update mode, run in-process and then as
+/// processes.
+struct Pair<'a> {
+    scenario: &'a scenario::Scenario,
+    update: UpdateMode,
+    settings: &'a SolverSettings,
+    /// Tells this scenario's processes runs apart from the others' in their run name.
+    tag: &'a str,
+    progress: &'a Progress,
+}
+
+impl Pair<'_> {
+    /// Runs both modes; `floor_p50` is the ping-pong's round-trip p50 (µs).
+    fn row(&self, floor_p50: f64) -> Result<RuntimeRow, String> {
+        let (scenario, update) = (self.scenario, self.update);
+        let sequential = update == UpdateMode::Sequential;
+        let measure = |flock: &mut dyn crate::flock::Flock| {
+            let mut times = StepTimes {
+                sequential,
+                ..StepTimes::default()
+            };
+            let started = Instant::now();
+            let end = World::new(scenario, update).run(flock, &mut times, &|| false);
+            (
+                end.steps,
+                end.steps as f64 / started.elapsed().as_secs_f64().max(1e-9),
+                times,
+            )
+        };
+        let plan = RunPlan {
+            update,
+            solver: self.settings.clone(),
+            ..RunPlan::default()
+        };
+        let (n, name) = (scenario.agents(), &scenario.name);
+        let briefing = scenario.briefing(&plan, None);
+        let mut in_process = InProcess::new(&briefing).map_err(|e| e.to_string())?;
+        let (steps, in_rate, in_times) = measure(&mut in_process);
+        let done = |mode: &str| {
+            self.progress
+                .inc(format_args!("last {name} N={n} {} {mode}", update.as_str()))
+        };
+        done("inprocess");
+        let launch = Launch::new(format!(
+            "b{}{}{}",
+            std::process::id(),
+            self.tag,
+            if sequential { "q" } else { "s" }
+        ));
+        let mut processes = Processes::start(&briefing, &launch).map_err(|e| e.to_string())?;
+        let (_, pr_rate, pr_times) = measure(&mut processes);
+        drop(processes);
+        done("processes");
+        let (ins, prs, over) = (
+            p50_p99_us(&in_times.step),
+            p50_p99_us(&pr_times.step),
+            p50_p99_us(&pr_times.overhead),
+        );
+        Ok(RuntimeRow {
+            scenario: name.clone(),
+            agents: n,
+            steps,
+            update: update.as_str(),
+            inprocess_steps_per_s: in_rate,
+            processes_steps_per_s: pr_rate,
+            inprocess_step_us: ins,
+            processes_step_us: prs,
+            overhead_us: over,
+            world_us: p50_p99_us(&pr_times.world),
+            step_ratio: prs[0] / ins[0].max(1e-9),
+            floor_ratio: over[0] / floor_p50.max(1e-9),
+        })
+    }
+}
+
 /// The runtime bench as a markdown table.
 pub fn runtime_markdown(b: &RuntimeBench) -> String {
     let mut out = format!(
-        "Floor (bare iceoryx2 ping-pong between two processes, pub-sub + event): round trip p50 {:.1} µs, p99 {:.1} µs. {} steps per run, `open-wide`.\n\n",
+        "Floor (bare iceoryx2 ping-pong between two processes, pub-sub + event): round trip p50 {:.1} µs, p99 {:.1} µs. {} steps per `open-wide` run; a named scenario runs to its end unless `--steps` caps it.\n\n",
         b.floor_rtt_us[0], b.floor_rtt_us[1], b.steps
     );
     out.push_str(
-        "| N | update | steps/s in-process | steps/s processes | step p50/p99 in-process (µs) | step p50/p99 processes (µs) | IPC overhead p50/p99 (µs) | of which world's own work p50/p99 (µs) | processes / in-process | overhead / floor |\n\
-         |---:|---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| scenario | N | update | steps | steps/s in-process | steps/s processes | step p50/p99 in-process (µs) | step p50/p99 processes (µs) | IPC overhead p50/p99 (µs) | of which world's own work p50/p99 (µs) | processes / in-process | overhead / floor |\n\
+         |---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in &b.rows {
         out.push_str(&format!(
-            "| {} | {} | {:.0} | {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.2} | {:.1} |\n",
+            "| {} | {} | {} | {} | {:.0} | {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.2} | {:.1} |\n",
+            r.scenario,
             r.agents,
             r.update,
+            r.steps,
             r.inprocess_steps_per_s,
             r.processes_steps_per_s,
             r.inprocess_step_us[0],
@@ -336,7 +423,7 @@ pub fn runtime_markdown(b: &RuntimeBench) -> String {
             r.world_us[0],
             r.world_us[1],
             r.step_ratio,
-            r.overhead_per_floor
+            r.floor_ratio
         ));
     }
     out

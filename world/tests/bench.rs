@@ -1,0 +1,98 @@
+//! The shape of `bench --json` on tiny benches: the floors and the `floor_ratio` of every row
+//! (present, finite, positive), and the rows of a `--scenario` beside `open-wide`'s. No
+//! speed is asserted: the numbers depend on the machine.
+
+use serde_json::Value;
+use tether_tests::{stdout, TempRun, WorldCmd};
+
+/// The JSON `bench` printed for `args` (quiet).
+fn bench_json(t: &TempRun, args: &[&str]) -> Value {
+    let o = WorldCmd::new(["bench", "--json"])
+        .args(args)
+        .cwd(t.dir())
+        .quiet()
+        .succeeds();
+    serde_json::from_str(&stdout(&o)).expect("bench --json prints JSON")
+}
+
+/// `v[key]` as a number, finite and above 0.
+fn positive(v: &Value, key: &str) -> f64 {
+    let x = v[key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{key} is a number in {v}"));
+    assert!(x.is_finite() && x > 0.0, "{key} = {x} in {v}");
+    x
+}
+
+#[test]
+fn the_solver_bench_carries_its_floor_and_a_ratio_on_every_row() {
+    let t = TempRun::new("bench-solver-json");
+    let b = bench_json(&t, &["--solver", "ch2-open"]);
+    let floor = &b["floor"];
+    let p50 = positive(floor, "p50_us");
+    assert!(positive(floor, "p99_us") >= p50, "{floor}");
+    assert!(floor["repeats"].as_u64().unwrap() >= 1000, "{floor}");
+    assert!(floor["iterations"].as_u64().unwrap() > 0, "{floor}");
+    let rows = b["rows"].as_array().expect("rows");
+    assert_eq!(rows.len(), 2, "one preset, both update orders: {b}");
+    for r in rows {
+        let ratio = positive(r, "floor_ratio");
+        let want = positive(r, "p50_us") / p50;
+        assert!((ratio - want).abs() <= 1e-9 * want, "{r}");
+    }
+}
+
+#[test]
+fn the_runtime_bench_has_a_scenario_row_beside_open_wide_with_floor_ratios() {
+    let t = TempRun::new("bench-runtime-json");
+    let b = bench_json(
+        &t,
+        &["--agents", "2", "--steps", "3", "--scenario", "fig3-13"],
+    );
+    assert_eq!(b["steps"], 3);
+    let floor = b["floor_rtt_us"].as_array().expect("the ping-pong floor");
+    assert!(
+        floor.iter().all(|v| v.as_f64().is_some_and(|x| x > 0.0)),
+        "{b}"
+    );
+    let rows = b["rows"].as_array().expect("rows");
+    let seen: Vec<(&str, u64, &str, u64)> = rows
+        .iter()
+        .map(|r| {
+            (
+                r["scenario"].as_str().unwrap(),
+                r["agents"].as_u64().unwrap(),
+                r["update"].as_str().unwrap(),
+                r["steps"].as_u64().unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(
+        seen,
+        [
+            ("open-wide", 2, "simultaneous", 3),
+            ("open-wide", 2, "sequential", 3),
+            ("fig3-13", 5, "simultaneous", 3),
+            ("fig3-13", 5, "sequential", 3),
+        ],
+        "{b}"
+    );
+    for r in rows {
+        positive(r, "floor_ratio");
+        positive(r, "inprocess_steps_per_s");
+        positive(r, "processes_steps_per_s");
+        assert!(r.get("overhead_per_floor").is_none(), "renamed: {r}");
+    }
+}
+
+#[test]
+fn a_bench_scenario_that_does_not_exist_is_a_one_line_error() {
+    let t = TempRun::new("bench-bad-scenario");
+    let o = WorldCmd::new(["bench", "--agents", "2", "--steps", "1"])
+        .args(["--scenario", "no-such-preset"])
+        .cwd(t.dir())
+        .quiet()
+        .output();
+    let e = tether_tests::assert_one_line_failure(&o, "bench --scenario no-such-preset");
+    assert!(e.contains("no-such-preset"), "{e}");
+}
