@@ -81,6 +81,7 @@ fn the_runtime_bench_has_a_scenario_row_beside_open_wide_with_floor_ratios() {
         positive(r, "floor_ratio");
         positive(r, "inprocess_steps_per_s");
         positive(r, "processes_steps_per_s");
+        assert!(r["outcome"].is_string(), "{r}");
         assert!(r.get("overhead_per_floor").is_none(), "renamed: {r}");
     }
 }

@@ -185,6 +185,8 @@ pub struct RuntimeRow {
     pub agents: usize,
     /// Steps run (the same in both modes: the trajectories are).
     pub steps: u64,
+    /// How the run ended (`reached` unless the step limit came first, or the flock failed).
+    pub outcome: &'static str,
     /// `simultaneous` or `sequential`.
     pub update: &'static str,
     /// Steps per second, in-process.
@@ -344,7 +346,7 @@ impl Pair<'_> {
             let started = Instant::now();
             let end = World::new(scenario, update).run(flock, &mut times, &|| false);
             (
-                end.steps,
+                (end.steps, end.outcome.as_str()),
                 end.steps as f64 / started.elapsed().as_secs_f64().max(1e-9),
                 times,
             )
@@ -357,7 +359,7 @@ impl Pair<'_> {
         let (n, name) = (scenario.agents(), &scenario.name);
         let briefing = scenario.briefing(&plan, None);
         let mut in_process = InProcess::new(&briefing).map_err(|e| e.to_string())?;
-        let (steps, in_rate, in_times) = measure(&mut in_process);
+        let ((steps, outcome), in_rate, in_times) = measure(&mut in_process);
         let done = |mode: &str| {
             self.progress
                 .inc(format_args!("last {name} N={n} {} {mode}", update.as_str()))
@@ -382,6 +384,7 @@ impl Pair<'_> {
             scenario: name.clone(),
             agents: n,
             steps,
+            outcome,
             update: update.as_str(),
             inprocess_steps_per_s: in_rate,
             processes_steps_per_s: pr_rate,
@@ -402,16 +405,17 @@ pub fn runtime_markdown(b: &RuntimeBench) -> String {
         b.floor_rtt_us[0], b.floor_rtt_us[1], b.steps
     );
     out.push_str(
-        "| scenario | N | update | steps | steps/s in-process | steps/s processes | step p50/p99 in-process (µs) | step p50/p99 processes (µs) | IPC overhead p50/p99 (µs) | of which world's own work p50/p99 (µs) | processes / in-process | overhead / floor |\n\
-         |---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| scenario | N | update | steps | outcome | steps/s in-process | steps/s processes | step p50/p99 in-process (µs) | step p50/p99 processes (µs) | IPC overhead p50/p99 (µs) | of which world's own work p50/p99 (µs) | processes / in-process | overhead / floor |\n\
+         |---|---:|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in &b.rows {
         out.push_str(&format!(
-            "| {} | {} | {} | {} | {:.0} | {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.2} | {:.1} |\n",
+            "| {} | {} | {} | {} | {} | {:.0} | {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.2} | {:.1} |\n",
             r.scenario,
             r.agents,
             r.update,
             r.steps,
+            r.outcome,
             r.inprocess_steps_per_s,
             r.processes_steps_per_s,
             r.inprocess_step_us[0],
