@@ -247,7 +247,7 @@ fn preset(name: &str, must_reach: bool) {
     let sets: [&[&str]; 2] = [&[], &[BALANCED]];
     for set in &sets[..if balanced { 2 } else { 1 }] {
         for update in UPDATES {
-            let r = run(name, update, *set);
+            let r = run(name, update, set);
             if must_reach {
                 assert_eq!(
                     r.summary["outcome"], "reached",
