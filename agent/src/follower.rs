@@ -82,6 +82,15 @@ impl Follower {
                         .collect(),
                     others: hood.others.iter().map(|a| at(a.id, a.offset)).collect(),
                     agents: hood.sensed.iter().map(|a| at(a.id, a.offset)).collect(),
+                    yields: if self.params.abreast_yield {
+                        let near = self.params.d_c + self.params.eps_c;
+                        hood.sensed
+                            .iter()
+                            .map(|a| a.id > self.id && a.offset.norm() < near)
+                            .collect()
+                    } else {
+                        Vec::new()
+                    },
                 }
             })
             .collect();

@@ -87,6 +87,7 @@ fn scp_matches_brute_force_on_small_instances() {
                 links,
                 others,
                 agents,
+                yields: Vec::new(),
             }],
             cohesion: 0.1,
         };
@@ -156,6 +157,7 @@ fn an_infeasible_start_gives_the_least_violating_input_as_fallback() {
             }],
             others: vec![],
             agents: vec![far],
+            yields: Vec::new(),
         }],
         cohesion: 0.1,
     };
@@ -238,4 +240,36 @@ fn the_follower_keeps_every_hard_limit_and_reports_its_links() {
         (d.input, d.status, d.weights),
         (e.input, e.status, e.weights)
     );
+}
+
+#[test]
+fn a_yielding_follower_keeps_eps_c_more_but_never_past_where_it_stands() {
+    let params = Params::default();
+    let settings = SolverSettings::default();
+    let (near, far) = (Vec2::new(0.35, 0.0), Vec2::new(-0.6, 0.0));
+    let problem = |yields: Vec<bool>| Problem {
+        params: &params,
+        update: UpdateMode::Simultaneous,
+        obstacles: &[],
+        stages: vec![Stage {
+            links: vec![],
+            others: vec![],
+            agents: vec![near, far],
+            yields,
+        }],
+        cohesion: 0.1,
+    };
+    let plain = Limits::new(&problem(Vec::new()), &settings);
+    let yielding = Limits::new(&problem(vec![true, true]), &settings);
+    let backoff = settings.constraint_backoff;
+    // the buffered-Voronoi half-planes n . y >= n . x/2 + D_c/2 (+ back-off)
+    let bounds = |l: &Limits| l.half_planes.iter().map(|h| h.bound).collect::<Vec<_>>();
+    let (a, b) = (bounds(&plain), bounds(&yielding));
+    assert!((a[0] - (-0.175 + 0.15 + backoff)).abs() < 1e-12, "{a:?}");
+    assert!((a[1] - (-0.3 + 0.15 + backoff)).abs() < 1e-12, "{a:?}");
+    // the near one: eps_c more would put the agent's own place out of bounds, so it stops
+    // there (bound 0: it may not come nearer); the far one: eps_c more
+    assert_eq!(b[0], 0.0);
+    assert!((b[1] - (a[1] + params.eps_c)).abs() < 1e-12, "{b:?}");
+    assert!(yielding.violation(&[Vec2::zeros()]) <= 0.0);
 }

@@ -73,13 +73,19 @@ impl Limits {
                     });
                 }
             };
-            for &x in &stage.agents {
+            for (k, &x) in stage.agents.iter().enumerate() {
                 let n = unit_or_x(x, origin);
                 let (offset, gap) = match problem.update {
                     UpdateMode::Simultaneous => (0.5 * x, 0.5 * p.d_c),
                     UpdateMode::Sequential => (x, p.d_c),
                 };
-                push(n, n.dot(&offset) + gap + backoff);
+                let bound = n.dot(&offset) + gap + backoff;
+                if stage.yields.get(k).copied().unwrap_or(false) {
+                    // yielding: eps_c more, but never past where the agent stands (y = 0)
+                    push(n, (bound + p.eps_c).min(bound.max(0.0)));
+                } else {
+                    push(n, bound);
+                }
             }
             for c in problem.obstacles {
                 let n = unit_or_x(c.center, origin);

@@ -14,6 +14,8 @@ pub struct Stage {
     pub others: Vec<Vec2>,
     /// Every sensed agent (collision limits).
     pub agents: Vec<Vec2>,
+    /// Which of `agents` this follower yields to (option `abreast_yield`; empty: none).
+    pub yields: Vec<bool>,
 }
 
 /// One MPC step (3.27)-(3.28) over `stages.len()` steps, `x_i^{k+t+1} = x_i^k + sum u`.

@@ -99,6 +99,11 @@ pub struct Params {
     pub leader_wait: bool,
     /// The margin of `leader_wait` (m), at least 0 and below `D_n`. Default 0.02.
     pub leader_wait_margin: f64,
+    /// Yielding two abreast (not in the thesis): a follower keeps an extra `eps_c` from a
+    /// sensed agent of higher id within `D_c + eps_c`, never past where it stands, so that of
+    /// two followers side by side the lower id falls back and the other goes first. Default
+    /// `false`.
+    pub abreast_yield: bool,
 }
 
 impl Default for Params {
@@ -201,6 +206,7 @@ impl Params {
             cohesion_scale: CohesionScale::Tenth,
             leader_wait: false,
             leader_wait_margin: 0.02,
+            abreast_yield: false,
         }
     }
 

@@ -346,6 +346,7 @@ pub fn binding(ctx: &Context, moved: &Moved, id: AgentId, decision: &Decision) -
                 links: links.to_vec(),
                 others: Vec::new(),
                 agents: agents.to_vec(),
+                yields: Vec::new(),
             }],
             cohesion: 0.0,
         };
