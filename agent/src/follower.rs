@@ -67,6 +67,17 @@ impl Follower {
                 .displacement(id, offset)
                 .unwrap_or_default()
         };
+        // the sensed agents this follower yields to (option `abreast_yield`), the same at
+        // every stage
+        let yields: Vec<bool> = if self.params.abreast_yield {
+            let near = self.params.d_c + self.params.eps_c;
+            hood.sensed
+                .iter()
+                .map(|a| a.id > self.id && a.offset.norm() < near)
+                .collect()
+        } else {
+            Vec::new()
+        };
         let stages = (0..self.params.horizon.max(1))
             .map(|t| {
                 let at = |id, offset| offset + t as f64 * velocity(id, offset);
@@ -82,15 +93,7 @@ impl Follower {
                         .collect(),
                     others: hood.others.iter().map(|a| at(a.id, a.offset)).collect(),
                     agents: hood.sensed.iter().map(|a| at(a.id, a.offset)).collect(),
-                    yields: if self.params.abreast_yield {
-                        let near = self.params.d_c + self.params.eps_c;
-                        hood.sensed
-                            .iter()
-                            .map(|a| a.id > self.id && a.offset.norm() < near)
-                            .collect()
-                    } else {
-                        Vec::new()
-                    },
+                    yields: yields.clone(),
                 }
             })
             .collect();

@@ -94,8 +94,8 @@ impl SolveStatus {
 
     /// The status of this record name, if any (the inverse of [`SolveStatus::as_str`]).
     pub fn from_name(name: &str) -> Option<Self> {
-        (0..=6)
-            .filter_map(Self::from_code)
+        (0u8..)
+            .map_while(Self::from_code)
             .find(|s| s.as_str() == name)
     }
 

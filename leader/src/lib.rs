@@ -57,9 +57,10 @@ impl Wait {
             .any(|o| {
                 let after = (o - input).norm();
                 let stretches = after > self.d_n - self.margin && after > o.norm();
-                let seen = clearance(input, o);
-                let hides = seen < self.d_l + self.margin && seen < clearance(Vec2::zeros(), o);
-                stretches || hides
+                stretches || {
+                    let seen = clearance(input, o);
+                    seen < self.d_l + self.margin && seen < clearance(Vec2::zeros(), o)
+                }
             })
     }
 }

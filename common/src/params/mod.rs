@@ -268,7 +268,13 @@ impl Params {
             ("eps_n", self.eps_n),
             ("eps_c", self.eps_c),
             // the rule is finite and positive once D_c < D_r and N >= 2, checked below
-            ("c1", if self.c1 == C1::Rule { 1.0 } else { self.c1() }),
+            (
+                "c1",
+                match self.c1 {
+                    C1::Value(v) => v,
+                    C1::Rule => 1.0,
+                },
+            ),
             ("c2", self.c2),
             ("c3", self.c3),
             ("c4", self.c4),

@@ -42,7 +42,7 @@ pub fn agent_schema() -> Value {
             "position": xy("x_i(k) (m)"),
             "input": xy("u_i(k) (m per step)"),
             "input_norm": { "type": "number", "description": "|u_i(k)| (m per step)" },
-            "status": { "type": "string", "description": "solved, iteration_limit, fallback, path, arrived, frozen, or end at the final state" },
+            "status": { "type": "string", "description": "solved, iteration_limit, fallback, path, arrived, frozen, waiting, or end at the final state" },
         },
         "required": ["step", "id", "leader", "position", "input", "input_norm", "status"],
     })

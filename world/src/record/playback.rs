@@ -325,6 +325,7 @@ mod tests {
             assert!(want.iter().all(|e| f.sensing.contains(e)), "G_n within G_s");
             assert_eq!(all, want, "step {}", f.step);
             assert_eq!(f.sensing, ids(&r.truth.sensing), "step {}", f.step);
+            assert_eq!(f.agents.len(), r.agents.len(), "step {}", f.step);
             for (a, b) in f.agents.iter().zip(&r.agents) {
                 assert_eq!((a.id, a.position, a.input), (b.id, b.position, b.input));
             }

@@ -203,26 +203,21 @@ impl SummaryBuilder {
 
     /// The summary of the finished run.
     pub fn finish(mut self, end: &RunEnd, has_obstacles: bool) -> Summary {
+        let failure = self.last.as_ref().and_then(|last| {
+            failure::classify(
+                &self.scenario,
+                &self.context(),
+                end.outcome,
+                self.summary.disconnection.as_ref(),
+                self.previous.as_ref(),
+                last,
+            )
+        });
         let s = &mut self.summary;
         s.outcome = end.outcome;
         s.steps = end.steps;
         s.min_obstacle_distance = has_obstacles.then_some(self.min_obstacle);
-        if let Some(last) = &self.last {
-            let ctx = Context {
-                params: &self.scenario.params,
-                obstacles: &self.scenario.obstacles,
-                update: s.update,
-                solver: &self.solver,
-            };
-            s.failure = failure::classify(
-                &self.scenario,
-                &ctx,
-                end.outcome,
-                s.disconnection.as_ref(),
-                self.previous.as_ref(),
-                last,
-            );
-        }
+        s.failure = failure;
         for (i, (sum, count)) in self.input_sum.iter().zip(&self.input_steps).enumerate() {
             s.mean_input.insert(
                 (i + 1).to_string(),

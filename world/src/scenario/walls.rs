@@ -17,17 +17,19 @@ pub(super) fn walls(
     params: &Params,
     label: &str,
 ) -> Result<Vec<Circle>, ScenarioError> {
-    let eta = c.half_width.ok_or_else(|| {
+    let given = c.half_width.ok_or_else(|| {
         invalid(
             label,
             "corridor.half_width",
             "missing: a walled corridor needs its half width eta",
         )
     })?;
-    positive(label, "corridor.half_width", eta)?;
+    positive(label, "corridor.half_width", given)?;
     positive(label, "corridor.obstacle_radius", c.obstacle_radius)?;
-    // from here on, eta is the distance from the centre line to the surface
-    let eta = c.half_width_to.surface(eta, c.obstacle_radius, params.d_o);
+    // eta: the distance from the centre line to the surface, under the convention
+    let eta = c
+        .half_width_to
+        .surface(given, c.obstacle_radius, params.d_o);
     positive(label, "corridor.obstacle_spacing", c.obstacle_spacing)?;
     if c.obstacle_spacing > 2.0 * c.obstacle_radius {
         return Err(invalid(
@@ -46,7 +48,7 @@ pub(super) fn walls(
             "corridor.half_width",
             format!(
                 "{} puts the walls {eta} m from the centre line: an agent must keep d_o = {} from the walls (eta = d_o leaves only the centre line)",
-                c.half_width.unwrap_or(eta),
+                given,
                 params.d_o
             ),
         ));

@@ -264,7 +264,11 @@ pub fn diagnose(
             best = Some((excess, link));
         }
     }
-    let link = best.map(|b| b.1)?;
+    // no edge of x(k-1) separates the components (an agent between them was removed):
+    // the record stands without a link
+    let Some((_, link)) = best else {
+        return Some(out);
+    };
     out.agents = link
         .agents
         .iter()

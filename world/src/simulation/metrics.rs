@@ -101,21 +101,17 @@ impl GroundTruth {
         }
         // likewise the circle nearest to some agent is among its circles within D_s unless
         // no circle is that close to any agent
-        let nearest = |all: bool| {
-            idx.iter()
-                .zip(&near)
-                .flat_map(|(&i, ks)| {
-                    let ks: Vec<usize> = if all {
-                        (0..obstacles.len()).collect()
-                    } else {
-                        ks.clone()
-                    };
-                    ks.into_iter()
-                        .map(move |k| (i, surface_distance(positions[i], &obstacles[k])))
-                })
-                .min_by(|a, b| a.1.total_cmp(&b.1))
-        };
-        let closest_obstacle = nearest(false).or_else(|| nearest(true));
+        let distance = |i: usize, c: &Circle| (i, surface_distance(positions[i], c));
+        let closest_obstacle = idx
+            .iter()
+            .zip(&near)
+            .flat_map(|(&i, ks)| ks.iter().map(move |&k| distance(i, &obstacles[k])))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .or_else(|| {
+                idx.iter()
+                    .flat_map(|&i| obstacles.iter().map(move |c| distance(i, c)))
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+            });
         // the graph over present agents only: renumber
         let mut pos_of = vec![usize::MAX; positions.len()];
         for (a, &i) in idx.iter().enumerate() {

@@ -162,8 +162,9 @@ mod tests {
             assert!((got - want).abs() < 1e-4, "{z:?} against {OPTIMUM:?}");
         }
         assert!(iterations > 0);
-        // the optimum binds the ball
-        assert!((OPTIMUM[0].hypot(OPTIMUM[1]) - 0.5).abs() < 1e-12);
+        // the solution binds the ball of radius 0.5
+        let (z, _, _) = solved_at(1e-10);
+        assert!((z[0].hypot(z[1]) - 0.5).abs() < 1e-6, "{z:?}");
     }
 
     #[test]

@@ -30,16 +30,21 @@ const POSITION_SCALE: f64 = 1e4;
 /// Inputs are stored as integers of `1 / INPUT_SCALE` m (1 um).
 const INPUT_SCALE: f64 = 1e6;
 
-/// The names of the status codes of the data, in code order (`end` for the final state).
-const STATUSES: [&str; 7] = [
+/// The names of the status codes of the data: `SolveStatus`'s own codes, then `end` for the
+/// final state.
+const STATUSES: [&str; 8] = [
     "solved",
     "iteration_limit",
     "fallback",
     "path",
     "arrived",
     "frozen",
+    "waiting",
     "end",
 ];
+
+/// The code of the final state's `end`.
+const END: u8 = 7;
 
 /// What the page is given: every array indexed by frame, per agent where it says so.
 #[derive(Serialize)]
@@ -64,7 +69,7 @@ struct Data<'a> {
     uy: Vec<Vec<Option<i64>>>,
     /// `status[i][t]`: an index into `statuses`.
     status: Vec<Vec<Option<u8>>>,
-    statuses: [&'static str; 7],
+    statuses: [&'static str; 8],
     fiedler: Vec<f64>,
     /// Per frame, `[i0, j0, i1, j1, ...]`: active links, deactivated links, and lines of sight
     /// that are not `G_n` edges.
@@ -109,12 +114,10 @@ fn per_agent<T: Copy>(
 
 fn status_code(s: SolveStatus, last: bool) -> u8 {
     if last {
-        return 6;
+        END
+    } else {
+        s as u8
     }
-    STATUSES
-        .iter()
-        .position(|&n| n == s.as_str())
-        .map_or(5, |k| k as u8)
 }
 
 fn data(p: &Playback) -> Data<'_> {

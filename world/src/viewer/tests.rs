@@ -75,8 +75,8 @@ fn the_page_embeds_the_run_compactly_and_needs_no_network() {
     assert_eq!(d["ux"][0][0], 12346);
     assert_eq!(d["fiedler"][0], 0.123457);
     // status codes: solved, then the final state's `end`
-    assert_eq!(d["status"][0], serde_json::json!([0, 6]));
-    assert_eq!(d["statuses"][6], "end");
+    assert_eq!(d["status"][0], serde_json::json!([0, 7]));
+    assert_eq!(d["statuses"][7], "end");
     assert_eq!(d["links"][0], serde_json::json!([1, 2, 3, 4, 4, 5]));
     assert_eq!(d["inactive"][0], serde_json::json!([2, 3]));
     // lines of sight: only the G_s edge that is no G_n edge
@@ -110,4 +110,21 @@ fn write_names_the_missing_file() {
     assert!(e.contains("world.json"), "{e}");
     assert!(!dir.join(FILE).exists());
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn every_status_code_names_its_status() {
+    for code in 0u8.. {
+        let Some(s) = SolveStatus::from_code(code) else {
+            break;
+        };
+        assert_eq!(
+            super::STATUSES[super::status_code(s, false) as usize],
+            s.as_str()
+        );
+    }
+    assert_eq!(
+        super::STATUSES[super::status_code(SolveStatus::Solved, true) as usize],
+        "end"
+    );
 }
