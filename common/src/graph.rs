@@ -37,30 +37,42 @@ pub fn fiedler_value(laplacian: &DMatrix<f64>) -> f64 {
     ev[1].max(0.0)
 }
 
-/// Whether the graph with `n` vertices and `edges` is connected (breadth-first search).
+/// Whether the graph with `n` vertices and `edges` is connected.
 pub fn is_connected(n: usize, edges: &[Edge]) -> bool {
-    if n <= 1 {
-        return true;
-    }
+    components(&vec![true; n], edges).len() <= 1
+}
+
+/// The connected components of the graph on the vertices `i` with `present[i]` and the
+/// `edges` between them (depth-first search; an edge to an absent vertex is ignored): each
+/// component by increasing vertex, the components ordered by their lowest vertex.
+pub fn components(present: &[bool], edges: &[Edge]) -> Vec<Vec<usize>> {
+    let n = present.len();
     let mut adj = vec![Vec::new(); n];
     for &(i, j) in edges {
         adj[i].push(j);
         adj[j].push(i);
     }
     let mut seen = vec![false; n];
-    let mut stack = vec![0];
-    seen[0] = true;
-    let mut count = 1;
-    while let Some(v) = stack.pop() {
-        for &w in &adj[v] {
-            if !seen[w] {
-                seen[w] = true;
-                count += 1;
-                stack.push(w);
+    let mut out = Vec::new();
+    for start in (0..n).filter(|&i| present[i]) {
+        if seen[start] {
+            continue;
+        }
+        seen[start] = true;
+        let (mut stack, mut part) = (vec![start], vec![]);
+        while let Some(v) = stack.pop() {
+            part.push(v);
+            for &w in &adj[v] {
+                if !seen[w] && present[w] {
+                    seen[w] = true;
+                    stack.push(w);
+                }
             }
         }
+        part.sort_unstable();
+        out.push(part);
     }
-    count == n
+    out
 }
 
 #[cfg(test)]
@@ -108,5 +120,21 @@ mod tests {
             assert_eq!(l.row(i).sum(), 0.0);
         }
         assert_eq!(l[(1, 1)], 2.0);
+    }
+
+    #[test]
+    fn components_skip_absent_vertices_and_their_edges() {
+        // 0-1-2 and 3-4; vertex 1 absent splits 0 from 2
+        let edges = [(0, 1), (1, 2), (3, 4)];
+        assert_eq!(
+            components(&[true; 5], &edges),
+            vec![vec![0, 1, 2], vec![3, 4]]
+        );
+        assert_eq!(
+            components(&[true, false, true, true, true], &edges),
+            vec![vec![0], vec![2], vec![3, 4]]
+        );
+        assert!(components(&[], &edges[..0]).is_empty());
+        assert!(is_connected(0, &[]) && is_connected(1, &[]));
     }
 }

@@ -239,13 +239,16 @@ fn check(r: &Run, dir: &Path, update: &str, context: &str) {
     }
 }
 
-/// Every run of a preset: both update orders with the defaults (which must reach when
-/// `must_reach`), the same under the balanced set for a chapter-3 preset, then the literal
-/// readings under both (collision-free, checked in `run`).
-fn preset(name: &str, must_reach: bool) {
-    let balanced = must_reach && name != "ch2-open";
-    let sets: [&[&str]; 2] = [&[], &[BALANCED]];
-    for set in &sets[..if balanced { 2 } else { 1 }] {
+/// The option sets a chapter-3 preset runs under: the thesis's values and the balanced set.
+const CHAPTER3_SETS: &[&[&str]] = &[&[], &[BALANCED]];
+
+/// The thesis's values alone.
+const THESIS_SET: &[&[&str]] = &[&[]];
+
+/// Every run of a preset: both update orders under each of `sets` (which must reach when
+/// `must_reach`), then the literal readings under both (collision-free, checked in `run`).
+fn preset(name: &str, sets: &[&[&str]], must_reach: bool) {
+    for set in sets {
         for update in UPDATES {
             let r = run(name, update, set);
             if must_reach {
@@ -271,17 +274,17 @@ fn preset(name: &str, must_reach: bool) {
 
 #[test]
 fn fig3_12_reaches() {
-    preset("fig3-12", true);
+    preset("fig3-12", CHAPTER3_SETS, true);
 }
 
 #[test]
 fn fig3_13_reaches() {
-    preset("fig3-13", true);
+    preset("fig3-13", CHAPTER3_SETS, true);
 }
 
 #[test]
 fn fig3_14_reaches() {
-    preset("fig3-14", true);
+    preset("fig3-14", CHAPTER3_SETS, true);
 }
 
 /// The fast leader round 90° turns (issue 18): fig3-14 at u_N = 0.1 disconnects under the
@@ -301,13 +304,13 @@ fn fig3_14_with_the_fast_leader_reaches_under_the_balanced_set() {
 
 #[test]
 fn ch2_open_reaches() {
-    preset("ch2-open", true);
+    preset("ch2-open", THESIS_SET, true);
 }
 
 #[test]
 fn default_and_open_wide_are_collision_free() {
-    preset("default", false);
-    preset("open-wide", false);
+    preset("default", THESIS_SET, false);
+    preset("open-wide", THESIS_SET, false);
 }
 
 #[test]

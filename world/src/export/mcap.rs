@@ -99,17 +99,14 @@ fn write_all(out: &mut Out, playback: &Playback, dir: &Path) -> Result<(), Strin
         .map(|(i, e)| event_step(dir, i, e).map(|k| (k, e)))
         .collect::<Result<_, _>>()?;
     let mut events = stepped.into_iter().peekable();
+    let scene = scene::Scene::new(playback);
     for frame in &playback.steps {
         // the events up to this step first, so messages go out in log-time order
         while let Some((k, e)) = events.next_if(|&(k, _)| k <= frame.step) {
             out.write(event_channel, k, e)?;
         }
         let ns = log_time(frame.step).unwrap_or(u64::MAX);
-        out.write(
-            scene_channel,
-            frame.step,
-            &scene::update(playback, frame, ns),
-        )?;
+        out.write(scene_channel, frame.step, &scene.update(frame, ns))?;
         for a in &frame.agents {
             let channel = *agents
                 .get(&a.id)

@@ -140,99 +140,119 @@ fn link_points(frame: &Frame, links: &[(u32, u32)], z: f64) -> Vec<Value> {
         .collect()
 }
 
-/// The scene at one step, logged at `ns`: every entity in full, so that Foxglove shows the
-/// right scene after any seek. Entities: `obstacles` (cylinders of radius r and height
-/// [`OBSTACLE_HEIGHT`]), `agents` (spheres of diameter d_c, so two spheres touch at the
-/// collision distance; the leader in its own colour; ids as labels), `links` (the active
-/// links of `G_n`, G_sigma, as a line list), `inactive_links` (links some follower
-/// deactivated by the triplet rules (2.8)-(2.15), another line list) and `leader_path` (the
-/// leader's start and waypoints, a line strip).
-pub fn update(playback: &Playback, frame: &Frame, ns: u64) -> Value {
-    let s = &playback.scenario;
-    let d_c = s.params.d_c;
-    let z = d_c / 2.0;
-    let cylinders = s
-        .obstacles
-        .iter()
-        .map(|c| {
-            json!({
-                "pose": pose(c.center, OBSTACLE_HEIGHT / 2.0),
-                "size": { "x": 2.0 * c.radius, "y": 2.0 * c.radius, "z": OBSTACLE_HEIGHT },
-                "bottom_scale": 1.0,
-                "top_scale": 1.0,
-                "color": color(OBSTACLE),
+/// The scenes of one playback: what never moves (the obstacles and the leader's path) is
+/// built once, each step's scene around it.
+pub struct Scene<'a> {
+    playback: &'a Playback,
+    cylinders: Vec<Value>,
+    path: Vec<Value>,
+}
+
+impl<'a> Scene<'a> {
+    /// The static entities of `playback`'s scenario.
+    pub fn new(playback: &'a Playback) -> Self {
+        let s = &playback.scenario;
+        let cylinders = s
+            .obstacles
+            .iter()
+            .map(|c| {
+                json!({
+                    "pose": pose(c.center, OBSTACLE_HEIGHT / 2.0),
+                    "size": { "x": 2.0 * c.radius, "y": 2.0 * c.radius, "z": OBSTACLE_HEIGHT },
+                    "bottom_scale": 1.0,
+                    "top_scale": 1.0,
+                    "color": color(OBSTACLE),
+                })
             })
-        })
-        .collect();
-    let spheres = frame
-        .agents
-        .iter()
-        .map(|a| {
-            let c = if a.id == playback.leader {
-                LEADER
-            } else {
-                FOLLOWER
-            };
-            json!({
-                "pose": pose(a.position, z),
-                "size": { "x": d_c, "y": d_c, "z": d_c },
-                "color": color(c),
+            .collect();
+        let start = (playback.leader as usize)
+            .checked_sub(1)
+            .and_then(|i| s.initial.get(i))
+            .copied();
+        let path = start
+            .into_iter()
+            .chain(s.path.iter().copied())
+            .map(|p| point(p, 0.0))
+            .collect();
+        Self {
+            playback,
+            cylinders,
+            path,
+        }
+    }
+
+    /// The scene at one step, logged at `ns`: every entity in full, so that Foxglove shows
+    /// the right scene after any seek. Entities: `obstacles` (cylinders of radius r and
+    /// height [`OBSTACLE_HEIGHT`]), `agents` (spheres of diameter d_c, so two spheres touch
+    /// at the collision distance; the leader in its own colour; ids as labels), `links` (the
+    /// active links of `G_n`, G_sigma, as a line list), `inactive_links` (links some follower
+    /// deactivated by the triplet rules (2.8)-(2.15), another line list) and `leader_path`
+    /// (the leader's start and waypoints, a line strip).
+    pub fn update(&self, frame: &Frame, ns: u64) -> Value {
+        let playback = self.playback;
+        let d_c = playback.scenario.params.d_c;
+        let z = d_c / 2.0;
+        let spheres = frame
+            .agents
+            .iter()
+            .map(|a| {
+                let c = if a.id == playback.leader {
+                    LEADER
+                } else {
+                    FOLLOWER
+                };
+                json!({
+                    "pose": pose(a.position, z),
+                    "size": { "x": d_c, "y": d_c, "z": d_c },
+                    "color": color(c),
+                })
             })
-        })
-        .collect();
-    let labels = frame
-        .agents
-        .iter()
-        .map(|a| {
-            json!({
-                "pose": pose(a.position, d_c + 0.1),
-                "billboard": true,
-                "font_size": 14.0,
-                "scale_invariant": true,
-                "color": color(LABEL),
-                "text": a.id.to_string(),
+            .collect();
+        let labels = frame
+            .agents
+            .iter()
+            .map(|a| {
+                json!({
+                    "pose": pose(a.position, d_c + 0.1),
+                    "billboard": true,
+                    "font_size": 14.0,
+                    "scale_invariant": true,
+                    "color": color(LABEL),
+                    "text": a.id.to_string(),
+                })
             })
-        })
-        .collect();
-    let start = (playback.leader as usize)
-        .checked_sub(1)
-        .and_then(|i| s.initial.get(i))
-        .copied();
-    let path = start
-        .into_iter()
-        .chain(s.path.iter().copied())
-        .map(|p| point(p, 0.0))
-        .collect();
-    let entities = vec![
-        entity("obstacles", ns, vec![("cylinders", cylinders)]),
-        entity("agents", ns, vec![("spheres", spheres), ("texts", labels)]),
-        entity(
-            "links",
-            ns,
-            vec![(
-                "lines",
-                vec![line(2, link_points(frame, &frame.links, z), ACTIVE_LINK)],
-            )],
-        ),
-        entity(
-            "inactive_links",
-            ns,
-            vec![(
-                "lines",
-                vec![line(
-                    2,
-                    link_points(frame, &frame.inactive, z),
-                    INACTIVE_LINK,
+            .collect();
+        let entities = vec![
+            entity("obstacles", ns, vec![("cylinders", self.cylinders.clone())]),
+            entity("agents", ns, vec![("spheres", spheres), ("texts", labels)]),
+            entity(
+                "links",
+                ns,
+                vec![(
+                    "lines",
+                    vec![line(2, link_points(frame, &frame.links, z), ACTIVE_LINK)],
                 )],
-            )],
-        ),
-        entity(
-            "leader_path",
-            ns,
-            vec![("lines", vec![line(0, path, PATH)])],
-        ),
-    ];
-    json!({ "deletions": [], "entities": entities })
+            ),
+            entity(
+                "inactive_links",
+                ns,
+                vec![(
+                    "lines",
+                    vec![line(
+                        2,
+                        link_points(frame, &frame.inactive, z),
+                        INACTIVE_LINK,
+                    )],
+                )],
+            ),
+            entity(
+                "leader_path",
+                ns,
+                vec![("lines", vec![line(0, self.path.clone(), PATH)])],
+            ),
+        ];
+        json!({ "deletions": [], "entities": entities })
+    }
 }
 
 #[cfg(test)]
@@ -334,7 +354,7 @@ mod tests {
     fn a_scene_holds_what_the_frame_holds_and_fits_the_schema() {
         let p = playback();
         let frame = &p.steps[0];
-        let v = update(&p, frame, 1_200_000_000);
+        let v = Scene::new(&p).update(frame, 1_200_000_000);
         let mut found = Vec::new();
         breaks(&v, &schema().unwrap(), "scene", &mut found);
         assert!(found.is_empty(), "{found:#?}");

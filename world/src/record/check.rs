@@ -4,6 +4,7 @@
 
 use crate::record::summary::count_collisions;
 use crate::record::world_file::WorldFile;
+use crate::scenario::Scenario;
 use crate::simulation::metrics::GroundTruth;
 use crate::simulation::outcome::{Outcome, Referee};
 use std::collections::BTreeMap;
@@ -54,6 +55,56 @@ pub(crate) fn rows(
     Ok(out)
 }
 
+/// One recorded state, carried forward: the rows of step `step`, every agent's last recorded
+/// position (its initial one before its first row), who has a row, and the ground truth over
+/// those present.
+pub(crate) struct RecordedState<'a> {
+    /// The step k.
+    pub step: u64,
+    /// Its rows, by agent id.
+    pub rows: &'a BTreeMap<u32, TrajectoryRow>,
+    /// x_i(k) for every agent, in id order.
+    pub positions: &'a [Vec2],
+    /// Whether agent i+1 has a row at this step.
+    pub present: &'a [bool],
+    /// The ground truth over the present agents.
+    pub truth: GroundTruth,
+}
+
+/// Walks `dir`'s trajectory state by state, in step order, with the world's own ground-truth
+/// code: what `check` recomputes and what the playback shows start from the same states.
+pub(crate) fn for_each_state(
+    dir: &Path,
+    scenario: &Scenario,
+    mut visit: impl FnMut(RecordedState<'_>),
+) -> Result<(), String> {
+    let n = scenario.agents();
+    let mut positions = scenario.initial.clone();
+    let mut present = vec![false; n];
+    for (step, rows) in &rows(dir, n)? {
+        for (i, here) in present.iter_mut().enumerate() {
+            *here = rows.contains_key(&(i as u32 + 1));
+        }
+        for (&id, r) in rows {
+            positions[id as usize - 1] = r.position();
+        }
+        let truth = GroundTruth::measure_present(
+            &scenario.params,
+            &scenario.obstacles,
+            &positions,
+            &present,
+        );
+        visit(RecordedState {
+            step: *step,
+            rows,
+            positions: &positions,
+            present: &present,
+            truth,
+        });
+    }
+    Ok(())
+}
+
 /// The ground-truth figures of a run recomputed from its `world.json` and `trajectory.csv`
 /// alone, with the world's own code: what `check` compares with `summary.json`, and what
 /// the supervisor writes into the summary of a run whose engine crashed.
@@ -85,23 +136,23 @@ pub struct Recomputed {
 pub fn recompute(dir: &Path) -> Result<Recomputed, String> {
     let (world, scenario) = WorldFile::read_scenario(dir)?;
     let n = scenario.agents();
-    let steps = rows(dir, n)?;
-    let p = &scenario.params;
     let mut referee = Referee::new(n);
     let (mut min_pair, mut min_obstacle, mut min_fiedler) =
         (f64::INFINITY, f64::INFINITY, f64::INFINITY);
     let mut collisions = 0;
     let mut ended = None;
-    let mut last = 0;
-    let mut positions = scenario.initial.clone();
+    let (mut last, mut states) = (0, 0);
     let (mut input_sum, mut input_steps) = (vec![0.0; n], vec![0u64; n]);
-    for (&step, agents) in &steps {
+    for_each_state(dir, &scenario, |state| {
+        let RecordedState {
+            step,
+            rows: agents,
+            positions,
+            present,
+            truth,
+        } = state;
         last = step;
-        let present: Vec<bool> = (1..=n as u32).map(|id| agents.contains_key(&id)).collect();
-        for (&id, r) in agents {
-            positions[id as usize - 1] = r.position();
-        }
-        let truth = GroundTruth::measure_present(p, &scenario.obstacles, &positions, &present);
+        states += 1;
         if let Some((_, _, d)) = truth.closest_pair {
             min_pair = min_pair.min(d);
         }
@@ -115,7 +166,7 @@ pub fn recompute(dir: &Path) -> Result<Recomputed, String> {
         if ended.is_none() {
             // the step the rules end the run at; rows beyond it are a disagreement
             ended = referee
-                .judge(&scenario, step, &positions, &present, &truth, arrived)
+                .judge(&scenario, step, positions, present, &truth, arrived)
                 .map(|o| (o, step));
         }
         let inputs: Vec<Option<(Vec2, SolveStatus)>> = (1..=n as u32)
@@ -133,7 +184,7 @@ pub fn recompute(dir: &Path) -> Result<Recomputed, String> {
             }
         }
         referee.observe(&scenario, &inputs);
-    }
+    })?;
     let mean_input = input_sum
         .iter()
         .zip(&input_steps)
@@ -145,7 +196,7 @@ pub fn recompute(dir: &Path) -> Result<Recomputed, String> {
         .collect();
     Ok(Recomputed {
         world,
-        states: steps.len(),
+        states,
         last,
         ended,
         collisions,

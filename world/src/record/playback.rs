@@ -5,10 +5,9 @@
 //! rules (2.8)-(2.15), from `events.jsonl`), the events, `summary.json`, and the link weights
 //! (2.18)-(2.20) of `problems.jsonl` when the run was made with `--dump-problems`.
 
-use crate::record::check::rows;
+use crate::record::check::{for_each_state, RecordedState};
 use crate::record::world_file::WorldFile;
 use crate::scenario::Scenario;
-use crate::simulation::metrics::GroundTruth;
 use serde_json::Value;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -77,22 +76,13 @@ pub struct AgentState {
 /// file, and the line for line-based files.
 pub fn read(dir: &Path) -> Result<Playback, String> {
     let (world, scenario) = WorldFile::read_scenario(dir)?;
-    let n = scenario.agents();
     let events = read_events(dir)?;
     let mut deactivated = Deactivated::new(&events);
-    let mut positions = scenario.initial.clone();
     let mut steps = Vec::new();
-    for (step, rows) in rows(dir, n)? {
-        let present: Vec<bool> = (1..=n as u32).map(|id| rows.contains_key(&id)).collect();
-        for (&id, r) in &rows {
-            positions[id as usize - 1] = r.position();
-        }
-        let truth = GroundTruth::measure_present(
-            &scenario.params,
-            &scenario.obstacles,
-            &positions,
-            &present,
-        );
+    for_each_state(dir, &scenario, |state| {
+        let RecordedState {
+            step, rows, truth, ..
+        } = state;
         let off = deactivated.until(step);
         let (mut links, mut inactive) = (Vec::new(), Vec::new());
         for pair in ids(&truth.neighbours) {
@@ -124,7 +114,7 @@ pub fn read(dir: &Path) -> Result<Playback, String> {
             fiedler: truth.fiedler,
             last,
         });
-    }
+    })?;
     Ok(Playback {
         leader: scenario.leader(),
         scenario,

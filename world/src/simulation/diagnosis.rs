@@ -25,7 +25,7 @@ use serde::Serialize;
 use tether_agent::mpc::{Limits, Problem, Stage};
 use tether_agent::potential::Link;
 use tether_common::geometry::min_clearance;
-use tether_common::graph::Edge;
+use tether_common::graph::{self, Edge};
 use tether_common::{AgentId, Circle, Decision, Params, SolveStatus, SolverSettings};
 use tether_common::{UpdateMode, Vec2};
 
@@ -179,33 +179,10 @@ pub fn configuration(n: usize, record: &StepRecord) -> (Vec<Vec2>, Vec<bool>) {
 /// The connected components of the graph on the `present` vertices with `edges` (0-based),
 /// as ids (index + 1), each by increasing id, ordered by their lowest id.
 pub fn components(present: &[bool], edges: &[Edge]) -> Vec<Vec<AgentId>> {
-    let n = present.len();
-    let mut adj = vec![Vec::new(); n];
-    for &(i, j) in edges {
-        adj[i].push(j);
-        adj[j].push(i);
-    }
-    let mut seen = vec![false; n];
-    let mut out = Vec::new();
-    for start in (0..n).filter(|&i| present[i]) {
-        if seen[start] {
-            continue;
-        }
-        seen[start] = true;
-        let (mut stack, mut part) = (vec![start], vec![]);
-        while let Some(v) = stack.pop() {
-            part.push(v as AgentId + 1);
-            for &w in &adj[v] {
-                if !seen[w] && present[w] {
-                    seen[w] = true;
-                    stack.push(w);
-                }
-            }
-        }
-        part.sort_unstable();
-        out.push(part);
-    }
-    out
+    graph::components(present, edges)
+        .into_iter()
+        .map(|part| part.into_iter().map(|i| i as AgentId + 1).collect())
+        .collect()
 }
 
 /// Diagnoses the split between `before` (the record of `x(k-1)` with the step's decisions)
