@@ -5,7 +5,8 @@
 //! origin where it started, axes of the world), its `position` in that frame, every sensed
 //! agent (`id`, `position`, whether it is a neighbour (within `D_n`), whether its link is
 //! active, its `weight`), the sensed `obstacles` (`x`, `y`, `r`), the `params` in force and
-//! the `update` mode (which sets the collision limit), the chosen `input`, the cost `J` it
+//! the `update` mode (which sets the collision limit), `max_step` (the solver's per-axis
+//! input box, m), the chosen `input`, the cost `J` it
 //! reached (`cost`) with each term (`f1`..`f4` before their gains, `input_cost = u^T R u`),
 //! and the `status`, `scp_iterations`, `solver_iterations`, `solve_us`.
 
@@ -79,6 +80,8 @@ pub struct ProblemRecord<'a> {
     pub params: &'a Params,
     /// The update mode, which sets the collision limit.
     pub update: UpdateMode,
+    /// The solver's input box, `|u_x|, |u_y| <= max_step` (m; `SolverSettings::max_step`).
+    pub max_step: f64,
     /// The chosen input (first stage).
     pub input: [f64; 2],
     /// The cost it reached.
@@ -118,6 +121,7 @@ impl ProblemDump {
         neighbours: &[(AgentId, bool, f64)],
         params: &Params,
         update: UpdateMode,
+        max_step: f64,
         s: &Solution,
         d: &Decision,
     ) {
@@ -161,6 +165,7 @@ impl ProblemDump {
             obstacles,
             params,
             update,
+            max_step,
             input: [d.input.x, d.input.y],
             cost: CostRecord {
                 total: s.cost,

@@ -6,7 +6,8 @@ use crate::potential::{self, Link};
 use crate::state::FollowerState;
 use crate::SolverSettings;
 use std::time::Instant;
-use tether_common::{AgentId, Controller, Decision, Params, UpdateMode, View};
+use crate::neighbours::Neighbourhood;
+use tether_common::{AgentId, Controller, Decision, Params, UpdateMode, Vec2, View};
 
 /// A follower (thesis 3.2): it knows its id, the parameters and the update mode of the
 /// flock, and from each view only what it senses. It keeps its history and link weights.
@@ -67,36 +68,7 @@ impl Follower {
                 .displacement(id, offset)
                 .unwrap_or_default()
         };
-        // the sensed agents this follower yields to (option `abreast_yield`), the same at
-        // every stage
-        let yields: Vec<bool> = if self.params.abreast_yield {
-            let near = self.params.d_c + self.params.eps_c;
-            hood.sensed
-                .iter()
-                .map(|a| a.id > self.id && a.offset.norm() < near)
-                .collect()
-        } else {
-            Vec::new()
-        };
-        let stages = (0..self.params.horizon.max(1))
-            .map(|t| {
-                let at = |id, offset| offset + t as f64 * velocity(id, offset);
-                Stage {
-                    links: hood
-                        .active
-                        .iter()
-                        .map(|a| Link {
-                            id: a.id,
-                            position: at(a.id, a.offset),
-                            weight: self.state.weights.get(a.id),
-                        })
-                        .collect(),
-                    others: hood.others.iter().map(|a| at(a.id, a.offset)).collect(),
-                    agents: hood.sensed.iter().map(|a| at(a.id, a.offset)).collect(),
-                    yields: yields.clone(),
-                }
-            })
-            .collect();
+        let stages = stages(self.id, &hood, &self.params, |id| self.state.weights.get(id), velocity);
         let problem = Problem {
             params: &self.params,
             update: self.update,
@@ -128,6 +100,7 @@ impl Follower {
                 &links,
                 &self.params,
                 self.update,
+                self.mpc.settings().max_step,
                 &solution,
                 &decision,
             );
@@ -135,6 +108,47 @@ impl Follower {
         self.last = Some(solution);
         decision
     }
+}
+
+/// The stages of one MPC step (3.28) from a neighbourhood: at stage `t` every sensed agent
+/// at its offset moved on by `t` times its last displacement (`velocity`), the active links
+/// with their `weight`, and which agents follower `id` yields to (option `abreast_yield`:
+/// higher ids closer than `D_c + eps_c`, the same at every stage).
+pub fn stages(
+    id: AgentId,
+    hood: &Neighbourhood,
+    params: &Params,
+    weight: impl Fn(AgentId) -> f64,
+    velocity: impl Fn(AgentId, Vec2) -> Vec2,
+) -> Vec<Stage> {
+    let yields: Vec<bool> = if params.abreast_yield {
+        let near = params.d_c + params.eps_c;
+        hood.sensed
+            .iter()
+            .map(|a| a.id > id && a.offset.norm() < near)
+            .collect()
+    } else {
+        Vec::new()
+    };
+    (0..params.horizon.max(1))
+        .map(|t| {
+            let at = |id, offset| offset + t as f64 * velocity(id, offset);
+            Stage {
+                links: hood
+                    .active
+                    .iter()
+                    .map(|a| Link {
+                        id: a.id,
+                        position: at(a.id, a.offset),
+                        weight: weight(a.id),
+                    })
+                    .collect(),
+                others: hood.others.iter().map(|a| at(a.id, a.offset)).collect(),
+                agents: hood.sensed.iter().map(|a| at(a.id, a.offset)).collect(),
+                yields: yields.clone(),
+            }
+        })
+        .collect()
 }
 
 impl Controller for Follower {

@@ -13,7 +13,8 @@
 //! - [`mpc`]: the MPC step (quadratic model, keep-out set, SCP loop, Clarabel wrapper);
 //! - [`state`]: what a follower carries between steps, whatever its controller;
 //! - [`follower`]: [`Follower`], the [`tether_common::Controller`] that ties them together;
-//! - [`build`]: the follower controller a run plan asks for (the MPC's or \[2\]'s).
+//! - [`build`]: the follower controller a run plan asks for (the MPC's or \[2\]'s);
+//! - [`dump`] and [`resolve`]: `--dump-problems` lines written, and read back to solve again.
 //!
 //! The MPC's numerical settings, [`SolverSettings`], live in `tether_common::plan` with the
 //! rest of the run plan.
@@ -32,6 +33,7 @@ pub mod history;
 pub mod mpc;
 pub mod neighbours;
 pub mod potential;
+pub mod resolve;
 pub mod state;
 pub mod triplet;
 pub mod weights;

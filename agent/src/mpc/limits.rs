@@ -30,8 +30,9 @@ pub struct Ball {
     pub radius: f64,
 }
 
-/// The convex safe set of one step: an inner approximation of the thesis's limits built at
-/// the current configuration, so it is the same for every SCP iterate. Only limits that can
+/// The convex safe set of one step: an inner approximation of the thesis's limits, built at
+/// the current configuration ([`Limits::new`]) or with its keep-out half-planes
+/// re-linearised at an SCP iterate ([`Limits::at`]). Only limits that can
 /// bind within the step's reach (`max_step` per axis and stage) are kept, which is exact: the
 /// others hold for every admissible input.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -43,7 +44,7 @@ pub struct Limits {
 }
 
 impl Limits {
-    /// Builds the safe set of `problem`:
+    /// Builds the safe set of `problem` at the current configuration (`y = 0`):
     /// - collision (3.2) against every sensed agent: in [`UpdateMode::Simultaneous`], the
     ///   buffered-Voronoi half-plane `n . (y - x_j/2) >= D_c/2` (safe whatever `j` does if `j`
     ///   keeps its own); in [`UpdateMode::Sequential`], the tangent `n . (y - x_j) >= D_c`;
@@ -55,12 +56,27 @@ impl Limits {
     ///   that computes the same limit keeps its end there too);
     /// - the link limit `||y - x_j|| <= D_n` for each active link (2.6).
     pub fn new(problem: &Problem, settings: &SolverSettings) -> Self {
+        Self::at(problem, settings, &vec![Vec2::zeros(); problem.stages.len()])
+    }
+
+    /// The safe set of `problem` with its keep-out half-planes linearised at the positions
+    /// `ys` (one per stage, each safe) instead of at the current configuration: the tangents
+    /// at the points nearest `ys[t]`, so `ys[t]` stays feasible and each half-plane still
+    /// lies inside the thesis's limit (an inner approximation, as at `y = 0`). Re-linearised:
+    /// the obstacle limits, and in [`UpdateMode::Sequential`] the collision and line-of-sight
+    /// limits too (the others stand still). In [`UpdateMode::Simultaneous`] the collision
+    /// half-plane stays the buffered-Voronoi one and the line-of-sight one stays on the
+    /// current segment: their safety rests on the other agent building the same one. A
+    /// yielded-to agent keeps its half-plane at `y = 0`. `ys` all zero gives [`Limits::new`].
+    pub fn at(problem: &Problem, settings: &SolverSettings, ys: &[Vec2]) -> Self {
         let p = problem.params;
         let backoff = settings.constraint_backoff;
         let mut limits = Self::default();
         let origin = Vec2::zeros();
+        let sequential = problem.update == UpdateMode::Sequential;
         for (t, stage) in problem.stages.iter().enumerate() {
             let reach = reach(settings, t) + settings.relevance_margin;
+            let y = ys[t];
             // Within the input box the smallest `n . y` is `-(t+1) max_step ||n||_1`: a
             // half-plane whose bound lies below that (less the margin) can never bind.
             let corner = (t + 1) as f64 * settings.max_step;
@@ -74,13 +90,15 @@ impl Limits {
                 }
             };
             for (k, &x) in stage.agents.iter().enumerate() {
-                let n = unit_or_x(x, origin);
-                let (offset, gap) = match problem.update {
-                    UpdateMode::Simultaneous => (0.5 * x, 0.5 * p.d_c),
-                    UpdateMode::Sequential => (x, p.d_c),
+                let yields = stage.yields.get(k).copied().unwrap_or(false);
+                let (offset, gap, from) = match problem.update {
+                    UpdateMode::Simultaneous => (0.5 * x, 0.5 * p.d_c, origin),
+                    UpdateMode::Sequential if yields => (x, p.d_c, origin),
+                    UpdateMode::Sequential => (x, p.d_c, y),
                 };
+                let n = unit_or_x(x, from);
                 let bound = n.dot(&offset) + gap + backoff;
-                if stage.yields.get(k).copied().unwrap_or(false) {
+                if yields {
                     // yielding: eps_c more, but never past where the agent stands (y = 0)
                     push(n, (bound + p.eps_c).min(bound.max(0.0)));
                 } else {
@@ -88,12 +106,13 @@ impl Limits {
                 }
             }
             for c in problem.obstacles {
-                let n = unit_or_x(c.center, origin);
+                let n = unit_or_x(c.center, y);
                 push(n, n.dot(&c.center) + c.radius + p.d_o + backoff);
             }
+            let end = if sequential { y } else { origin };
             for l in &stage.links {
                 for c in problem.obstacles {
-                    let sp = closest_point_on_segment(c.center, origin, l.position);
+                    let sp = closest_point_on_segment(c.center, end, l.position);
                     let a = unit_or_x(c.center, sp.point);
                     push(a, a.dot(&c.center) + c.radius + p.d_l + backoff);
                 }

@@ -33,6 +33,9 @@ pub struct Row {
 pub struct Qp {
     /// Number of variables.
     pub n: usize,
+    /// The leading variables whose block of `P` may be dense (the inputs); beyond them `P`
+    /// is diagonal, as every epigraph slack's curvature is (`n` for a dense `P`).
+    pub dense: usize,
     /// The quadratic cost `P` (symmetric, positive semidefinite), dense: these are tiny.
     pub p: DMatrix<f64>,
     /// The linear cost `q`, one coefficient per variable.
@@ -46,8 +49,14 @@ pub struct Qp {
 impl Qp {
     /// An empty problem over `n` variables.
     pub fn new(n: usize) -> Self {
+        Self::with_dense(n, n)
+    }
+
+    /// An empty problem over `n` variables whose `P` is diagonal beyond the first `dense`.
+    pub fn with_dense(n: usize, dense: usize) -> Self {
         Self {
             n,
+            dense: dense.min(n),
             p: DMatrix::zeros(n, n),
             q: vec![0.0; n],
             rows: Vec::new(),
@@ -79,6 +88,45 @@ impl Qp {
                 }
             }
         }
+    }
+}
+
+impl Qp {
+    /// Leaves out the rows and cones that hold everywhere in the box `boxes[c] = (lo, hi)`
+    /// of the input columns `c < boxes.len()`, every other column being nonnegative (the
+    /// epigraph slacks and violation variables): exact, the box and `z >= 0` imply them. A
+    /// row without an input column (such as `s >= 0`) is kept.
+    pub fn prune(&mut self, boxes: &[(f64, f64)]) {
+        // the range of `a . z` over the box and z >= 0 beyond it
+        let range = |r: &Row| -> (f64, f64, bool) {
+            let (mut lo, mut hi, mut inputs) = (0.0, 0.0, false);
+            for &(c, a) in &r.entries {
+                if let Some(&(l, h)) = boxes.get(c) {
+                    inputs = true;
+                    lo += (a * l).min(a * h);
+                    hi += (a * l).max(a * h);
+                } else if a < 0.0 {
+                    lo = f64::NEG_INFINITY;
+                } else if a > 0.0 {
+                    hi = f64::INFINITY;
+                }
+            }
+            (lo, hi, inputs)
+        };
+        self.rows.retain(|r| {
+            let (_, hi, inputs) = range(r);
+            !inputs || hi > r.b
+        });
+        self.cones.retain(|[head, r1, r2]| {
+            // largest |b - a . z| of an axis row, smallest b - a . z of the head
+            let reach = |r: &Row| {
+                let (lo, hi, _) = range(r);
+                (r.b - lo).abs().max((r.b - hi).abs())
+            };
+            let norm = reach(r1).hypot(reach(r2));
+            let head_min = head.b - range(head).1;
+            !(norm <= head_min)
+        });
     }
 }
 
@@ -250,7 +298,8 @@ pub fn clarabel_settings(settings: &SolverSettings) -> DefaultSettings<f64> {
         .expect("every Clarabel setting used here has a valid value")
 }
 
-/// Clarabel's form: `P` upper triangle (every entry explicit), `A z + s = b`, `s` in the
+/// Clarabel's form: `P` upper triangle (every entry of its dense block and diagonal
+/// explicit, so the pattern depends on the shape alone), `A z + s = b`, `s` in the
 /// nonnegative cone for the rows, then one SOC(3) per cone.
 fn assemble(
     qp: &Qp,
@@ -261,9 +310,14 @@ fn assemble(
     Vec<SupportedConeT<f64>>,
 ) {
     let n = qp.n;
+    debug_assert!(
+        (0..n).all(|j| (0..j).all(|i| j < qp.dense || qp.p[(i, j)] == 0.0)),
+        "P has an entry outside its dense block and diagonal"
+    );
     let (mut pi, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
     for j in 0..n {
-        for i in 0..=j {
+        let top = if j < qp.dense { 0 } else { j };
+        for i in top..=j {
             pi.push(i);
             pj.push(j);
             pv.push(0.5 * (qp.p[(i, j)] + qp.p[(j, i)]));
@@ -340,5 +394,40 @@ mod tests {
         qp.le(vec![(1, 1.0)], 5.0); // a new row: a new pattern
         s.solve(&qp).unwrap();
         assert_eq!((s.setups, s.updates), (2, 1));
+    }
+
+    #[test]
+    fn pruning_drops_exactly_what_the_box_implies() {
+        // inputs z0, z1 in [-0.1, 0.1] x [0, 0.2], slack z2 >= 0
+        let boxes = [(-0.1, 0.1), (0.0, 0.2)];
+        let mut qp = Qp::new(3);
+        qp.le(vec![(2, -1.0)], 0.0); // s >= 0: no input, kept
+        qp.le(vec![(0, 1.0), (1, 1.0)], 0.31); // max 0.3: implied
+        qp.le(vec![(0, 1.0), (1, 1.0)], 0.29); // binds at a corner: kept
+        qp.le(vec![(0, -1.0), (2, -1.0)], 0.1); // max 0.1 with s = 0: implied
+        qp.le(vec![(0, -1.0), (2, 1.0)], 0.5); // +s unbounded: kept
+        let ball = |r: f64| {
+            [
+                Row {
+                    entries: vec![(2, -1.0)],
+                    b: r,
+                },
+                Row {
+                    entries: vec![(0, -1.0)],
+                    b: 0.0,
+                },
+                Row {
+                    entries: vec![(1, -1.0)],
+                    b: 0.0,
+                },
+            ]
+        };
+        qp.cones.push(ball(0.3)); // farthest corner at 0.224: implied
+        qp.cones.push(ball(0.2)); // the corner (0.1, 0.2) lies outside: kept
+        qp.prune(&boxes);
+        let bs: Vec<f64> = qp.rows.iter().map(|r| r.b).collect();
+        assert_eq!(bs, vec![0.0, 0.29, 0.5]);
+        assert_eq!(qp.cones.len(), 1);
+        assert_eq!(qp.cones[0][0].b, 0.2);
     }
 }

@@ -93,6 +93,12 @@ impl Mpc {
         &self.settings
     }
 
+    /// Sets the plan the next step starts from (shifted by one stage), as if it had been the
+    /// last step's: `None` starts from staying put. For re-solving recorded problems.
+    pub fn start_from(&mut self, plan: Option<Vec<Vec2>>) {
+        self.previous = plan;
+    }
+
     /// Subproblems that needed a new Clarabel solver, and subproblems solved by updating it.
     pub fn solver_reuse(&self) -> (u64, u64) {
         (self.qp.setups, self.qp.updates)
@@ -125,6 +131,12 @@ impl Mpc {
             }
             (m, cost, terms)
         };
+        // the safe set of the iterate: re-linearised at it (not in the soft solve, whose
+        // iterates may be unsafe), else the one fixed at y = 0
+        let relinearise = s.relinearise && !soft;
+        let safe_set = |inputs: &[Vec2]| {
+            relinearise.then(|| Limits::at(problem, &s, &Problem::positions(inputs)))
+        };
         let accept_tol = (0.5 * s.constraint_backoff).max(1e-9);
         let mut current = zero;
         let (mut best, mut cost, mut terms) = merit(&current);
@@ -132,7 +144,9 @@ impl Mpc {
             let mut shifted: Vec<Vec2> = previous.iter().skip(1).copied().collect();
             shifted.resize(h, *previous.last().unwrap_or(&Vec2::zeros()));
             let inside = shifted.iter().all(|u| u.amax() <= s.max_step);
-            if inside && limits.violation(&Problem::positions(&shifted)) <= 0.0 {
+            let ys = Problem::positions(&shifted);
+            let there = safe_set(&shifted);
+            if inside && there.as_ref().unwrap_or(&limits).violation(&ys) <= 0.0 {
                 let (m, c, tt) = merit(&shifted);
                 if m < best {
                     current = shifted;
@@ -143,9 +157,13 @@ impl Mpc {
         let mut rho = s.trust_radius;
         let mut status = SolveStatus::IterationLimit;
         let (mut scp, mut ipm) = (0u32, 0u32);
+        let mut at_current = safe_set(&current);
+        // the safe set the iterate was accepted in (its own for the start)
+        let mut accepted_in = at_current.clone();
         while scp < s.max_iterations {
             scp += 1;
-            let qp = build(problem, &limits, &layout, &current, rho, &s);
+            let here = at_current.as_ref().unwrap_or(&limits);
+            let qp = build(problem, here, &layout, &current, rho, &s);
             let result = match self.qp.solve(&qp) {
                 Ok(r) => r,
                 Err(e) => {
@@ -176,10 +194,11 @@ impl Mpc {
                 break;
             }
             let (m, c, tt) = merit(&candidate);
-            let safe = soft || limits.violation(&Problem::positions(&candidate)) <= accept_tol;
+            let safe = soft || here.violation(&Problem::positions(&candidate)) <= accept_tol;
             if safe && m < best {
                 let decrease = (best - m) / best.abs().max(1e-12);
                 current = candidate;
+                accepted_in = std::mem::replace(&mut at_current, safe_set(&current));
                 (best, cost, terms) = (m, c, tt);
                 rho = (2.0 * rho).min(2.0 * s.max_step);
                 if decrease < s.decrease_tolerance {
@@ -197,7 +216,10 @@ impl Mpc {
         if soft {
             status = SolveStatus::Fallback;
         }
-        let violation = limits.violation(&Problem::positions(&current));
+        let violation = accepted_in
+            .as_ref()
+            .unwrap_or(&limits)
+            .violation(&Problem::positions(&current));
         self.previous = Some(current.clone());
         Solution {
             inputs: current,
@@ -213,7 +235,8 @@ impl Mpc {
 
 /// The convex subproblem at the iterate `current` with trust radius `rho`: every term's model
 /// (all stages of one term, then the next), the hard limits, the violation variables' cost,
-/// then the input box and trust region.
+/// then the input box and trust region (their intersection, one interval per input). With
+/// `prune_to_trust_region` the rows and cones that cannot bind inside that box are left out.
 fn build(
     problem: &Problem,
     limits: &Limits,
@@ -222,28 +245,35 @@ fn build(
     rho: f64,
     s: &SolverSettings,
 ) -> Qp {
-    let mut qp = Qp::new(layout.n);
+    let mut qp = Qp::with_dense(layout.n, 2 * current.len());
     let ys = Problem::positions(current);
     for planned in &layout.models {
         for (t, (model, y)) in planned.iter().zip(&ys).enumerate() {
             model.write(&mut qp, t, *y, &problem.surroundings(t), problem.params);
         }
     }
-    // Hard limits (fixed for the step), relaxed by v in the soft solve.
+    // Hard limits, relaxed by v in the soft solve.
     limits.write(&mut qp, layout.v, layout.w);
     for v in [layout.v, layout.w].into_iter().flatten() {
         qp.q[v] += s.soft_penalty;
         qp.le(vec![(v, -1.0)], 0.0);
     }
-    // Input box and trust region, per stage and axis.
-    for (t, u) in current.iter().enumerate() {
+    // The input box and the trust region, per stage and axis: one interval, two rows.
+    let mut boxes = Vec::with_capacity(2 * current.len());
+    for u in current {
         for axis in 0..2 {
-            let col = 2 * t + axis;
-            qp.le(vec![(col, 1.0)], s.max_step);
-            qp.le(vec![(col, -1.0)], s.max_step);
-            qp.le(vec![(col, 1.0)], u[axis] + rho);
-            qp.le(vec![(col, -1.0)], rho - u[axis]);
+            boxes.push((
+                (u[axis] - rho).max(-s.max_step),
+                (u[axis] + rho).min(s.max_step),
+            ));
         }
+    }
+    if s.prune_to_trust_region {
+        qp.prune(&boxes);
+    }
+    for (col, &(lo, hi)) in boxes.iter().enumerate() {
+        qp.le(vec![(col, 1.0)], hi);
+        qp.le(vec![(col, -1.0)], -lo);
     }
     qp
 }

@@ -15,7 +15,10 @@ pub struct SolverSettings {
     /// is the *reach* of one step: constraints and terms that cannot matter within it are
     /// left out of the problem (exactly, not approximately). Default 0.25.
     pub max_step: f64,
-    /// Half-width of the initial trust-region box on the input (m). Default 0.1.
+    /// Half-width of the initial trust-region box on the input (m). Small, because the step
+    /// starts from the last plan, usually close, and a small box leaves more rows out of the
+    /// subproblem (`prune_to_trust_region`); it doubles on every accepted step. Default
+    /// 0.025.
     pub trust_radius: f64,
     /// The trust region stops shrinking here: the SCP ends (m). Default 1e-7.
     pub min_trust_radius: f64,
@@ -52,13 +55,20 @@ pub struct SolverSettings {
     /// Reuse one Clarabel solver (data updates, no new setup) while the sparsity pattern is
     /// unchanged. Default true.
     pub reuse_solver: bool,
+    /// Re-linearise the keep-out half-planes at each SCP iterate instead of fixing them at
+    /// the current configuration: the obstacle limits, and in sequential mode the collision
+    /// and line-of-sight limits (`Limits::at` in the agent crate). Default true.
+    pub relinearise: bool,
+    /// Leave out of each convex subproblem the rows and cones that cannot bind inside its
+    /// trust-region box (exact: the box implies them). Default true.
+    pub prune_to_trust_region: bool,
 }
 
 impl Default for SolverSettings {
     fn default() -> Self {
         Self {
             max_step: 0.25,
-            trust_radius: 0.1,
+            trust_radius: 0.025,
             min_trust_radius: 1e-7,
             max_iterations: 20,
             step_tolerance: 1e-6,
@@ -71,6 +81,8 @@ impl Default for SolverSettings {
             iterative_refinement: false,
             equilibrate: false,
             reuse_solver: true,
+            relinearise: true,
+            prune_to_trust_region: true,
         }
     }
 }

@@ -58,6 +58,26 @@ pub enum Command {
     /// `--scenario`, beside the bare iceoryx2 floor), or with `--solver` the follower's solve
     /// time on presets beside a bare Clarabel floor; prints a markdown table.
     Bench(BenchArgs),
+    /// Solve every problem of a `--dump-problems` file again with this build's solver and
+    /// compare each cost J with the one recorded in its line (or with a re-solve under
+    /// `--baseline` settings): the fraction not worse by more than 1e-8, the worst loss, the
+    /// gains. Horizon 1 only.
+    Resolve {
+        /// The dump, a run folder's `problems.jsonl`.
+        file: PathBuf,
+        /// The solver settings of the re-solve, as JSON (`SolverSettings`'s fields; missing
+        /// ones take their default), e.g. `'{"clarabel_tolerance":1e-6}'`. Default: the
+        /// defaults.
+        #[arg(long, value_name = "JSON", value_parser = parse_solver_settings)]
+        settings: Option<SolverSettings>,
+        /// Compare with a re-solve under these settings (JSON, as `--settings`) instead of
+        /// the recorded J.
+        #[arg(long, value_name = "JSON", value_parser = parse_solver_settings)]
+        baseline: Option<SolverSettings>,
+        /// Print JSON instead of markdown.
+        #[arg(long)]
+        json: bool,
+    },
     /// Rerun a run from its `world.json` into a new folder and say whether the trajectory is
     /// byte-identical (exit 1 if not).
     Replay {
@@ -167,12 +187,21 @@ pub struct BenchArgs {
     /// Presets (or scenario files) of the solver bench.
     #[arg(default_values_t = ["fig3-12".to_string(), "fig3-13".to_string(), "fig3-14".to_string(), "ch2-open".to_string()])]
     pub presets: Vec<String>,
+    /// The follower's solver settings, as JSON (`SolverSettings`'s fields; missing ones take
+    /// their default), e.g. `'{"clarabel_tolerance":1e-6}'`. Default: the defaults.
+    #[arg(long, value_name = "JSON", value_parser = parse_solver_settings)]
+    pub settings: Option<SolverSettings>,
     /// Print JSON instead of a markdown table.
     #[arg(long)]
     pub json: bool,
     /// No progress on stderr (a bar on a terminal, plain lines otherwise).
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+/// `--settings` and `--baseline`: solver settings as JSON.
+fn parse_solver_settings(s: &str) -> Result<SolverSettings, String> {
+    serde_json::from_str(s).map_err(|e| format!("solver settings {s:?}: {e}"))
 }
 
 /// Arguments of `tether-world run`.
@@ -352,6 +381,23 @@ fn dispatch(command: Command) -> Result<i32, String> {
         }
         Command::Pong { run } => crate::study::floor::pong(&run).map(|()| 0),
         Command::Bench(args) => bench(&args).map(|()| 0),
+        Command::Resolve {
+            file,
+            settings,
+            baseline,
+            json,
+        } => {
+            use crate::study::resolve;
+            let c = resolve::compare(&file, &settings.unwrap_or_default(), baseline.as_ref())
+                .map_err(|e| e.to_string())?;
+            let text = if json {
+                pretty(&c)?
+            } else {
+                resolve::markdown(&file, &c)
+            };
+            print!("{text}");
+            Ok(0)
+        }
     }
 }
 
@@ -400,7 +446,7 @@ fn pretty(v: &impl serde::Serialize) -> Result<String, String> {
 /// markdown table or JSON.
 fn bench(args: &BenchArgs) -> Result<(), String> {
     use crate::study::bench;
-    let settings = SolverSettings::default();
+    let settings = args.settings.clone().unwrap_or_default();
     let text = if args.solver {
         let updates = [UpdateMode::Simultaneous, UpdateMode::Sequential];
         let b = bench::solver(&args.presets, &updates, &settings, args.quiet)?;

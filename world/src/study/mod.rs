@@ -1,9 +1,11 @@
 //! Studies over many runs: parameter sweeps in-process on all cores ([`sweep`]), the
 //! solver and runtime benchmarks ([`bench`](mod@bench)), the bare iceoryx2 ping-pong
-//! that is the runtime's latency floor ([`floor`]), and the bare Clarabel solve that is the
-//! solver's ([`solver_floor`]).
+//! that is the runtime's latency floor ([`floor`]), the bare Clarabel solve that is the
+//! solver's ([`solver_floor`]), and the re-solve of dumped problems that compares `J` on the
+//! same problems ([`resolve`](mod@resolve)).
 
 pub mod bench;
 pub mod floor;
+pub mod resolve;
 pub mod solver_floor;
 pub mod sweep;

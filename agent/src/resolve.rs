@@ -1,0 +1,137 @@
+//! A `--dump-problems` line read back as the MPC problem it records, to solve it again with
+//! this build's solver (`tether-world resolve`): the follower's neighbourhood, link weights
+//! and obstacles in its local frame, rebuilt as [`crate::Follower`] builds them.
+//!
+//! Only horizon 1 is rebuilt exactly: the predicted stages of longer horizons rest on the
+//! neighbours' last displacements, which a dump line does not hold.
+
+use crate::follower::stages;
+use crate::mpc::{Mpc, Problem, Solution};
+use crate::neighbours::Neighbourhood;
+use crate::potential;
+use serde::Deserialize;
+use tether_common::{AgentId, Circle, Params, SensedAgent, UpdateMode, Vec2};
+use thiserror::Error;
+
+/// A sensed agent of a dump line.
+#[derive(Debug, Clone, Deserialize)]
+pub struct SensedLine {
+    /// Its id `j`.
+    pub id: AgentId,
+    /// Its position in the follower's odometry frame (m).
+    pub position: [f64; 2],
+    /// Within `D_n`.
+    pub neighbour: bool,
+    /// Its link is active.
+    pub active: bool,
+    /// Its link weight.
+    pub weight: f64,
+}
+
+/// An obstacle circle of a dump line.
+#[derive(Debug, Clone, Deserialize)]
+pub struct CircleLine {
+    /// Centre x, odometry frame (m).
+    pub x: f64,
+    /// Centre y (m).
+    pub y: f64,
+    /// Radius (m).
+    pub r: f64,
+}
+
+/// The recorded cost of a dump line (its total; the terms are not needed).
+#[derive(Debug, Clone, Deserialize)]
+pub struct CostLine {
+    /// `J` (3.27) the recorded solve reached.
+    pub total: f64,
+}
+
+/// One line of `problems.jsonl`, the fields a re-solve needs (others are ignored).
+#[derive(Debug, Clone, Deserialize)]
+pub struct ProblemLine {
+    /// The step k.
+    pub step: u64,
+    /// The follower's id.
+    pub agent: AgentId,
+    /// The follower's position in its odometry frame.
+    pub position: [f64; 2],
+    /// Every sensed agent.
+    pub sensed: Vec<SensedLine>,
+    /// The sensed obstacle circles.
+    pub obstacles: Vec<CircleLine>,
+    /// The parameters in force.
+    pub params: Params,
+    /// The update mode.
+    pub update: UpdateMode,
+    /// The input the recorded solve chose.
+    pub input: [f64; 2],
+    /// The cost it reached.
+    pub cost: CostLine,
+    /// The SCP iterations it took.
+    pub scp_iterations: u32,
+}
+
+/// Why a dump line cannot be solved again.
+#[derive(Debug, Error)]
+pub enum ResolveError {
+    /// The line's horizon is not 1.
+    #[error("params.horizon = {0}: only horizon 1 can be rebuilt from a dump line")]
+    Horizon(usize),
+}
+
+impl ProblemLine {
+    /// Solves the line's problem with `mpc`, starting (as the follower does) from `previous`,
+    /// the plan of this agent's step before when known.
+    pub fn solve(&self, mpc: &mut Mpc, previous: Option<Vec2>) -> Result<Solution, ResolveError> {
+        if self.params.horizon != 1 {
+            return Err(ResolveError::Horizon(self.params.horizon));
+        }
+        let own = Vec2::new(self.position[0], self.position[1]);
+        let local = |x: f64, y: f64| Vec2::new(x, y) - own;
+        let agents: Vec<SensedAgent> = self
+            .sensed
+            .iter()
+            .map(|s| SensedAgent {
+                id: s.id,
+                offset: local(s.position[0], s.position[1]),
+            })
+            .collect();
+        let mut hood = Neighbourhood::classify(&agents, &self.params);
+        // the links as recorded (the triplet rules ran on the follower's own view)
+        let recorded = |id: AgentId| self.sensed.iter().find(|s| s.id == id);
+        let is = |id: AgentId, f: fn(&SensedLine) -> bool| recorded(id).is_some_and(f);
+        hood.active = hood
+            .sensed
+            .iter()
+            .filter(|a| is(a.id, |s| s.active))
+            .copied()
+            .collect();
+        hood.others = hood
+            .sensed
+            .iter()
+            .filter(|a| !is(a.id, |s| s.neighbour))
+            .copied()
+            .collect();
+        let weight = |id| recorded(id).map_or(0.0, |s| s.weight);
+        let obstacles: Vec<Circle> = self
+            .obstacles
+            .iter()
+            .map(|c| {
+                let centre = local(c.x, c.y);
+                Circle::new(centre.x, centre.y, c.r)
+            })
+            .collect(); // JSON holds no NaN or infinity: every circle is finite
+
+        let problem = Problem {
+            params: &self.params,
+            update: self.update,
+            obstacles: &obstacles,
+            stages: stages(self.agent, &hood, &self.params, weight, |_, _| {
+                Vec2::zeros()
+            }),
+            cohesion: potential::f4::cohesion_scale(&self.params, !obstacles.is_empty()),
+        };
+        mpc.start_from(previous.map(|u| vec![u]));
+        Ok(mpc.solve(&problem))
+    }
+}
