@@ -2,7 +2,9 @@
 //! update orders and both controllers, recorded before the restructuring of issue 12 and
 //! checked here in-process and with every agent its own process. A change that alters a
 //! single bit of a trajectory fails this test; one that means to must update the table and
-//! say so.
+//! say so. The MPC rows were updated for issue 17's solver changes (pruning to the trust
+//! box, re-linearised half-planes, trust radius 0.025): every preset kept its outcome and
+//! step count, processes and in-process identical; the gradient rows are unchanged.
 
 use sha2::{Digest, Sha256};
 use tether_tests::{describe, trajectory_bytes, TempRun, WorldCmd};
@@ -13,7 +15,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "fig3-12",
         "simultaneous",
         "mpc",
-        "6e79c25f5e456381e6274ef10e5da5b262689144f87bd376f85a70a181b52293",
+        "24cdab70f7cc41a0f82129083d9b4365d1cffa777a9aae8cc689e844d910251b",
     ),
     (
         "fig3-12",
@@ -25,7 +27,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "fig3-12",
         "sequential",
         "mpc",
-        "32645c0a83e9bc5a8b7c874c6293b3423cb2cba128dcdf4b29503c9ed0a048a3",
+        "2805b3e53ecdb2a42fabd16c73f32dac39b4df522b643e2b7d645ffe9b7b0478",
     ),
     (
         "fig3-12",
@@ -37,7 +39,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "fig3-13",
         "simultaneous",
         "mpc",
-        "abb977589347a37347f12e940d017d91c265cfcdae5de0bc8840dcb291456154",
+        "6ed7f4ed635c3e023ea88421ad6d53d2ec0faa5d41f774b3ae771b61ac91e85c",
     ),
     (
         "fig3-13",
@@ -49,7 +51,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "fig3-13",
         "sequential",
         "mpc",
-        "613c565feb0cccef26bada4fa255a1a15bbdedfac05304f39ad085bf709050d6",
+        "9933b36590bc2a9ae23d6a6e4b2a04a94bd7cd8624f7fe6d3c0ab1660e720aaf",
     ),
     (
         "fig3-13",
@@ -61,7 +63,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "fig3-14",
         "simultaneous",
         "mpc",
-        "802aa0fa70568add109fe40906382fe2b6ac343a5b0ed7f797952dea367cf43c",
+        "652a33e43e2f865facfdfbc8e0c460fbcc632210170716de7bad9baa8c6e9996",
     ),
     (
         "fig3-14",
@@ -73,7 +75,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "fig3-14",
         "sequential",
         "mpc",
-        "6cf8707e844e587696d1b161318f4970f77a79d4e9d8c50380ef5c24ff2ecd3a",
+        "419ed5ba6c2905869247107f0560d69132c9e8f1d87867727814365a7ace3d9b",
     ),
     (
         "fig3-14",
@@ -85,7 +87,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "ch2-open",
         "simultaneous",
         "mpc",
-        "97f709bd8d0af34d618d48c82ab4edbc8380a62a174be14ebfe33e66de834291",
+        "3b316b61296db29e1fd3ea9175ddac74ee8d43cef504f12242a5dbbff65ad14d",
     ),
     (
         "ch2-open",
@@ -97,7 +99,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "ch2-open",
         "sequential",
         "mpc",
-        "683546e464d0fe8f07d82e78c6171aefd3fc07490bcab66094b13e2c20455406",
+        "040827f6d77ea63e577e756033f6ea9e11aa415c2e22f331ab161167cc20e70b",
     ),
     (
         "ch2-open",
@@ -109,7 +111,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "open-wide",
         "simultaneous",
         "mpc",
-        "c3692362fae4e4fbad9c3744da4a13581e400bc139bfdf8213d39fa4b1d47d6a",
+        "52961be3bd8084f7ba1f8eed0abcf1f304e47c11e4b0ec00b29bd34a544fc926",
     ),
     (
         "open-wide",
@@ -121,7 +123,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "open-wide",
         "sequential",
         "mpc",
-        "89be3589fe182b0eaf078183bea0baf8d9cb742546f01fe1af4472c6c2413a99",
+        "34b5259bcb8d18124d92b45524d1e3b99f3d443db91f7a904326591286f183ef",
     ),
     (
         "open-wide",
