@@ -406,9 +406,9 @@ mod tests {
         qp.le(vec![(0, 1.0), (1, 1.0)], 0.29); // binds at a corner: kept
         qp.le(vec![(0, -1.0), (2, -1.0)], 0.1); // max 0.1 with s = 0: implied
         qp.le(vec![(0, -1.0), (2, 1.0)], 0.5); // +s unbounded: kept
-        let ball = |r: f64| ball(0, Vec2::zeros(), r, Some(2));
-        qp.cones.push(ball(0.3)); // farthest corner at 0.224: implied
-        qp.cones.push(ball(0.2)); // the corner (0.1, 0.2) lies outside: kept
+        let disc = |r: f64| ball(0, Vec2::zeros(), r, Some(2));
+        qp.cones.push(disc(0.3)); // farthest corner at 0.224: implied
+        qp.cones.push(disc(0.2)); // the corner (0.1, 0.2) lies outside: kept
         qp.prune(&boxes);
         let bs: Vec<f64> = qp.rows.iter().map(|r| r.b).collect();
         assert_eq!(bs, vec![0.0, 0.29, 0.5]);
