@@ -125,7 +125,11 @@ impl Qp {
             };
             let norm = reach(r1).hypot(reach(r2));
             let head_min = head.b - range(head).1;
-            !(norm <= head_min)
+            // kept unless surely implied (a NaN keeps it)
+            !matches!(
+                norm.partial_cmp(&head_min),
+                Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
+            )
         });
     }
 }

@@ -69,6 +69,13 @@ pub enum ResolveError {
     Empty(String),
 }
 
+/// One agent's re-solve: its solver, the baseline's, and its last recorded step and input.
+struct AgentSolve {
+    mpc: Mpc,
+    base: Option<Mpc>,
+    last: Option<(u64, Vec2)>,
+}
+
 /// Solves every line of the dump at `path` with `settings` and compares each `J` with the
 /// recorded one, or with a re-solve with `baseline` when given.
 pub fn compare(
@@ -81,7 +88,7 @@ pub fn compare(
         path: name.clone(),
         source,
     })?;
-    let mut solvers: BTreeMap<AgentId, (Mpc, Option<Mpc>, Option<(u64, Vec2)>)> = BTreeMap::new();
+    let mut solvers: BTreeMap<AgentId, AgentSolve> = BTreeMap::new();
     let (mut pairs, mut scp) = (Vec::new(), [0.0, 0.0]);
     for (i, raw) in text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty()) {
         let bad = |message: String| ResolveError::Line {
@@ -90,13 +97,12 @@ pub fn compare(
             message,
         };
         let line: ProblemLine = serde_json::from_str(raw).map_err(|e| bad(e.to_string()))?;
-        let (mpc, base, last) = solvers.entry(line.agent).or_insert_with(|| {
-            (
-                Mpc::new(settings.clone()),
-                baseline.map(|b| Mpc::new(b.clone())),
-                None,
-            )
-        });
+        let AgentSolve { mpc, base, last } =
+            solvers.entry(line.agent).or_insert_with(|| AgentSolve {
+                mpc: Mpc::new(settings.clone()),
+                base: baseline.map(|b| Mpc::new(b.clone())),
+                last: None,
+            });
         let previous = last.filter(|(k, _)| k + 1 == line.step).map(|(_, u)| u);
         let after = line.solve(mpc, previous).map_err(|e| bad(e.to_string()))?;
         let (before, before_scp) = match base {
