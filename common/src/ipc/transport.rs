@@ -80,7 +80,9 @@ pub trait WorldEnd {
 
     /// Waits until each agent of `ids` has sent what is `awaited`, or `deadline` has
     /// passed, or every one still missing is dead by `alive`. Sleeps between arrivals (no
-    /// spinning); one [`Inbox`] per id, in the order of `ids`.
+    /// spinning); one [`Inbox`] per id, in the order of `ids`. `alive` need not be asked at
+    /// every wake-up: once at the start and whenever a sleep runs out is enough (a death
+    /// wakes nobody).
     fn collect(
         &self,
         ids: &[AgentId],

@@ -36,6 +36,10 @@ pub fn open_world(run_config: &RunConfig) -> Result<Box<dyn WorldEnd>, CreateErr
     Ok(Box::new(WorldLink::create(run_config)?))
 }
 
+/// How often a waiting world hands the configuration's history to subscribers that came
+/// since (the agents of a run, a restarted agent, an intruder to be refused).
+const CONNECTIONS: Duration = Duration::from_millis(20);
+
 /// The world's ports to one agent (ports first: they drop before their services).
 struct AgentPorts {
     view: Sender<ViewMsg>,
@@ -220,6 +224,13 @@ impl WorldEnd for WorldLink {
     ) -> Result<Vec<Inbox>, StepError> {
         let until = Instant::now() + within;
         let mut got: Vec<Inbox> = vec![Inbox::default(); wanted.len()];
+        // Whether each agent was found dead: asked on the first pass and after each slice
+        // that ran out, not at every wake-up (an input that arrived wakes the world; a death
+        // rings nothing, so only a slice's end can reveal it).
+        let mut dead: Vec<bool> = vec![false; wanted.len()];
+        let mut ask_alive = true;
+        // When the configuration's publisher last updated its connections.
+        let mut connected: Option<Instant> = None;
         loop {
             for (slot, &id) in got.iter_mut().zip(wanted) {
                 let more = self.drain(id, awaited)?;
@@ -230,25 +241,31 @@ impl WorldEnd for WorldLink {
                     slot.rejected += 1;
                 }
             }
+            if ask_alive {
+                for ((d, g), &id) in dead.iter_mut().zip(&got).zip(wanted) {
+                    *d = g.input.is_none() && !alive(id);
+                }
+            }
             let now = Instant::now();
             // Done when every agent answered or is dead (no use waiting for the dead).
-            let waiting = got
-                .iter()
-                .zip(wanted)
-                .any(|(g, &id)| g.input.is_none() && alive(id));
+            let waiting = got.iter().zip(&dead).any(|(g, &d)| g.input.is_none() && !d);
             if !waiting || now >= until {
                 return Ok(got);
             }
             // A wake-up can come early (spurious or for another agent): loop and re-check.
             // While agents connect, the configuration's history reaches a new subscriber only
-            // when the publisher updates its connections, so the world does that every 20 ms.
+            // when the publisher updates its connections, so the world does that every
+            // CONNECTIONS (not only while connecting: a restarted agent, or an intruder to
+            // be refused, must get the configuration too), and not at every wake-up.
+            if connected.is_none_or(|t| now >= t + CONNECTIONS) {
+                self.config.update_connections()?;
+                connected = Some(now);
+            }
             // Wake at least every 50 ms to notice agents that died.
             let hello = awaited == Awaited::Hello;
             let slice = (until - now).min(Duration::from_millis(if hello { 20 } else { 50 }));
-            // (every wait, not only while connecting: a restarted agent, or an intruder to be
-            // refused, must get the configuration too)
-            self.config.update_connections()?;
             self.inbox.sleep(slice)?;
+            ask_alive = Instant::now() >= now + slice;
         }
     }
 

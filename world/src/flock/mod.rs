@@ -107,4 +107,28 @@ pub trait Flock {
     fn take_events(&mut self) -> Vec<Event> {
         Vec::new()
     }
+
+    /// This flock as a [`Pipelined`] one, if its agents work elsewhere while the world goes
+    /// on (processes); `None` (the default): the world hands it whole steps.
+    fn pipelined(&mut self) -> Option<&mut dyn Pipelined> {
+        None
+    }
+}
+
+/// A flock whose agents work elsewhere (their own processes) while the world goes on. The
+/// world hands it a simultaneous step's views one by one, each as soon as it is computed,
+/// so the first agents solve while the world senses for the next (the views of a
+/// simultaneous step are independent: all are of the step-k positions), then asks for
+/// the replies. [`Flock::decide`] is `begin`, a `post` per view and `gather`.
+pub trait Pipelined {
+    /// Starts step `step` for the agents `ids`, in the order their views will come (the
+    /// step's planned faults happen here, as at the start of [`Flock::decide`]).
+    fn begin(&mut self, step: u64, ids: &[AgentId]);
+
+    /// Sends `view`, one of the step's, to its agent at once.
+    fn post(&mut self, view: &View);
+
+    /// Waits for the replies to the views posted since [`Self::begin`]; one per id of
+    /// `begin`, in that order.
+    fn gather(&mut self) -> Vec<Reply>;
 }

@@ -20,7 +20,7 @@
 mod children;
 mod hold;
 
-use crate::flock::{AgentFault, FaultAction, Flock, Hops, Reply};
+use crate::flock::{AgentFault, FaultAction, Flock, Hops, Pipelined, Reply};
 use crate::simulation::Event;
 use children::Children;
 use std::collections::BTreeSet;
@@ -110,6 +110,12 @@ pub struct Processes {
     /// With a restart hold only: every view sent to each agent, in order, to bring a
     /// restarted one up to its predecessor's state ([`hold`]).
     told: std::collections::BTreeMap<AgentId, Vec<View>>,
+    /// The step begun ([`Pipelined::begin`]): the agents asked and each view's send time
+    /// (`None`: not sent), in the order of their views; kept from step to step (no
+    /// allocation once it has grown).
+    step: u64,
+    asked: Vec<(AgentId, Option<u64>)>,
+    ids: Vec<AgentId>,
 }
 
 impl Processes {
@@ -138,6 +144,9 @@ impl Processes {
             events: Vec::new(),
             rejoining: BTreeSet::new(),
             told: Default::default(),
+            step: 0,
+            asked: Vec::with_capacity(n),
+            ids: Vec::with_capacity(n),
         };
         let ids: Vec<AgentId> = (1..=n as AgentId).collect();
         if launch.attach {
@@ -209,11 +218,10 @@ impl Processes {
         }
     }
 
-    /// Handles agent `id`, found dead at the step of `view` (the view it was sent), by the
-    /// policy; returns its reply: its fault, or, with a restart hold, the new process's
-    /// answer to `view` (the fault then goes to the flock's events, before the rejoin).
-    fn bury(&mut self, view: &View, detected_by: Detection) -> Reply {
-        let (id, step) = (view.agent, view.step);
+    /// Handles agent `id`, found dead at step `step`, by the policy; returns its reply: its
+    /// fault, or, with a restart hold, the new process's answer to the step's view (the last
+    /// it was told; the fault then goes to the flock's events, before the rejoin).
+    fn bury(&mut self, id: AgentId, step: u64, detected_by: Detection) -> Reply {
         let detail = self
             .children
             .exit_status(id)
@@ -253,11 +261,14 @@ impl Processes {
                     AgentFault::new(FaultKind::Dead, detail, detected_by, FaultAction::Restart)
                 };
                 let detail = format!("{detail}; restarted at step {step}");
-                match self.briefing.plan.restart_hold() {
-                    Some(hold) => self.hold(view, restarted_at + hold, |held: &str| {
-                        restart(format!("{detail}{held}"))
-                    }),
-                    None => {
+                let view = self.told.get(&id).and_then(|told| told.last()).cloned();
+                match (self.briefing.plan.restart_hold(), view) {
+                    (Some(hold), Some(view)) => {
+                        self.hold(&view, restarted_at + hold, |held: &str| {
+                            restart(format!("{detail}{held}"))
+                        })
+                    }
+                    _ => {
                         self.rejoining.insert(id);
                         Err(restart(detail))
                     }
@@ -332,17 +343,31 @@ impl Flock for Processes {
     }
 
     fn decide(&mut self, views: &[View]) -> Vec<Reply> {
-        let step = views.first().map_or(0, |v| v.step);
+        let ids: Vec<AgentId> = views.iter().map(|v| v.agent).collect();
+        self.begin(views.first().map_or(0, |v| v.step), &ids);
+        for v in views {
+            self.post(v);
+        }
+        self.gather()
+    }
+
+    fn pipelined(&mut self) -> Option<&mut dyn Pipelined> {
+        Some(self)
+    }
+}
+
+impl Pipelined for Processes {
+    fn begin(&mut self, step: u64, ids: &[AgentId]) {
+        self.step = step;
+        self.asked.clear();
+        self.ids.clear();
+        self.ids.extend_from_slice(ids);
         let kills: Vec<AgentId> = self
             .briefing
             .plan
             .kills
             .iter()
-            .filter(|k| {
-                k.step == step
-                    && !self.dead.contains(&k.agent)
-                    && views.iter().any(|v| v.agent == k.agent)
-            })
+            .filter(|k| k.step == step && !self.dead.contains(&k.agent) && ids.contains(&k.agent))
             .map(|k| k.agent)
             .collect();
         for id in kills {
@@ -358,7 +383,7 @@ impl Flock for Processes {
             .plan
             .faults
             .iter()
-            .filter(|p| p.step == step && views.iter().any(|v| v.agent == p.agent))
+            .filter(|p| p.step == step && ids.contains(&p.agent))
         {
             if !self.dead.contains(&plan.agent) {
                 self.events.push(Event::Injected {
@@ -368,28 +393,29 @@ impl Flock for Processes {
                 });
             }
         }
-        let asked: Vec<&View> = views
-            .iter()
-            .filter(|v| !self.dead.contains(&v.agent))
-            .collect();
+    }
+
+    fn post(&mut self, v: &View) {
+        if self.dead.contains(&v.agent) {
+            return;
+        }
         if self.briefing.plan.restart_hold().is_some() {
-            for &v in &asked {
-                self.told.entry(v.agent).or_default().push(v.clone());
-            }
+            self.told.entry(v.agent).or_default().push(v.clone());
         }
-        let mut sent = Vec::with_capacity(asked.len());
-        {
-            let _publish = tracing::trace_span!("publish_views").entered();
-            for v in &asked {
-                sent.push(
-                    self.link()
-                        .send_view(v)
-                        .map_err(|e| tracing::warn!(agent = v.agent, error = %e, "view not sent"))
-                        .ok(),
-                );
-            }
-        }
-        let ids: Vec<AgentId> = asked.iter().map(|v| v.agent).collect();
+        let sent = {
+            let _publish = tracing::trace_span!("publish_view", agent = v.agent).entered();
+            self.link()
+                .send_view(v)
+                .map_err(|e| tracing::warn!(agent = v.agent, error = %e, "view not sent"))
+                .ok()
+        };
+        self.asked.push((v.agent, sent));
+    }
+
+    fn gather(&mut self) -> Vec<Reply> {
+        let step = self.step;
+        let asked = std::mem::take(&mut self.asked);
+        let wanted: Vec<AgentId> = asked.iter().map(|&(id, _)| id).collect();
         let got = {
             let _collect = tracing::trace_span!("collect_inputs", step).entered();
             let (link, children) = (
@@ -398,8 +424,9 @@ impl Flock for Processes {
             );
             let mut alive = |id: AgentId| liveness(children, link, id).alive;
             let deadline = self.briefing.plan.deadline();
-            link.collect(&ids, Awaited::Input(step), deadline, &mut alive)
+            link.collect(&wanted, Awaited::Input(step), deadline, &mut alive)
         };
+        let ids = std::mem::take(&mut self.ids);
         let got = match got {
             Ok(g) => g,
             Err(e) => {
@@ -409,12 +436,13 @@ impl Flock for Processes {
                     e.detected_by(),
                     FaultAction::Skip,
                 );
-                return views.iter().map(|_| Err(fault.clone())).collect();
+                self.asked = asked;
+                self.ids = ids;
+                return self.ids.iter().map(|_| Err(fault.clone())).collect();
             }
         };
         let mut answers = std::collections::BTreeMap::new();
-        for ((&view, inbox), sent) in asked.iter().zip(got).zip(sent) {
-            let id = view.agent;
+        for (&(id, sent), inbox) in asked.iter().zip(got) {
             self.note_rejected(step, id, inbox.rejected);
             let reply = match inbox.input {
                 Some(Received {
@@ -441,7 +469,7 @@ impl Flock for Processes {
                         alive: false,
                         detected_by,
                         ..
-                    } => self.bury(view, detected_by),
+                    } => self.bury(id, step, detected_by),
                     Liveness { alive: true, .. } => Err(AgentFault::new(
                         FaultKind::MissedDeadline,
                         format!(
@@ -455,13 +483,17 @@ impl Flock for Processes {
             };
             answers.insert(id, reply);
         }
-        views
+        let replies = ids
             .iter()
-            .map(|v| {
+            .map(|id| {
                 answers
-                    .remove(&v.agent)
+                    .remove(id)
                     .unwrap_or_else(|| Err(AgentFault::frozen()))
             })
-            .collect()
+            .collect();
+        // (the buffers go back for the next step)
+        self.asked = asked;
+        self.ids = ids;
+        replies
     }
 }

@@ -12,7 +12,7 @@ use super::index::AgentIndex;
 use super::metrics::GroundTruth;
 use super::outcome::{Outcome, Referee};
 use super::sensing::Sensors;
-use crate::flock::{AgentFault, FaultAction, Flock, Reply};
+use crate::flock::{AgentFault, FaultAction, Flock, Pipelined, Reply};
 use crate::scenario::Scenario;
 use tether_common::ipc::monotonic_ns;
 use tether_common::plan::{Detection, FaultKind};
@@ -24,13 +24,47 @@ struct Timed<'f> {
     ns: u64,
 }
 
+/// `flock` as the [`Pipelined`] flock it was found to be.
+fn pipe(flock: &mut dyn Flock) -> &mut dyn Pipelined {
+    flock.pipelined().expect("a flock found pipelined stays so")
+}
+
+impl Timed<'_> {
+    /// Runs `f` on the flock, adding its time to the flock's.
+    fn timed<R>(&mut self, f: impl FnOnce(&mut dyn Flock) -> R) -> R {
+        let start = monotonic_ns();
+        let r = f(&mut *self.flock);
+        self.ns += monotonic_ns() - start;
+        r
+    }
+
+    /// Decides the views of `ids` that `view` computes: as a whole step, or, when the flock
+    /// is [`Pipelined`], each view sent as soon as it is computed. Only the flock's calls
+    /// are timed, not the views' sensing.
+    fn decide_each(
+        &mut self,
+        step: u64,
+        ids: &[AgentId],
+        view: impl Fn(AgentId) -> View,
+    ) -> Vec<Reply> {
+        let _span = tracing::debug_span!("decide", agents = ids.len()).entered();
+        if self.flock.pipelined().is_none() {
+            let views: Vec<View> = ids.iter().map(|&id| view(id)).collect();
+            return self.timed(|f| f.decide(&views));
+        }
+        self.timed(|f| pipe(f).begin(step, ids));
+        for &id in ids {
+            let v = view(id);
+            self.timed(|f| pipe(f).post(&v));
+        }
+        self.timed(|f| pipe(f).gather())
+    }
+}
+
 impl Flock for Timed<'_> {
     fn decide(&mut self, views: &[View]) -> Vec<Reply> {
-        let start = monotonic_ns();
         let _span = tracing::debug_span!("decide", agents = views.len()).entered();
-        let replies = self.flock.decide(views);
-        self.ns += monotonic_ns() - start;
-        replies
+        self.timed(|f| f.decide(views))
     }
 }
 
@@ -239,10 +273,10 @@ impl<'s> World<'s> {
         }
     }
 
-    fn step_simultaneous(&mut self, flock: &mut dyn Flock) -> Vec<AgentStep> {
+    fn step_simultaneous(&mut self, flock: &mut Timed) -> Vec<AgentStep> {
         let ids: Vec<AgentId> = self.ids().collect();
-        let views: Vec<View> = ids.iter().map(|&id| self.view(id)).collect();
-        let replies = flock.decide(&views);
+        // every view is of the step-k positions: each can go as soon as it is computed
+        let replies = flock.decide_each(self.step, &ids, |id| self.view(id));
         let start = self.positions.clone();
         ids.into_iter()
             .zip(replies)
