@@ -167,6 +167,10 @@ pub struct BenchArgs {
     /// Presets (or scenario files) of the solver bench.
     #[arg(default_values_t = ["fig3-12".to_string(), "fig3-13".to_string(), "fig3-14".to_string(), "ch2-open".to_string()])]
     pub presets: Vec<String>,
+    /// The runtime bench's processes runs with `run --pin`: the world and each agent on
+    /// one CPU (default: off).
+    #[arg(long)]
+    pub pin: bool,
     /// Print JSON instead of a markdown table.
     #[arg(long)]
     pub json: bool,
@@ -205,6 +209,11 @@ pub struct RunArgs {
     /// How long the world waits for every agent to connect (s, above 0, at most a day).
     #[arg(long, default_value_t = 20.0, value_parser = args::seconds)]
     pub connect_timeout: f64,
+    /// Processes mode: pin the world to the first CPU it may use and agent i to the
+    /// (i mod C)-th of the C it may use (default: off, the scheduler places them). The
+    /// trajectory is the same either way.
+    #[arg(long)]
+    pub pin: bool,
     /// Profile every hop: `latency.csv` per step and agent, percentiles per stage in
     /// `summary.json` under `latency` and as a table at the end.
     #[arg(long)]
@@ -426,6 +435,7 @@ fn bench(args: &BenchArgs) -> Result<(), String> {
             args.steps,
             &args.scenario,
             &settings,
+            args.pin,
             args.quiet,
         )?;
         if args.json {

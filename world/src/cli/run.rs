@@ -114,6 +114,7 @@ impl RunArgs {
             attach: self.attach,
             connect_timeout: Duration::from_secs_f64(self.connect_timeout),
             bin_dir: None,
+            pin: self.pin,
         }
     }
 }

@@ -17,6 +17,7 @@
 //! A restarted agent answers again from the next step, or, with a restart hold, the same
 //! step once more ([`hold`]).
 
+mod affinity;
 mod children;
 mod hold;
 
@@ -45,6 +46,8 @@ pub struct Launch {
     pub connect_timeout: Duration,
     /// Where `tether-agent` and `tether-leader` are (default: beside this executable).
     pub bin_dir: Option<PathBuf>,
+    /// Pin the world and each agent it starts to one CPU ([`affinity`]; default off).
+    pub pin: bool,
 }
 
 impl Launch {
@@ -55,6 +58,7 @@ impl Launch {
             attach: false,
             connect_timeout: Duration::from_secs(20),
             bin_dir: None,
+            pin: false,
         }
     }
 }
@@ -116,6 +120,8 @@ pub struct Processes {
     step: u64,
     asked: Vec<(AgentId, Option<u64>)>,
     ids: Vec<AgentId>,
+    /// With `--pin`: the CPUs the world may run on again at shutdown.
+    unpin: Option<Vec<usize>>,
 }
 
 impl Processes {
@@ -133,11 +139,15 @@ impl Processes {
         };
         // cleans dead runs and checks the machine's limits first
         let link = ipc::open_world(&config)?;
+        // (the children learn the CPUs to go round before the world takes its own)
+        let children = Children::new(launch, n);
+        let cpus = affinity::allowed();
+        let unpin = (launch.pin && !cpus.is_empty() && affinity::pin(cpus[0])).then_some(cpus);
         let mut flock = Self {
             launch: launch.clone(),
             briefing: briefing.clone(),
             link: Some(link),
-            children: Children::new(launch, n),
+            children,
             dead: BTreeSet::new(),
             rejected: 0,
             hops: Vec::new(),
@@ -147,6 +157,7 @@ impl Processes {
             step: 0,
             asked: Vec::with_capacity(n),
             ids: Vec::with_capacity(n),
+            unpin,
         };
         let ids: Vec<AgentId> = (1..=n as AgentId).collect();
         if launch.attach {
@@ -308,6 +319,9 @@ impl Processes {
         }
         self.children.reap(Duration::from_secs(2));
         link.close();
+        if let Some(cpus) = self.unpin.take() {
+            affinity::pin_to(&cpus);
+        }
     }
 }
 

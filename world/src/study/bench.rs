@@ -272,13 +272,14 @@ pub const RUNTIME_STEPS: u64 = 100;
 /// Runs the obstacle-free `open-wide` preset with `sizes` agents, then each of `scenarios` (a
 /// preset or a file), in both update modes, in-process and as processes, beside the bare
 /// ping-pong floor, showing the cases done (scenario x update x mode) on stderr unless
-/// `quiet`. `open-wide` runs `steps` steps ([`RUNTIME_STEPS`] if none), a scenario to its own
+/// `quiet`. With `pin`, the processes runs pin every process to one CPU (`run --pin`). `open-wide` runs `steps` steps ([`RUNTIME_STEPS`] if none), a scenario to its own
 /// end unless `steps` caps it.
 pub fn runtime(
     sizes: &[usize],
     steps: Option<u64>,
     scenarios: &[String],
     settings: &SolverSettings,
+    pin: bool,
     quiet: bool,
 ) -> Result<RuntimeBench, String> {
     let progress = Progress::new(
@@ -309,6 +310,7 @@ pub fn runtime(
                 update,
                 settings,
                 tag,
+                pin,
                 progress: &progress,
             };
             rows.push(bench.row(floor_rtt_us[0])?);
@@ -330,6 +332,8 @@ struct Pair<'a> {
     settings: &'a SolverSettings,
     /// Tells this scenario's processes runs apart from the others' in their run name.
     tag: &'a str,
+    /// Pin the processes to CPUs (`run --pin`).
+    pin: bool,
     progress: &'a Progress,
 }
 
@@ -365,12 +369,15 @@ impl Pair<'_> {
                 .inc(format_args!("last {name} N={n} {} {mode}", update.as_str()))
         };
         done("inprocess");
-        let launch = Launch::new(format!(
-            "b{}{}{}",
-            std::process::id(),
-            self.tag,
-            if sequential { "q" } else { "s" }
-        ));
+        let launch = Launch {
+            pin: self.pin,
+            ..Launch::new(format!(
+                "b{}{}{}",
+                std::process::id(),
+                self.tag,
+                if sequential { "q" } else { "s" }
+            ))
+        };
         let mut processes = Processes::start(&briefing, &launch).map_err(|e| e.to_string())?;
         let (_, pr_rate, pr_times) = measure(&mut processes);
         drop(processes);

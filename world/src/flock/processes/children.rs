@@ -14,6 +14,8 @@ pub(super) struct Children {
     run: String,
     agents: usize,
     bin_dir: Option<PathBuf>,
+    /// With `--pin`: the CPUs agents go round ([`super::affinity`]).
+    cpus: Option<Vec<usize>>,
     list: Vec<(AgentId, Child)>,
 }
 
@@ -24,6 +26,7 @@ impl Children {
             run: launch.run.clone(),
             agents,
             bin_dir: launch.bin_dir.clone(),
+            cpus: Some(super::affinity::allowed()).filter(|c| launch.pin && !c.is_empty()),
             list: Vec::new(),
         }
     }
@@ -75,6 +78,17 @@ impl Children {
         // Its own process group: a Ctrl-C on the terminal reaches the world only, which then
         // stops the flock in order.
         std::os::unix::process::CommandExt::process_group(&mut cmd, 0);
+        if let Some(cpus) = &self.cpus {
+            let cpu = super::affinity::cpu_of(id, cpus);
+            // SAFETY: between fork and exec the closure only makes the sched_setaffinity
+            // syscall (async-signal-safe, no allocation); a CPU it cannot take is no error.
+            unsafe {
+                std::os::unix::process::CommandExt::pre_exec(&mut cmd, move || {
+                    super::affinity::pin(cpu);
+                    Ok(())
+                });
+            }
+        }
         let child = cmd
             .stdin(Stdio::null())
             .stdout(Stdio::null())
