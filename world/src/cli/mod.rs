@@ -191,6 +191,10 @@ pub struct BenchArgs {
     /// their default), e.g. `'{"clarabel_tolerance":1e-6}'`. Default: the defaults.
     #[arg(long, value_name = "JSON", value_parser = parse_solver_settings)]
     pub settings: Option<SolverSettings>,
+    /// The runtime bench's processes runs with `run --pin`: the world and each agent on
+    /// one CPU (default: off).
+    #[arg(long)]
+    pub pin: bool,
     /// Print JSON instead of a markdown table.
     #[arg(long)]
     pub json: bool,
@@ -234,6 +238,11 @@ pub struct RunArgs {
     /// How long the world waits for every agent to connect (s, above 0, at most a day).
     #[arg(long, default_value_t = 20.0, value_parser = args::seconds)]
     pub connect_timeout: f64,
+    /// Processes mode: pin the world to the first CPU it may use and agent i to the
+    /// (i mod C)-th of the C it may use (default: off, the scheduler places them). The
+    /// trajectory is the same either way.
+    #[arg(long)]
+    pub pin: bool,
     /// Profile every hop: `latency.csv` per step and agent, percentiles per stage in
     /// `summary.json` under `latency` and as a table at the end.
     #[arg(long)]
@@ -472,6 +481,7 @@ fn bench(args: &BenchArgs) -> Result<(), String> {
             args.steps,
             &args.scenario,
             &settings,
+            args.pin,
             args.quiet,
         )?;
         if args.json {
