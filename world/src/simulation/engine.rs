@@ -48,6 +48,10 @@ pub struct World<'s> {
     /// The obstacles' grid, built once, and the agents by cell, kept at `positions`.
     sensors: Sensors<'s>,
     index: AgentIndex,
+    /// The circles within `D_s` of each agent at the step's start, found once for the
+    /// ground truth and the views: an agent's own position does not change before its view
+    /// is taken, in either update mode.
+    near: Vec<Vec<usize>>,
 }
 
 impl<'s> World<'s> {
@@ -65,6 +69,7 @@ impl<'s> World<'s> {
             step: 0,
             sensors: Sensors::new(&scenario.params, &scenario.obstacles),
             index: AgentIndex::new(&scenario.initial, scenario.params.d_s),
+            near: vec![Vec::new(); n],
         }
     }
 
@@ -73,14 +78,22 @@ impl<'s> World<'s> {
         &self.positions
     }
 
-    fn truth(&self) -> GroundTruth {
-        GroundTruth::sense(&self.sensors, &self.index, &self.positions, &self.present)
+    fn truth(&mut self) -> GroundTruth {
+        self.near = GroundTruth::circles_near(&self.sensors, &self.positions, &self.present);
+        GroundTruth::sense_among(
+            &self.sensors,
+            &self.index,
+            &self.positions,
+            &self.present,
+            &self.near,
+        )
     }
 
     fn view(&self, id: AgentId) -> View {
         let i = id as usize - 1;
-        self.sensors.view(
+        self.sensors.view_among(
             Some(&self.index),
+            &self.near[i],
             self.step,
             id,
             &self.positions,
@@ -154,14 +167,11 @@ impl<'s> World<'s> {
                 sink.event(&e);
             }
             self.note(&agents, sink);
-            let inputs: Vec<Option<(Vec2, SolveStatus)>> = (1..=self.scenario.agents() as AgentId)
-                .map(|id| {
-                    agents
-                        .iter()
-                        .find(|a| a.id == id)
-                        .map(|a| (a.input, a.status))
-                })
-                .collect();
+            // by id, in one pass (a search per id was O(N^2): 0.3 s a step at 10,000)
+            let mut inputs: Vec<Option<(Vec2, SolveStatus)>> = vec![None; self.scenario.agents()];
+            for a in &agents {
+                inputs[a.id as usize - 1] = Some((a.input, a.status));
+            }
             self.referee.observe(self.scenario, &inputs);
             let removed: Vec<AgentId> = agents
                 .iter()

@@ -59,17 +59,43 @@ impl GroundTruth {
         positions: &[Vec2],
         present: &[bool],
     ) -> Self {
+        let near = Self::circles_near(sensors, positions, present);
+        Self::sense_among(sensors, index, positions, present, &near)
+    }
+
+    /// The circles within `D_s` of each agent (index = id - 1), as
+    /// [`Sensors::circles_near`] gives them; none for an agent not `present`.
+    pub fn circles_near(sensors: &Sensors, positions: &[Vec2], present: &[bool]) -> Vec<Vec<usize>> {
+        let d_s = sensors.params().d_s;
+        positions
+            .iter()
+            .zip(present)
+            .map(|(&p, &here)| {
+                if here {
+                    sensors.circles_near(p, d_s)
+                } else {
+                    Vec::new()
+                }
+            })
+            .collect()
+    }
+
+    /// [`Self::sense`] with the circles `near` each agent ([`Self::circles_near`]) already
+    /// known: the world finds them once per step for the ground truth and the views.
+    pub fn sense_among(
+        sensors: &Sensors,
+        index: &AgentIndex,
+        positions: &[Vec2],
+        present: &[bool],
+        near: &[Vec<usize>],
+    ) -> Self {
         let params = sensors.params();
         let obstacles = sensors.obstacles();
         let idx: Vec<usize> = (0..positions.len()).filter(|&i| present[i]).collect();
-        let near: Vec<Vec<usize>> = idx
-            .iter()
-            .map(|&i| sensors.circles_near(positions[i], params.d_s))
-            .collect();
         let mut sensing = Vec::new();
         let mut neighbours = Vec::new();
         let mut closest_pair: Option<(usize, usize, f64)> = None;
-        for (a, &i) in idx.iter().enumerate() {
+        for &i in &idx {
             for j in index.around(positions[i]) {
                 if j <= i || !present[j] {
                     continue;
@@ -78,7 +104,7 @@ impl GroundTruth {
                 if closest_pair.is_none_or(|c| d < c.2) {
                     closest_pair = Some((i, j, d));
                 }
-                if sensors.sees_agent_among(positions[i], positions[j], &near[a]) {
+                if sensors.sees_agent_among(positions[i], positions[j], &near[i]) {
                     sensing.push((i, j));
                     if d <= params.d_n {
                         neighbours.push((i, j));
@@ -104,8 +130,7 @@ impl GroundTruth {
         let distance = |i: usize, c: &Circle| (i, surface_distance(positions[i], c));
         let closest_obstacle = idx
             .iter()
-            .zip(&near)
-            .flat_map(|(&i, ks)| ks.iter().map(move |&k| distance(i, &obstacles[k])))
+            .flat_map(|&i| near[i].iter().map(move |&k| distance(i, &obstacles[k])))
             .min_by(|a, b| a.1.total_cmp(&b.1))
             .or_else(|| {
                 idx.iter()

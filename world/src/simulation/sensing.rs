@@ -27,7 +27,8 @@ const SAMPLE_ORDER: [usize; ARC_SAMPLES + 1] = [5, 4, 6, 0, 3, 2, 1];
 /// The points of circle `c`'s outline tested from `x`: the closest point (3.15) and
 /// [`ARC_SAMPLES`] pairs at growing angles on either side of it, short of the tangent
 /// points, in [`SAMPLE_ORDER`]. (The closest point was once tested twice, as angles 0 and
-/// -0: the same point, the same answer.)
+/// -0: the same point, the same answer.) The sample angles depend on the distance from
+/// `x`, so each pair takes one `sin_cos`.
 fn arc_samples(x: Vec2, c: &Circle) -> impl Iterator<Item = Vec2> + '_ {
     let towards = unit_or_x(c.center, x);
     let distance = (x - c.center).norm();
@@ -40,8 +41,9 @@ fn arc_samples(x: Vec2, c: &Circle) -> impl Iterator<Item = Vec2> + '_ {
     SAMPLE_ORDER.into_iter().flat_map(move |s| {
         let angle = half * s as f64 / (ARC_SAMPLES as f64 + 1.0);
         let sides = if s == 0 { 1 } else { 2 };
-        [angle, -angle].into_iter().take(sides).map(move |a| {
-            let (sin, cos) = a.sin_cos();
+        // one sin_cos for both sides: sin is odd and cos even, bit for bit (a test checks)
+        let (sin, cos) = angle.sin_cos();
+        [sin, -sin].into_iter().take(sides).map(move |sin| {
             let dir = Vec2::new(
                 cos * towards.x - sin * towards.y,
                 sin * towards.x + cos * towards.y,
@@ -204,6 +206,26 @@ impl<'a> Sensors<'a> {
         odometry: Vec2,
         leader: bool,
     ) -> View {
+        let x = positions[id as usize - 1];
+        let near = self.circles_near(x, self.params.d_s);
+        self.view_among(index, &near, step, id, positions, present, odometry, leader)
+    }
+
+    /// [`Self::view`] with the circles `near` the agent (those within `D_s` of it, as
+    /// [`Self::circles_near`] gives them) already known, as the ground truth of the step
+    /// found them.
+    #[allow(clippy::too_many_arguments)]
+    pub fn view_among(
+        &self,
+        index: Option<&AgentIndex>,
+        near: &[usize],
+        step: u64,
+        id: AgentId,
+        positions: &[Vec2],
+        present: &[bool],
+        odometry: Vec2,
+        leader: bool,
+    ) -> View {
         let i = id as usize - 1;
         let x = positions[i];
         // increasing indices, a superset of those within D_s
@@ -211,18 +233,17 @@ impl<'a> Sensors<'a> {
             Some(index) => index.around(x),
             None => (0..positions.len()).collect(),
         };
-        let near = self.circles_near(x, self.params.d_s);
         let agents = candidates
             .iter()
             .copied()
-            .filter(|&j| j != i && present[j] && self.sees_agent_among(x, positions[j], &near))
+            .filter(|&j| j != i && present[j] && self.sees_agent_among(x, positions[j], near))
             .map(|j| SensedAgent {
                 id: j as AgentId + 1,
                 offset: positions[j] - x,
             })
             .collect();
         let obstacles = self
-            .visible_among(x, &near)
+            .visible_among(x, near)
             .into_iter()
             .map(|k| self.obstacles[k].translated(-x))
             .collect();
@@ -244,6 +265,25 @@ mod tests {
 
     fn v(x: f64, y: f64) -> Vec2 {
         Vec2::new(x, y)
+    }
+
+    #[test]
+    fn one_sin_cos_serves_both_sides_of_a_sample_pair_bit_for_bit() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(170);
+        // every sample angle: half * s / 7 with half in [0, pi/2]
+        let angles = (0..200_000)
+            .map(|_| rng.random_range(0.0..std::f64::consts::FRAC_PI_2))
+            .chain((0..=1000).map(|k| k as f64 * 1e-3 * std::f64::consts::FRAC_PI_2));
+        for a in angles {
+            let (sin, cos) = a.sin_cos();
+            let (nsin, ncos) = (-a).sin_cos();
+            assert_eq!(
+                (nsin.to_bits(), ncos.to_bits()),
+                ((-sin).to_bits(), cos.to_bits()),
+                "{a:e}"
+            );
+        }
     }
 
     #[test]

@@ -36,10 +36,30 @@ fn bin_of(v: Vec2, bins: usize) -> usize {
     ((pseudo_angle(v) * (bins as f64 / 4.0)) as usize).min(bins - 1)
 }
 
+/// `v.floor() as i64` without the call to `floor` (this target has no rounding
+/// instruction): the same integer for every `v`, NaN and infinities included.
+fn floor_i64(v: f64) -> i64 {
+    let t = v as i64;
+    if (t as f64) > v {
+        t.saturating_sub(1)
+    } else {
+        t
+    }
+}
+
+/// `v.ceil() as i64`, likewise.
+fn ceil_i64(v: f64) -> i64 {
+    let t = v as i64;
+    if (t as f64) < v {
+        t.saturating_add(1)
+    } else {
+        t
+    }
+}
+
 /// The tangent directions from `x` of the circle at `c` of radius `r`, clockwise side first,
-/// as positions among `bins` (continuous, the second one past the first, `+ bins` when the
-/// cone holds direction +x); `None` when `x` is within `r` of the centre.
-fn tangents(x: Vec2, c: Vec2, r: f64, bins: usize) -> Option<(f64, f64)> {
+/// as pseudo-angles; `None` when `x` is within `r` of the centre.
+fn tangents(x: Vec2, c: Vec2, r: f64) -> Option<(f64, f64)> {
     let to = c - x;
     let d = to.norm();
     if !(r > 0.0 && d > r) {
@@ -49,23 +69,32 @@ fn tangents(x: Vec2, c: Vec2, r: f64, bins: usize) -> Option<(f64, f64)> {
     let (sin, cos) = (r / d, (1.0 - (r / d) * (r / d)).sqrt());
     let lo = Vec2::new(cos * to.x + sin * to.y, cos * to.y - sin * to.x);
     let hi = Vec2::new(cos * to.x - sin * to.y, cos * to.y + sin * to.x);
+    Some((pseudo_angle(lo), pseudo_angle(hi)))
+}
+
+/// Tangent pseudo-angles as positions among `bins` (continuous, the second one past the
+/// first, `+ bins` when the cone holds direction +x).
+fn scaled((lo, hi): (f64, f64), bins: usize) -> (f64, f64) {
     let scale = bins as f64 / 4.0;
-    let (lo, mut hi) = (pseudo_angle(lo) * scale, pseudo_angle(hi) * scale);
+    let (lo, mut hi) = (lo * scale, hi * scale);
     if hi < lo {
         hi += bins as f64;
     }
-    Some((lo, hi))
+    (lo, hi)
 }
 
-/// The bins (among `bins`, counter-clockwise) a circle's cone from `x`, widened by
-/// [`CONE_MARGIN`], may touch, every bin when `x` is in (or next to) it.
-fn touched(x: Vec2, c: &Circle, bins: usize) -> impl Iterator<Item = usize> {
-    let (first, last) = match tangents(x, c.center, c.radius + CONE_MARGIN, bins) {
-        Some((lo, hi)) => ((lo - EDGE).floor() as i64, (hi + EDGE).floor() as i64),
-        None => (0, bins as i64 - 1),
-    };
+/// The bins (among `bins`, counter-clockwise, unwrapped: reduce them modulo `bins`) that a
+/// cone of tangent pseudo-angles `widened` (of a circle widened by [`CONE_MARGIN`]) may
+/// touch, every bin when there is no cone (`x` is in, or next to, the circle).
+fn touched(widened: Option<(f64, f64)>, bins: usize) -> (i64, i64) {
     let n = bins as i64;
-    (first..=last.min(first + n - 1)).map(move |b| b.rem_euclid(n) as usize)
+    match widened.map(|t| scaled(t, bins)) {
+        Some((lo, hi)) => {
+            let first = floor_i64(lo - EDGE);
+            (first, floor_i64(hi + EDGE).min(first + n - 1))
+        }
+        None => (0, n - 1),
+    }
 }
 
 /// For one agent, what may block each direction.
@@ -86,11 +115,25 @@ pub(super) struct Occluders {
 impl Occluders {
     /// Bins the circles `near` (index and surface distance, nearest first) as seen from `x`.
     pub(super) fn of(x: Vec2, near: &[(usize, f64)], obstacles: &[Circle]) -> Self {
+        // each circle's cones once: widened (for the candidate lists and the spans) and
+        // narrowed (for the depth)
+        let cones: Vec<(Option<(f64, f64)>, Option<(f64, f64)>)> = near
+            .iter()
+            .map(|&(k, _)| {
+                let c = &obstacles[k];
+                (
+                    tangents(x, c.center, c.radius + CONE_MARGIN),
+                    tangents(x, c.center, c.radius - CONE_MARGIN),
+                )
+            })
+            .collect();
+        let ranges: Vec<(i64, i64)> = cones.iter().map(|c| touched(c.0, BINS)).collect();
         // a counting sort: each bin's list keeps the nearest-first order
+        let n = BINS as i64;
         let mut starts = vec![0usize; BINS + 1];
-        for &(k, _) in near {
-            for b in touched(x, &obstacles[k], BINS) {
-                starts[b + 1] += 1;
+        for &(first, last) in &ranges {
+            for b in first..=last {
+                starts[b.rem_euclid(n) as usize + 1] += 1;
             }
         }
         for b in 0..BINS {
@@ -98,8 +141,9 @@ impl Occluders {
         }
         let mut fill = starts.clone();
         let mut entries = vec![0u32; starts[BINS]];
-        for (p, &(k, _)) in near.iter().enumerate() {
-            for b in touched(x, &obstacles[k], BINS) {
+        for (p, &(first, last)) in ranges.iter().enumerate() {
+            for b in first..=last {
+                let b = b.rem_euclid(n) as usize;
                 entries[fill[b]] = p as u32;
                 fill[b] += 1;
             }
@@ -107,22 +151,17 @@ impl Occluders {
         let mut depth = vec![f64::INFINITY; DEPTH_BINS];
         let mut spans = Vec::with_capacity(near.len());
         let n = DEPTH_BINS as i64;
-        for &(k, _) in near {
+        for (&(k, _), &(widened, narrowed)) in near.iter().zip(&cones) {
             let c = &obstacles[k];
-            if let Some((lo, hi)) = tangents(x, c.center, c.radius - CONE_MARGIN, DEPTH_BINS) {
+            if let Some((lo, hi)) = narrowed.map(|t| scaled(t, DEPTH_BINS)) {
                 let distance = (c.center - x).norm();
-                let (first, last) = ((lo + EDGE).ceil() as i64, (hi - EDGE).floor() as i64 - 1);
+                let (first, last) = (ceil_i64(lo + EDGE), floor_i64(hi - EDGE) - 1);
                 for b in first..=last.min(first + n - 1) {
                     let slot = &mut depth[b.rem_euclid(n) as usize];
                     *slot = slot.min(distance);
                 }
             }
-            spans.push(
-                tangents(x, c.center, c.radius + CONE_MARGIN, DEPTH_BINS).map(|(lo, hi)| {
-                    let (first, last) = ((lo - EDGE).floor() as i64, (hi + EDGE).floor() as i64);
-                    (first, last.min(first + n - 1))
-                }),
-            );
+            spans.push(widened.map(|_| touched(widened, DEPTH_BINS)));
         }
         Self {
             starts,
