@@ -59,7 +59,7 @@ fn ceil_i64(v: f64) -> i64 {
 
 /// The tangent directions from `x` of the circle at `c` of radius `r`, clockwise side first,
 /// as pseudo-angles; `None` when `x` is within `r` of the centre.
-fn tangents(x: Vec2, c: Vec2, r: f64) -> Option<(f64, f64)> {
+fn tangents(x: Vec2, c: Vec2, r: f64) -> Option<Cone> {
     let to = c - x;
     let d = to.norm();
     if !(r > 0.0 && d > r) {
@@ -112,12 +112,16 @@ pub(super) struct Occluders {
     spans: Vec<Option<(i64, i64)>>,
 }
 
+/// A circle's two tangent directions from a point, clockwise side first, as pseudo-angles
+/// (what [`tangents`] gives).
+type Cone = (f64, f64);
+
 impl Occluders {
     /// Bins the circles `near` (index and surface distance, nearest first) as seen from `x`.
     pub(super) fn of(x: Vec2, near: &[(usize, f64)], obstacles: &[Circle]) -> Self {
         // each circle's cones once: widened (for the candidate lists and the spans) and
         // narrowed (for the depth)
-        let cones: Vec<(Option<(f64, f64)>, Option<(f64, f64)>)> = near
+        let cones: Vec<(Option<Cone>, Option<Cone>)> = near
             .iter()
             .map(|&(k, _)| {
                 let c = &obstacles[k];
