@@ -20,7 +20,7 @@ struct Args {
 fn main() -> ExitCode {
     ipc::init_logging();
     let Args { join, id } = Args::parse();
-    let ended = ipc::run_agent(&join.run, id, join.timeout(), |config| {
+    let ended = ipc::run_agent(&join.run, id, join.timeout(), join.zenoh().as_ref(), |config| {
         tether_agent::build(id, &config.briefing).map_err(|e| format!("run {:?}: {e}", join.run))
     });
     ipc::exit_code(&format!("tether-agent {id}"), ended)

@@ -77,9 +77,54 @@ pub fn run_name(arg: &str) -> Result<String, String> {
     Ok(arg.to_string())
 }
 
+/// A Zenoh endpoint of the world (`--listen`, `--connect`): `tcp/HOST:PORT` or
+/// `tls/HOST:PORT`, as Zenoh parses it.
+pub fn endpoint(arg: &str) -> Result<String, String> {
+    if !(arg.starts_with("tcp/") || arg.starts_with("tls/")) {
+        return Err(format!(
+            "{arg:?}: give a Zenoh endpoint tcp/HOST:PORT or tls/HOST:PORT"
+        ));
+    }
+    zenoh::config::EndPoint::try_from(arg.to_string())
+        .map_err(|e| format!("{arg:?} is not a Zenoh endpoint: {e}"))?;
+    Ok(arg.to_string())
+}
+
+/// The agents that come over Zenoh (`--remote`): `all` (`None`), or a list of ids.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RemoteIds(pub Option<std::collections::BTreeSet<crate::AgentId>>);
+
+/// `--remote`: `all`, or agent ids separated by commas (`2,4`), each at least 1.
+pub fn remote_ids(arg: &str) -> Result<RemoteIds, String> {
+    if arg.trim() == "all" {
+        return Ok(RemoteIds(None));
+    }
+    let ids = arg
+        .split(',')
+        .map(|w| match w.trim().parse::<crate::AgentId>() {
+            Ok(id) if id >= 1 => Ok(id),
+            _ => Err(format!(
+                "--remote {arg:?}: {w:?} is not an agent id; give `all` or ids like 2,4"
+            )),
+        })
+        .collect::<Result<_, _>>()?;
+    Ok(RemoteIds(Some(ids)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn endpoints_and_remote_ids_parse_or_are_named() {
+        assert_eq!(endpoint("tcp/127.0.0.1:7447").as_deref(), Ok("tcp/127.0.0.1:7447"));
+        assert!(endpoint("udp/127.0.0.1:7447").unwrap_err().contains("tcp/HOST:PORT"));
+        assert_eq!(remote_ids("all"), Ok(RemoteIds(None)));
+        assert_eq!(remote_ids("4,2"), Ok(RemoteIds(Some([2, 4].into()))));
+        for bad in ["0", "2,x", "", "-1"] {
+            assert!(remote_ids(bad).unwrap_err().contains("not an agent id"), "{bad}");
+        }
+    }
 
     #[test]
     fn durations_refuse_nan_infinities_negatives_and_absurd_sizes() {

@@ -16,7 +16,7 @@ struct Args {
 fn main() -> ExitCode {
     ipc::init_logging();
     let Args { join } = Args::parse();
-    let ended = ipc::run_leader(&join.run, join.timeout(), |c| {
+    let ended = ipc::run_leader(&join.run, join.timeout(), join.zenoh().as_ref(), |c| {
         Ok(tether_leader::build(&c.briefing))
     });
     ipc::exit_code("tether-leader", ended)

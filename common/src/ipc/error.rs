@@ -6,6 +6,9 @@
 
 use super::channel::ChannelError;
 use super::names::RunNameError;
+use super::zenoh::config::ConfigError;
+use super::zenoh::envelope::EnvelopeError;
+use super::zenoh::ZenohError;
 use crate::plan::Detection;
 use crate::view::AgentId;
 use crate::wire::WireError;
@@ -32,6 +35,20 @@ pub enum CreateError {
     /// iceoryx2 refused.
     #[error(transparent)]
     Iceoryx2(#[from] ChannelError),
+    /// The Zenoh configuration could not be built.
+    #[error(transparent)]
+    ZenohConfig(#[from] ConfigError),
+    /// Zenoh refused (the endpoint cannot be listened on, say).
+    #[error(transparent)]
+    Zenoh(#[from] ZenohError),
+    /// `--remote` named an id the run does not have.
+    #[error("--remote {id}: the run's agent ids are 1..={agents}")]
+    NoSuchRemote {
+        /// The id.
+        id: AgentId,
+        /// N.
+        agents: usize,
+    },
 }
 
 /// Why an agent (or the leader reading N) could not join its run.
@@ -83,6 +100,40 @@ pub enum ConnectError {
     /// iceoryx2 refused.
     #[error(transparent)]
     Iceoryx2(#[from] ChannelError),
+    /// The Zenoh configuration could not be built.
+    #[error(transparent)]
+    ZenohConfig(#[from] ConfigError),
+    /// Zenoh failed (nothing listens at the endpoint, say).
+    #[error(transparent)]
+    Zenoh(#[from] ZenohError),
+    /// No world answered the join over Zenoh.
+    #[error("run configuration: no world answered for run {run:?} at {endpoint} within {secs:.0} s (is --run the world's run name?)")]
+    NoAnswer {
+        /// The run.
+        run: String,
+        /// The world's endpoint.
+        endpoint: String,
+        /// The timeout (s).
+        secs: f64,
+    },
+    /// The world refused this agent (another protocol version, an id taken or not remote).
+    #[error("run {run:?}: the world refused agent {id}: {reason}")]
+    Refused {
+        /// The run.
+        run: String,
+        /// The id asked for (0: reading the configuration).
+        id: AgentId,
+        /// The world's words.
+        reason: String,
+    },
+    /// The world's answer is not a message of this protocol version.
+    #[error("run {run:?}: the world's answer: {source}")]
+    Envelope {
+        /// The run.
+        run: String,
+        /// Why.
+        source: EnvelopeError,
+    },
 }
 
 /// Why an agent stopped serving views before the world said stop.
@@ -97,6 +148,15 @@ pub enum ServeError {
     /// iceoryx2 failed.
     #[error(transparent)]
     Iceoryx2(#[from] ChannelError),
+    /// The world's liveliness token went: it died, or its host is out of reach.
+    #[error("the world of run {0:?} is gone (its Zenoh liveliness token went)")]
+    WorldLost(String),
+    /// A message of another protocol version, or not tether's.
+    #[error(transparent)]
+    Envelope(#[from] EnvelopeError),
+    /// Zenoh failed.
+    #[error(transparent)]
+    Zenoh(#[from] ZenohError),
 }
 
 /// Why the world could not send a view or a stop, or collect inputs.
@@ -116,6 +176,9 @@ pub enum StepError {
     /// iceoryx2 failed.
     #[error(transparent)]
     Iceoryx2(#[from] ChannelError),
+    /// Zenoh failed.
+    #[error(transparent)]
+    Zenoh(#[from] ZenohError),
 }
 
 impl StepError {
@@ -123,6 +186,7 @@ impl StepError {
     pub fn detected_by(&self) -> Detection {
         match self {
             Self::NoSuchAgent { .. } | Self::Wire(_) | Self::Iceoryx2(_) => Detection::Iceoryx2,
+            Self::Zenoh(_) => Detection::Zenoh,
         }
     }
 }

@@ -11,6 +11,8 @@
 //!   as a wrapper around its controller;
 //! - [`cleanup`]: the iceoryx2 files of finished and dead runs;
 //! - [`private`]: a run's files private to its user (the root path, the 0666 segment);
+//! - [`zenoh`]: both ends over Zenoh, for agents on other hosts, and the world's end of a
+//!   run that mixes both transports;
 //! - [`error`]: one error per operation.
 //!
 //! Every run has its own iceoryx2 prefix (`tether_<uid>_<run>_`), so two runs never see
@@ -29,6 +31,7 @@ mod run_config;
 pub mod runtime;
 pub mod transport;
 pub mod world_link;
+pub mod zenoh;
 
 pub use agent_link::{read_config, AgentLink, WORLD_CHECK};
 pub use channel::ChannelError;

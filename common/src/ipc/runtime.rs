@@ -7,6 +7,7 @@ use super::error::{AgentError, ServeError};
 use super::faults::FaultInjector;
 use super::run_config::RunConfig;
 use super::transport::{monotonic_ns, AgentEnd, Order, Stamps};
+use super::zenoh::{agent_end, ZenohAgent, ZenohSettings};
 use crate::view::{AgentId, Controller};
 use std::time::Duration;
 
@@ -55,6 +56,14 @@ pub struct JoinArgs {
     /// How long to wait for the world's services (s, above 0, at most a day).
     #[arg(long, default_value_t = 10.0, value_parser = crate::args::seconds)]
     pub connect_timeout: f64,
+    /// Join over Zenoh, from another host: the world's `--listen` endpoint
+    /// (`tcp/HOST:PORT`, `tls/HOST:PORT`). Default: over iceoryx2, on the world's host.
+    #[arg(long, value_parser = crate::args::endpoint)]
+    pub connect: Option<String>,
+    /// A Zenoh configuration file as the base of this end's (TLS, authentication); only
+    /// with `--connect`. Default: Zenoh's defaults.
+    #[arg(long, requires = "connect")]
+    pub zenoh_config: Option<std::path::PathBuf>,
 }
 
 #[cfg(feature = "clap")]
@@ -63,26 +72,57 @@ impl JoinArgs {
     pub fn timeout(&self) -> Duration {
         Duration::from_secs_f64(self.connect_timeout)
     }
+
+    /// Where to join over Zenoh (`--connect`), if not over iceoryx2.
+    pub fn zenoh(&self) -> Option<ZenohSettings> {
+        self.connect.as_ref().map(|endpoint| ZenohSettings {
+            endpoint: endpoint.clone(),
+            file: self.zenoh_config.clone(),
+        })
+    }
 }
 
-/// The whole life of an agent process: join run `run` as agent `id`, build its controller
-/// from the run configuration with `make`, say hello, and serve views until the world says
-/// stop. Returns why it ended if it was not a stop. An agent whose controller `make` refuses
-/// (the leader's id given to `tether-agent`, say) exits without a hello, so the world never
-/// counts it and keeps waiting for that id.
+/// The whole life of an agent process: join run `run` as agent `id` (over iceoryx2, or over
+/// Zenoh at `zenoh`), build its controller from the run configuration with `make`, say
+/// hello, and serve views until the world says stop. Returns why it ended if it was not a
+/// stop. An agent whose controller `make` refuses (the leader's id given to `tether-agent`,
+/// say) exits without a hello, so the world never counts it and keeps waiting for that id.
 pub fn run_agent(
     run: &str,
     id: AgentId,
     timeout: Duration,
+    zenoh: Option<&ZenohSettings>,
     make: impl FnOnce(&RunConfig) -> Result<Box<dyn Controller>, String>,
 ) -> Result<(), AgentError> {
-    let (mut link, config) = AgentLink::join(run, id, timeout)?;
-    let controller = make(&config).map_err(AgentError::Controller)?;
-    link.hello().map_err(super::error::ConnectError::from)?;
+    match zenoh {
+        None => {
+            let (mut link, config) = AgentLink::join(run, id, timeout)?;
+            let controller = make(&config).map_err(AgentError::Controller)?;
+            link.hello().map_err(super::error::ConnectError::from)?;
+            live(run, &mut link, &config, controller)
+        }
+        Some(settings) => {
+            let (mut link, config) = ZenohAgent::join(settings, run, id, timeout)?;
+            let controller = make(&config).map_err(AgentError::Controller)?;
+            link.hello()?;
+            live(run, &mut link, &config, controller)
+        }
+    }
+}
+
+/// Serves the views on `end`, joined and said hello, with `controller` wrapped in the run's
+/// planned faults.
+fn live(
+    run: &str,
+    end: &mut dyn AgentEnd,
+    config: &RunConfig,
+    controller: Box<dyn Controller>,
+) -> Result<(), AgentError> {
+    let id = end.id();
     tracing::info!(run, id, "connected");
     let plans = config.briefing.plan.faults_of(id);
     let mut controller = FaultInjector::new(id, plans, controller);
-    serve(&mut link, &mut controller)?;
+    serve(end, &mut controller)?;
     tracing::info!(run, id, "stopped by the world");
     Ok(())
 }
@@ -92,10 +132,14 @@ pub fn run_agent(
 pub fn run_leader(
     run: &str,
     timeout: Duration,
+    zenoh: Option<&ZenohSettings>,
     make: impl FnOnce(&RunConfig) -> Result<Box<dyn Controller>, String>,
 ) -> Result<(), AgentError> {
-    let n = read_config(run, timeout)?.briefing.leader();
-    run_agent(run, n, timeout, make)
+    let config = match zenoh {
+        None => read_config(run, timeout)?,
+        Some(settings) => agent_end::read_config(settings, run, timeout)?,
+    };
+    run_agent(run, config.briefing.leader(), timeout, zenoh, make)
 }
 
 /// An agent process's exit: success, or its error on stderr behind `who` and failure.

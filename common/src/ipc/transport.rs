@@ -9,7 +9,7 @@
 use super::error::{ServeError, StepError};
 use crate::plan::Detection;
 use crate::view::{AgentId, Decision, View};
-use crate::wire::WireError;
+use crate::wire::{InputKind, InputMsg, WireError};
 use std::time::Duration;
 
 /// Monotonic clock (`CLOCK_MONOTONIC`, shared by every process of the machine), in ns: the
@@ -44,6 +44,27 @@ pub struct Inbox {
     /// Messages that were not an input for the step asked (another step, a wrong id, a
     /// hello): never applied, only counted.
     pub rejected: u64,
+}
+
+impl Inbox {
+    /// Takes message `m`, received for agent `id` while the world waits for `awaited`: the
+    /// input if it is the one asked for (its kind, step and id) and the first, else counted
+    /// as rejected. Every transport's world end judges its messages here.
+    pub fn take(&mut self, id: AgentId, awaited: Awaited, m: &InputMsg) {
+        let wanted = match awaited {
+            Awaited::Hello => m.kind == InputKind::Hello as u32,
+            Awaited::Input(step) => m.kind == InputKind::Decision as u32 && m.step == step,
+        };
+        if m.agent != id || !wanted || self.input.is_some() {
+            self.rejected += 1;
+            return;
+        }
+        self.input = Some(Received {
+            decision: m.to_decision(),
+            agent_ns: [m.received_ns, m.solve_start_ns, m.solve_end_ns, m.sent_ns],
+            received_ns: monotonic_ns(),
+        });
+    }
 }
 
 /// What the world waits for from its agents.

@@ -16,10 +16,10 @@ use super::error::{CreateError, StepError};
 use super::limits::{check_limits, raise_fd_limit, shm_free};
 use super::names::{self, input_service, view_service, CONFIG, INBOX, WORLD_NODE};
 use super::run_config::RunConfig;
-use super::transport::{monotonic_ns, Awaited, Inbox, Liveness, Received, WorldEnd};
+use super::transport::{monotonic_ns, Awaited, Inbox, Liveness, WorldEnd};
 use crate::plan::Detection;
 use crate::view::{AgentId, View};
-use crate::wire::{ConfigMsg, InputKind, InputMsg, ViewKind, ViewMsg};
+use crate::wire::{ConfigMsg, InputMsg, ViewKind, ViewMsg};
 use iceoryx2::node::NodeView;
 use iceoryx2::prelude::*;
 use iceoryx2::service::builder::publish_subscribe::PublishSubscribeCreateError;
@@ -146,20 +146,7 @@ impl WorldLink {
         let mut out = Inbox::default();
         let input = &self.ports(id)?.input;
         while let Some(sample) = input.receive()? {
-            let m: &InputMsg = sample.payload();
-            let wanted = match awaited {
-                Awaited::Hello => m.kind == InputKind::Hello as u32,
-                Awaited::Input(step) => m.kind == InputKind::Decision as u32 && m.step == step,
-            };
-            if m.agent != id || !wanted || out.input.is_some() {
-                out.rejected += 1;
-                continue;
-            }
-            out.input = Some(Received {
-                decision: m.to_decision(),
-                agent_ns: [m.received_ns, m.solve_start_ns, m.solve_end_ns, m.sent_ns],
-                received_ns: monotonic_ns(),
-            });
+            out.take(id, awaited, sample.payload());
         }
         Ok(out)
     }

@@ -140,6 +140,13 @@ pub enum Detection {
     /// iceoryx2's list of dead nodes, for agents the world did not start.
     #[serde(rename = "iceoryx2 dead-node list")]
     DeadNodeList,
+    /// Zenoh's liveliness: the token of an agent connected over Zenoh went (its process
+    /// died, or its link was cut or frozen past the lease).
+    #[serde(rename = "liveliness")]
+    Liveliness,
+    /// A Zenoh call that failed.
+    #[serde(rename = "zenoh")]
+    Zenoh,
     /// The world's checks of a received input.
     #[serde(rename = "input check")]
     InputCheck,

@@ -199,6 +199,20 @@ pub struct RunArgs {
     /// --id I`, `tether-leader --run RUN`) instead of starting them.
     #[arg(long)]
     pub attach: bool,
+    /// Listen for agents on other hosts over Zenoh at this endpoint (`tcp/IP:PORT`,
+    /// `tls/IP:PORT`); needs `--remote`. Default: none, every agent over iceoryx2.
+    #[arg(long, value_parser = args::endpoint, requires = "remote")]
+    pub listen: Option<String>,
+    /// Which agents come over Zenoh: `all`, or ids like `2,4` (the others over iceoryx2).
+    /// Without `--attach` the world starts them itself as processes that connect to
+    /// `--listen`; with it, it waits for them. Needs `--listen`.
+    #[arg(long, value_parser = args::remote_ids, requires = "listen")]
+    pub remote: Option<args::RemoteIds>,
+    /// A Zenoh configuration file as the base of the world's (TLS, authentication, access
+    /// control); agents the world starts get it too. Needs `--listen`. Default: Zenoh's
+    /// defaults.
+    #[arg(long, value_name = "FILE", requires = "listen")]
+    pub zenoh_config: Option<PathBuf>,
     /// How long the world waits for an agent's input in one step (ms, 1 to an hour).
     #[arg(long, default_value_t = 5000, value_parser = args::millis)]
     pub deadline_ms: u64,

@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
+use tether_common::ipc::zenoh::{Remote, ZenohSettings};
 use tether_common::{trajectory, Mode, RunPlan, SolverSettings};
 
 /// Runs `args`, writes the run folder and returns the summary and the folder. Ctrl-C stops
@@ -114,6 +115,13 @@ impl RunArgs {
             attach: self.attach,
             connect_timeout: Duration::from_secs_f64(self.connect_timeout),
             bin_dir: None,
+            remote: self.listen.as_ref().map(|endpoint| Remote {
+                settings: ZenohSettings {
+                    endpoint: endpoint.clone(),
+                    file: self.zenoh_config.clone(),
+                },
+                ids: self.remote.clone().and_then(|r| r.0),
+            }),
         }
     }
 }
@@ -139,6 +147,9 @@ pub fn execute(
     } else {
         None
     };
+    if launch.remote.is_some() && plan.mode != Mode::Processes {
+        return Err("--listen and --remote need --mode processes".into());
+    }
     let briefing = scenario.briefing(plan, dump_dir);
     if plan.mode == Mode::Processes {
         tether_common::ipc::RunConfig::check_fits(&briefing)?;

@@ -26,6 +26,7 @@ use children::Children;
 use std::collections::BTreeSet;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
+use tether_common::ipc::zenoh::Remote;
 use tether_common::ipc::{
     self, Awaited, CreateError, Liveness, Received, RunConfig, StepError, WorldEnd,
 };
@@ -45,6 +46,9 @@ pub struct Launch {
     pub connect_timeout: Duration,
     /// Where `tether-agent` and `tether-leader` are (default: beside this executable).
     pub bin_dir: Option<PathBuf>,
+    /// The agents that come over Zenoh and where the world listens (default: none, all over
+    /// iceoryx2).
+    pub remote: Option<Remote>,
 }
 
 impl Launch {
@@ -55,6 +59,7 @@ impl Launch {
             attach: false,
             connect_timeout: Duration::from_secs(20),
             bin_dir: None,
+            remote: None,
         }
     }
 }
@@ -80,6 +85,14 @@ pub enum StartError {
         path: String,
         /// Why.
         source: std::io::Error,
+    },
+    /// A planned kill of an agent that may be on another host.
+    #[error("--kill {agent}@{step}: agent {agent} comes over Zenoh from a process this world did not start, which it cannot signal (kill it where it runs, or run without --attach)")]
+    RemoteKill {
+        /// The agent.
+        agent: AgentId,
+        /// The step.
+        step: u64,
     },
     /// Some agents never said hello.
     #[error("agents {missing:?} did not connect within {secs:.0} s{hint}")]
@@ -125,8 +138,17 @@ impl Processes {
             world_pid: std::process::id(),
             briefing: briefing.clone(),
         };
+        if let (true, Some(remote)) = (launch.attach, &launch.remote) {
+            let ids = remote.ids(n)?;
+            if let Some(k) = briefing.plan.kills.iter().find(|k| ids.contains(&k.agent)) {
+                return Err(StartError::RemoteKill {
+                    agent: k.agent,
+                    step: k.step,
+                });
+            }
+        }
         // cleans dead runs and checks the machine's limits first
-        let link = ipc::open_world(&config)?;
+        let link = ipc::zenoh::open_world(&config, launch.remote.as_ref())?;
         let mut flock = Self {
             launch: launch.clone(),
             briefing: briefing.clone(),
@@ -217,7 +239,10 @@ impl Processes {
         let detail = self
             .children
             .exit_status(id)
-            .unwrap_or_else(|| "its process is gone".into());
+            .unwrap_or_else(|| match detected_by {
+                Detection::Liveliness => "its Zenoh liveliness token went".into(),
+                _ => "its process is gone".into(),
+            });
         let action = match self.briefing.plan.on_fault {
             FaultPolicy::Freeze => FaultAction::Freeze,
             FaultPolicy::Remove => FaultAction::Remove,
@@ -233,9 +258,19 @@ impl Processes {
             ));
         }
         let restarted_at = Instant::now();
-        let restarted = self
-            .children
-            .spawn(id)
+        // The world cannot start a process on another host: an attached remote agent is
+        // restarted by whoever started it, and the world waits for it to reconnect.
+        let respawn = if self.launch.attach && self.children.is_remote(id) {
+            eprintln!(
+                "tether-world: agent {id} is gone; waiting {:.0} s for it to reconnect:\n  {}",
+                self.launch.connect_timeout.as_secs_f64(),
+                self.children.command_line(id)
+            );
+            Ok(())
+        } else {
+            self.children.spawn(id)
+        };
+        let restarted = respawn
             .map_err(|e| e.to_string())
             .and_then(|()| {
                 let missing = self

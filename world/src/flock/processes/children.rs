@@ -2,6 +2,7 @@
 //! followers as `tether-agent`), asked whether they live (`waitpid`), and reaped at the end.
 
 use super::{Launch, StartError};
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -13,6 +14,9 @@ use tether_common::AgentId;
 pub(super) struct Children {
     run: String,
     agents: usize,
+    /// The agents that connect over Zenoh, and the flags that tell them where.
+    remote: BTreeSet<AgentId>,
+    connect: Vec<String>,
     bin_dir: Option<PathBuf>,
     list: Vec<(AgentId, Child)>,
 }
@@ -20,9 +24,22 @@ pub(super) struct Children {
 impl Children {
     /// None yet, for a run of `agents` agents started as `launch` says.
     pub(super) fn new(launch: &Launch, agents: usize) -> Self {
+        let remote = launch.remote.as_ref();
+        let mut connect = Vec::new();
+        if let Some(r) = remote {
+            connect.extend(["--connect".to_string(), r.settings.endpoint.clone()]);
+            if let Some(file) = &r.settings.file {
+                let file = std::path::absolute(file).unwrap_or_else(|_| file.clone());
+                connect.extend(["--zenoh-config".to_string(), file.display().to_string()]);
+            }
+        }
         Self {
             run: launch.run.clone(),
             agents,
+            remote: remote
+                .and_then(|r| r.ids(agents).ok())
+                .unwrap_or_default(),
+            connect,
             bin_dir: launch.bin_dir.clone(),
             list: Vec::new(),
         }
@@ -40,8 +57,14 @@ impl Children {
         std::path::absolute(&dir).unwrap_or(dir)
     }
 
+    /// Whether agent `id` connects over Zenoh.
+    pub(super) fn is_remote(&self, id: AgentId) -> bool {
+        self.remote.contains(&id)
+    }
+
     /// The program and arguments that run agent `id`: `tether-leader --run R` for the
-    /// leader (id N), `tether-agent --run R --id ID` for a follower.
+    /// leader (id N), `tether-agent --run R --id ID` for a follower, and for a remote agent
+    /// `--connect ENDPOINT` (and `--zenoh-config FILE`).
     fn program(&self, id: AgentId) -> (PathBuf, Vec<String>) {
         let leader = id as usize == self.agents;
         let path = self.bin_dir().join(if leader {
@@ -52,6 +75,9 @@ impl Children {
         let mut args = vec!["--run".to_string(), self.run.clone()];
         if !leader {
             args.extend(["--id".to_string(), id.to_string()]);
+        }
+        if self.is_remote(id) {
+            args.extend(self.connect.iter().cloned());
         }
         (path, args)
     }

@@ -1,0 +1,133 @@
+//! The Zenoh configuration of both ends, built in code: peer mode, explicit endpoints (the
+//! world listens, an agent listens on none and connects to the world), multicast scouting
+//! off, and a lease of [`LEASE_MS`] so a frozen peer is given up within about a second.
+//! `--zenoh-config FILE` gives the base instead of Zenoh's defaults (for TLS,
+//! authentication, access control); the settings above are then set over it.
+
+use std::path::PathBuf;
+use std::time::Duration;
+use thiserror::Error;
+use zenoh::Config;
+
+/// The lease of every Zenoh link of a run (ms): a peer that sends nothing for this long (a
+/// frozen process, a cut cable) is closed, and its liveliness tokens go with it.
+pub const LEASE_MS: u64 = 1000;
+
+/// Where one end of a run meets the other over Zenoh.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ZenohSettings {
+    /// The world's endpoint (`tcp/IP:PORT`, `tls/HOST:PORT`): where it listens, where an
+    /// agent connects.
+    pub endpoint: String,
+    /// A Zenoh configuration file as the base (`--zenoh-config`), or Zenoh's defaults.
+    pub file: Option<PathBuf>,
+}
+
+/// Why a Zenoh configuration could not be built.
+#[derive(Debug, Error)]
+pub enum ConfigError {
+    /// The `--zenoh-config` file does not load.
+    #[error("--zenoh-config {path}: {message}")]
+    File {
+        /// The file.
+        path: String,
+        /// Zenoh's error.
+        message: String,
+    },
+    /// A setting Zenoh refused (an endpoint that does not parse, say).
+    #[error("zenoh configuration {key} = {value}: {message}")]
+    Key {
+        /// The key.
+        key: &'static str,
+        /// The value.
+        value: String,
+        /// Zenoh's error.
+        message: String,
+    },
+}
+
+/// The world's configuration: listens on `s.endpoint`, connects to none.
+pub fn world(s: &ZenohSettings) -> Result<Config, ConfigError> {
+    let mut c = base(s)?;
+    set(&mut c, "listen/endpoints", endpoints(&s.endpoint))?;
+    set(&mut c, "connect/endpoints", "[]".into())?;
+    Ok(c)
+}
+
+/// An agent's configuration: connects to `s.endpoint` (failing after `timeout` if nothing
+/// answers there), listens on none.
+pub fn agent(s: &ZenohSettings, timeout: Duration) -> Result<Config, ConfigError> {
+    let mut c = base(s)?;
+    set(&mut c, "connect/endpoints", endpoints(&s.endpoint))?;
+    set(&mut c, "listen/endpoints", "[]".into())?;
+    set(&mut c, "connect/timeout_ms", timeout.as_millis().to_string())?;
+    set(&mut c, "connect/exit_on_failure", "true".into())?;
+    Ok(c)
+}
+
+/// The file's configuration, or the default, with peer mode, no multicast and the lease.
+fn base(s: &ZenohSettings) -> Result<Config, ConfigError> {
+    let mut c = match &s.file {
+        Some(path) => Config::from_file(path).map_err(|e| ConfigError::File {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?,
+        None => Config::default(),
+    };
+    set(&mut c, "mode", r#""peer""#.into())?;
+    set(&mut c, "scouting/multicast/enabled", "false".into())?;
+    set(&mut c, "transport/link/tx/lease", LEASE_MS.to_string())?;
+    Ok(c)
+}
+
+/// One endpoint as a JSON5 list.
+fn endpoints(endpoint: &str) -> String {
+    serde_json::to_string(&[endpoint]).expect("a string list encodes")
+}
+
+fn set(c: &mut Config, key: &'static str, value: String) -> Result<(), ConfigError> {
+    c.insert_json5(key, &value).map_err(|e| ConfigError::Key {
+        key,
+        value,
+        message: e.to_string(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn settings(endpoint: &str) -> ZenohSettings {
+        ZenohSettings {
+            endpoint: endpoint.into(),
+            file: None,
+        }
+    }
+
+    #[test]
+    fn both_ends_use_explicit_endpoints_without_multicast() {
+        let w = world(&settings("tcp/127.0.0.1:7447")).unwrap();
+        let a = agent(&settings("tcp/127.0.0.1:7447"), Duration::from_secs(3)).unwrap();
+        let get = |c: &Config, k: &str| c.get_json(k).unwrap();
+        assert_eq!(get(&w, "listen/endpoints"), r#"["tcp/127.0.0.1:7447"]"#);
+        assert_eq!(get(&a, "listen/endpoints"), "[]");
+        assert_eq!(get(&a, "connect/endpoints"), r#"["tcp/127.0.0.1:7447"]"#);
+        for c in [&w, &a] {
+            assert_eq!(get(c, "scouting/multicast/enabled"), "false");
+            assert_eq!(get(c, "transport/link/tx/lease"), "1000");
+        }
+    }
+
+    #[test]
+    fn a_bad_endpoint_or_file_is_named() {
+        let e = world(&settings("nonsense")).unwrap_err().to_string();
+        assert!(e.contains("listen/endpoints") && e.contains("nonsense"), "{e}");
+        let e = world(&ZenohSettings {
+            endpoint: "tcp/127.0.0.1:1".into(),
+            file: Some("no-such-zenoh.json5".into()),
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(e.starts_with("--zenoh-config no-such-zenoh.json5: "), "{e}");
+    }
+}

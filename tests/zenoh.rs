@@ -1,0 +1,287 @@
+//! Agents over Zenoh, over real processes and real TCP on loopback (127.0.0.1, a free port
+//! found by binding port 0): the trajectory of fig3-13 with every agent, or agents 2 and 4,
+//! over Zenoh is the in-process one byte for byte; attach mode prints commands that connect
+//! and run as printed; a remote agent's SIGKILL is found by liveliness within 1 s; a killed
+//! world's remote agents exit within 1 s; a client of another run, of another protocol
+//! version, or claiming a taken id is refused and the run goes on unaffected.
+
+use std::io::{BufRead, BufReader, Read};
+use std::net::TcpListener;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+use tether_tests::{
+    agent_cmd, engine_of, leader_cmd, processes_with, stderr, summary, trajectory_bytes,
+    wait_for_exit, wait_for_lines, TempRun,
+};
+
+/// The protocol version override the agent reads (for tests only).
+const VERSION_OVERRIDE: &str = "TETHER_ZENOH_TEST_PROTOCOL";
+
+/// A loopback endpoint on a port free a moment ago.
+fn endpoint() -> String {
+    let port = TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .expect("a free loopback port")
+        .port();
+    format!("tcp/127.0.0.1:{port}")
+}
+
+/// The in-process trajectory of `scenario`, as bytes.
+fn in_process(t: &TempRun, scenario: &str) -> Vec<u8> {
+    let out = t.join(format!("{scenario}-inprocess"));
+    t.world(scenario).inprocess().out(&out).quiet().succeeds();
+    trajectory_bytes(&out)
+}
+
+/// Agent `id` of `t`'s run (the leader when `id` is `n`), connecting over Zenoh to `ep`.
+fn remote(t: &TempRun, ep: &str, id: u32, n: u32) -> Command {
+    let mut cmd = if id == n {
+        leader_cmd(t.name())
+    } else {
+        agent_cmd(t.name(), id)
+    };
+    cmd.args(["--connect", ep, "--connect-timeout", "30"]);
+    cmd
+}
+
+/// The `n` agents of `t`'s run started by the test over Zenoh to `ep`.
+fn remote_agents(t: &TempRun, ep: &str, n: u32) -> Vec<Child> {
+    (1..=n)
+        .map(|id| remote(t, ep, id, n).spawn().expect("an agent starts"))
+        .collect()
+}
+
+/// An attach-mode world of `scenario` whose agents all come over Zenoh at `ep`, writing
+/// into `out`, its stderr piped.
+fn attached(t: &TempRun, scenario: &str, out: &Path, ep: &str) -> Child {
+    t.world(scenario)
+        .attach()
+        .out(out)
+        .quiet()
+        .connect_timeout(30.0)
+        .args(["--listen", ep, "--remote", "all"])
+        .stderr(Stdio::piped())
+        .spawn()
+}
+
+/// Waits up to `limit` for every process of `pids` to exit; returns the time it took.
+fn all_gone(pids: &[u32], limit: Duration) -> Option<Duration> {
+    let start = Instant::now();
+    while pids.iter().any(|&p| alive(p)) {
+        if start.elapsed() > limit {
+            return None;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    Some(start.elapsed())
+}
+
+/// Whether process `pid` runs (a zombie has exited).
+fn alive(pid: u32) -> bool {
+    std::fs::read_to_string(format!("/proc/{pid}/stat")).is_ok_and(|stat| {
+        stat.rfind(')')
+            .and_then(|i| stat[i + 2..].split_whitespace().next().map(|st| st != "Z"))
+            .unwrap_or(false)
+    })
+}
+
+#[test]
+fn fig3_13_over_zenoh_is_the_in_process_trajectory_all_remote_or_mixed() {
+    let t = TempRun::new("zall");
+    let want = in_process(&t, "fig3-13");
+    for (tag, ids) in [("all", "all"), ("mixed", "2,4")] {
+        let out = t.join(tag);
+        t.world("fig3-13")
+            .out(&out)
+            .quiet()
+            .args(["--listen", &endpoint(), "--remote", ids])
+            .succeeds();
+        assert_eq!(summary(&out)["outcome"], "reached", "--remote {ids}");
+        assert!(
+            trajectory_bytes(&out) == want,
+            "--remote {ids}: trajectory.csv differs from --mode inprocess"
+        );
+    }
+}
+
+#[test]
+fn attach_over_zenoh_prints_commands_that_connect_and_run_as_printed() {
+    let t = TempRun::new("zattach");
+    let (out, ep) = (t.join("run"), endpoint());
+    let mut w = attached(&t, "ch2-open", &out, &ep);
+    let mut err = BufReader::new(w.stderr.take().expect("piped stderr"));
+    let mut printed = Vec::new();
+    let mut line = String::new();
+    while printed.len() < 5 {
+        line.clear();
+        assert!(err.read_line(&mut line).expect("world stderr") > 0, "no commands");
+        if let Some(cmd) = line.strip_prefix("  ") {
+            printed.push(cmd.trim_end().to_string());
+        }
+    }
+    for cmd in &printed {
+        assert!(cmd.contains(&format!("--connect {ep}")), "{cmd}");
+    }
+    let mut agents: Vec<Child> = printed
+        .iter()
+        .map(|cmd| {
+            Command::new("sh")
+                .args(["-c", cmd])
+                .env_remove("RUST_LOG")
+                .spawn()
+                .expect("sh starts")
+        })
+        .collect();
+    let status = wait_for_exit(&mut w, Duration::from_secs(120)).expect("the world finishes");
+    let mut rest = String::new();
+    let _ = err.read_to_string(&mut rest);
+    assert!(status.success(), "{rest}");
+    for a in &mut agents {
+        let st = wait_for_exit(a, Duration::from_secs(10)).expect("agents stop when told");
+        assert!(st.success(), "an attached agent exits 0 at the end");
+    }
+    assert!(trajectory_bytes(&out) == in_process(&t, "ch2-open"));
+}
+
+#[test]
+fn a_remote_agents_sigkill_is_found_by_liveliness_within_a_second() {
+    let t = TempRun::new("zkill");
+    let (out, ep) = (t.join("run"), endpoint());
+    // a 10 s deadline: only liveliness can tell within 1 s
+    let mut w = t
+        .world("fig3-13")
+        .attach()
+        .out(&out)
+        .quiet()
+        .connect_timeout(30.0)
+        .deadline_ms(10_000)
+        .args(["--listen", &ep, "--remote", "all"])
+        .spawn();
+    let mut agents = remote_agents(&t, &ep, 5);
+    wait_for_lines(&out, 1 + 5 * 20);
+    agents[2].kill().expect("SIGKILL agent 3");
+    let killed = Instant::now();
+    let events = out.join("events.jsonl");
+    let found = loop {
+        let text = std::fs::read_to_string(&events).unwrap_or_default();
+        if text.lines().any(|l| l.contains(r#""fault""#) && l.contains(r#""agent":3"#)) {
+            break killed.elapsed();
+        }
+        assert!(killed.elapsed() < Duration::from_secs(20), "never recorded");
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    println!("a remote agent's SIGKILL recorded after {} ms", found.as_millis());
+    assert!(found < Duration::from_secs(1), "recorded after {found:?}");
+    assert!(w.wait().expect("the world").success());
+    let faults = summary(&out)["faults"].as_array().unwrap().clone();
+    assert_eq!(faults.len(), 1, "{faults:?}");
+    let f = &faults[0];
+    assert_eq!(
+        (f["agent"].as_u64(), f["kind"].as_str(), f["detected_by"].as_str()),
+        (Some(3), Some("dead"), Some("liveliness"))
+    );
+    for (i, a) in agents.iter_mut().enumerate() {
+        let st = a.wait().expect("an agent");
+        assert_eq!(st.success(), i != 2, "agent {}: {st:?}", i + 1);
+    }
+}
+
+#[test]
+fn a_killed_worlds_remote_agents_exit_within_a_second() {
+    // 1. agents the world did not start; the whole world (its supervisor) killed
+    let t = TempRun::new("zwkill");
+    let (out, ep) = (t.join("run"), endpoint());
+    let mut w = attached(&t, "fig3-13", &out, &ep);
+    let agents = remote_agents(&t, &ep, 5);
+    let pids: Vec<u32> = agents.iter().map(Child::id).collect();
+    wait_for_lines(&out, 1 + 5 * 10);
+    let engine = engine_of(w.id());
+    w.kill().expect("SIGKILL the world");
+    let gone = all_gone(&pids, Duration::from_secs(10)).expect("every agent exits");
+    println!("attached remote agents exited {} ms after the world's SIGKILL", gone.as_millis());
+    assert!(gone < Duration::from_secs(1), "after {gone:?}");
+    assert!(all_gone(&[engine], Duration::from_secs(5)).is_some(), "the engine died");
+    w.wait().expect("the world is reaped");
+    drop(agents);
+    // as after any killed world, its iceoryx2 files stay until the next world starts
+    std::thread::sleep(Duration::from_millis(1100));
+    let next = TempRun::new("zwnext");
+    next.world("ch2-open").quiet().out(next.join("run")).succeeds();
+
+    // 2. agents the world started itself, connected over Zenoh; the engine killed (its
+    // supervisor stops them too)
+    let t2 = TempRun::new("zekill");
+    let (out, ep) = (t2.join("run"), endpoint());
+    let mut w = t2
+        .world("fig3-13")
+        .out(&out)
+        .quiet()
+        .args(["--listen", &ep, "--remote", "all"])
+        .spawn();
+    wait_for_lines(&out, 1 + 5 * 10);
+    let engine = engine_of(w.id());
+    let pids: Vec<u32> = processes_with(&["--connect", &ep]);
+    assert_eq!(pids.len(), 5, "five agents over Zenoh: {pids:?}");
+    // SAFETY: SIGKILL to our own grandchild, the world engine.
+    unsafe { libc::kill(engine as libc::pid_t, libc::SIGKILL) };
+    let gone = all_gone(&pids, Duration::from_secs(10)).expect("every agent exits");
+    println!("spawned remote agents exited {} ms after the engine's SIGKILL", gone.as_millis());
+    assert!(gone < Duration::from_secs(1), "after {gone:?}");
+    let st = wait_for_exit(&mut w, Duration::from_secs(20)).expect("the supervisor exits");
+    assert_eq!(st.code(), Some(4), "the run is recorded as crashed");
+    assert_eq!(summary(&out)["outcome"], "crashed");
+}
+
+#[test]
+fn another_run_another_version_and_a_taken_id_are_refused_and_the_run_goes_on() {
+    let t = TempRun::new("zrefuse");
+    let (out, ep) = (t.join("run"), endpoint());
+    let mut w = attached(&t, "ch2-open", &out, &ep);
+    let mut err = w.stderr.take().expect("piped stderr");
+    std::thread::spawn(move || std::io::copy(&mut err, &mut std::io::sink()));
+    // another run's name: no world answers it at this endpoint
+    let mut other = agent_cmd("zno-such-run", 1);
+    let other = other
+        .args(["--connect", &ep, "--connect-timeout", "2"])
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("an agent of another run");
+    // another protocol version, as agent 1
+    let old = remote(&t, &ep, 1, 5)
+        .env(VERSION_OVERRIDE, "99")
+        .stderr(Stdio::piped())
+        .output()
+        .expect("an agent of another version");
+    assert!(!old.status.success());
+    let e = stderr(&old);
+    assert!(
+        e.contains("protocol version mismatch")
+            && e.contains("protocol 99")
+            && e.contains("the world 1"),
+        "{e}"
+    );
+    let mut agents = remote_agents(&t, &ep, 5);
+    wait_for_lines(&out, 1 + 5 * 5);
+    // a second agent 2 while the first serves
+    let taken = remote(&t, &ep, 2, 5)
+        .stderr(Stdio::piped())
+        .output()
+        .expect("a second agent 2");
+    assert!(!taken.status.success());
+    let e = stderr(&taken);
+    assert!(e.contains("agent 2 of run") && e.contains("is taken"), "{e}");
+    let other = other.wait_with_output().expect("the other run's agent");
+    assert!(!other.status.success());
+    let e = stderr(&other);
+    assert!(
+        e.contains(r#"no world answered for run "zno-such-run""#) && e.contains(&ep),
+        "{e}"
+    );
+    assert!(w.wait().expect("the world").success());
+    for a in &mut agents {
+        assert!(a.wait().expect("an agent").success());
+    }
+    assert_eq!(summary(&out)["faults"].as_array().map(Vec::len), Some(0));
+    assert!(trajectory_bytes(&out) == in_process(&t, "ch2-open"));
+}
