@@ -67,6 +67,18 @@ impl Inbox {
     }
 }
 
+/// Whether a world end's wait goes on: some agent of `wanted` has not answered in `got` (one
+/// inbox per id, in order) and is still `alive` (no use waiting for the dead).
+pub fn still_waiting(
+    got: &[Inbox],
+    wanted: &[AgentId],
+    alive: &mut dyn FnMut(AgentId) -> bool,
+) -> bool {
+    got.iter()
+        .zip(wanted)
+        .any(|(g, &id)| g.input.is_none() && alive(id))
+}
+
 /// What the world waits for from its agents.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Awaited {

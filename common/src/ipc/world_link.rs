@@ -16,7 +16,7 @@ use super::error::{CreateError, StepError};
 use super::limits::{check_limits, raise_fd_limit, shm_free};
 use super::names::{self, input_service, view_service, CONFIG, INBOX, WORLD_NODE};
 use super::run_config::RunConfig;
-use super::transport::{monotonic_ns, Awaited, Inbox, Liveness, WorldEnd};
+use super::transport::{monotonic_ns, still_waiting, Awaited, Inbox, Liveness, WorldEnd};
 use crate::plan::Detection;
 use crate::view::{AgentId, View};
 use crate::wire::{ConfigMsg, InputMsg, ViewKind, ViewMsg};
@@ -218,12 +218,7 @@ impl WorldEnd for WorldLink {
                 }
             }
             let now = Instant::now();
-            // Done when every agent answered or is dead (no use waiting for the dead).
-            let waiting = got
-                .iter()
-                .zip(wanted)
-                .any(|(g, &id)| g.input.is_none() && alive(id));
-            if !waiting || now >= until {
+            if !still_waiting(&got, wanted, alive) || now >= until {
                 return Ok(got);
             }
             // A wake-up can come early (spurious or for another agent): loop and re-check.

@@ -17,7 +17,7 @@ use super::envelope::{self, EnvelopeError, Kind};
 use super::{config, keys, Join, ZenohError, ZenohSettings};
 use crate::ipc::error::{CreateError, StepError};
 use crate::ipc::run_config::RunConfig;
-use crate::ipc::transport::{monotonic_ns, Awaited, Inbox, Liveness, WorldEnd};
+use crate::ipc::transport::{monotonic_ns, still_waiting, Awaited, Inbox, Liveness, WorldEnd};
 use crate::plan::Detection;
 use crate::view::{AgentId, View};
 use crate::wire::{InputMsg, ViewKind, ViewMsg};
@@ -276,11 +276,7 @@ impl WorldEnd for ZenohWorld {
                 }
             }
             let now = Instant::now();
-            let waiting = got
-                .iter()
-                .zip(wanted)
-                .any(|(g, &id)| g.input.is_none() && alive(id));
-            if !waiting || now >= until {
+            if !still_waiting(&got, wanted, alive) || now >= until {
                 return Ok(got);
             }
             // Sleep until a callback changes something (unless one did since the drain), or
