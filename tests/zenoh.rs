@@ -261,9 +261,26 @@ fn another_run_another_version_and_a_taken_id_are_refused_and_the_run_goes_on() 
             && e.contains("the world 1"),
         "{e}"
     );
-    let mut agents = remote_agents(&t, &ep, 5);
-    wait_for_lines(&out, 1 + 5 * 5);
-    // a second agent 2 while the first serves
+    // the followers first, agent 2 logging when it has joined and said hello; the run
+    // waits for the leader, so the second agent 2 below meets the first one's live claim
+    // whatever the machine's speed (a short run may otherwise end before it asks)
+    let mut agents: Vec<Child> = (1..5)
+        .map(|id| {
+            let mut cmd = remote(&t, &ep, id, 5);
+            if id == 2 {
+                cmd.env("RUST_LOG", "tether_common=info").stderr(Stdio::piped());
+            }
+            cmd.spawn().expect("an agent starts")
+        })
+        .collect();
+    let mut first = BufReader::new(agents[1].stderr.take().expect("piped stderr"));
+    let mut line = String::new();
+    while !line.contains("connected") {
+        line.clear();
+        assert!(first.read_line(&mut line).expect("agent 2's stderr") > 0, "agent 2 ended");
+    }
+    std::thread::spawn(move || std::io::copy(&mut first, &mut std::io::sink()));
+    // a second agent 2 while the first holds the id
     let taken = remote(&t, &ep, 2, 5)
         .stderr(Stdio::piped())
         .output()
@@ -271,6 +288,7 @@ fn another_run_another_version_and_a_taken_id_are_refused_and_the_run_goes_on() 
     assert!(!taken.status.success());
     let e = stderr(&taken);
     assert!(e.contains("agent 2 of run") && e.contains("is taken"), "{e}");
+    agents.push(remote(&t, &ep, 5, 5).spawn().expect("the leader starts"));
     let other = other.wait_with_output().expect("the other run's agent");
     assert!(!other.status.success());
     let e = stderr(&other);
