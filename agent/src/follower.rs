@@ -2,11 +2,11 @@
 
 use crate::dump::ProblemDump;
 use crate::mpc::{Mpc, Problem, Solution, Stage};
+use crate::neighbours::Neighbourhood;
 use crate::potential::{self, Link};
 use crate::state::FollowerState;
 use crate::SolverSettings;
 use std::time::Instant;
-use crate::neighbours::Neighbourhood;
 use tether_common::{AgentId, Controller, Decision, Params, UpdateMode, Vec2, View};
 
 /// A follower (thesis 3.2): it knows its id, the parameters and the update mode of the
@@ -68,7 +68,13 @@ impl Follower {
                 .displacement(id, offset)
                 .unwrap_or_default()
         };
-        let stages = stages(self.id, &hood, &self.params, |id| self.state.weights.get(id), velocity);
+        let stages = stages(
+            self.id,
+            &hood,
+            &self.params,
+            |id| self.state.weights.get(id),
+            velocity,
+        );
         let problem = Problem {
             params: &self.params,
             update: self.update,

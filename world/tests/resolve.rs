@@ -33,7 +33,11 @@ fn the_same_build_loses_nothing_on_its_own_dump() {
         let file = dump(&t, update, 40);
         let lines = std::fs::read_to_string(&file).unwrap().lines().count();
         let line: serde_json::Value = serde_json::from_str(
-            std::fs::read_to_string(&file).unwrap().lines().next().unwrap(),
+            std::fs::read_to_string(&file)
+                .unwrap()
+                .lines()
+                .next()
+                .unwrap(),
         )
         .unwrap();
         assert_eq!(line["max_step"], 0.25, "the input box is in the dump");
@@ -70,5 +74,8 @@ fn a_bad_line_names_the_file_and_the_line() {
     // clap's own error: the value named, exit 2, no panic
     assert_eq!(o.status.code(), Some(2), "{}", describe(&o));
     let err = stderr(&o);
-    assert!(err.contains("max_stepp") && !err.contains("panicked"), "{err}");
+    assert!(
+        err.contains("max_stepp") && !err.contains("panicked"),
+        "{err}"
+    );
 }

@@ -56,7 +56,11 @@ impl Limits {
     ///   that computes the same limit keeps its end there too);
     /// - the link limit `||y - x_j|| <= D_n` for each active link (2.6).
     pub fn new(problem: &Problem, settings: &SolverSettings) -> Self {
-        Self::at(problem, settings, &vec![Vec2::zeros(); problem.stages.len()])
+        Self::at(
+            problem,
+            settings,
+            &vec![Vec2::zeros(); problem.stages.len()],
+        )
     }
 
     /// The safe set of `problem` with its keep-out half-planes linearised at the positions

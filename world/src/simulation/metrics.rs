@@ -65,7 +65,11 @@ impl GroundTruth {
 
     /// The circles within `D_s` of each agent (index = id - 1), as
     /// [`Sensors::circles_near`] gives them; none for an agent not `present`.
-    pub fn circles_near(sensors: &Sensors, positions: &[Vec2], present: &[bool]) -> Vec<Vec<usize>> {
+    pub fn circles_near(
+        sensors: &Sensors,
+        positions: &[Vec2],
+        present: &[bool],
+    ) -> Vec<Vec<usize>> {
         let d_s = sensors.params().d_s;
         positions
             .iter()

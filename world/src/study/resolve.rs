@@ -90,7 +90,11 @@ pub fn compare(
     })?;
     let mut solvers: BTreeMap<AgentId, AgentSolve> = BTreeMap::new();
     let (mut pairs, mut scp) = (Vec::new(), [0.0, 0.0]);
-    for (i, raw) in text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty()) {
+    for (i, raw) in text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+    {
         let bad = |message: String| ResolveError::Line {
             path: name.clone(),
             line: i + 1,
