@@ -12,14 +12,14 @@
 
 use crate::mpc::Solution;
 use crate::potential::input;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::fs::{File, OpenOptions};
 use std::io::{BufWriter, Write};
 use std::path::Path;
 use tether_common::{AgentId, Decision, Params, UpdateMode, Vec2, View};
 
-/// A sensed agent in a problem record.
-#[derive(Debug, Serialize)]
+/// A sensed agent in a problem record (also read back by [`crate::resolve`]).
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SensedRecord {
     /// The sensed agent's id `j`.
     pub id: AgentId,
@@ -33,8 +33,8 @@ pub struct SensedRecord {
     pub weight: f64,
 }
 
-/// An obstacle circle in a problem record.
-#[derive(Debug, Serialize)]
+/// An obstacle circle in a problem record (also read back by [`crate::resolve`]).
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct CircleRecord {
     /// Centre x in the follower's frame (m).
     pub x: f64,

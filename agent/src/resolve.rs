@@ -5,6 +5,7 @@
 //! Only horizon 1 is rebuilt exactly: the predicted stages of longer horizons rest on the
 //! neighbours' last displacements, which a dump line does not hold.
 
+use crate::dump::{CircleRecord, SensedRecord};
 use crate::follower::stages;
 use crate::mpc::{Mpc, Problem, Solution};
 use crate::neighbours::Neighbourhood;
@@ -12,32 +13,6 @@ use crate::potential;
 use serde::Deserialize;
 use tether_common::{AgentId, Circle, Params, SensedAgent, UpdateMode, Vec2};
 use thiserror::Error;
-
-/// A sensed agent of a dump line.
-#[derive(Debug, Clone, Deserialize)]
-pub struct SensedLine {
-    /// Its id `j`.
-    pub id: AgentId,
-    /// Its position in the follower's odometry frame (m).
-    pub position: [f64; 2],
-    /// Within `D_n`.
-    pub neighbour: bool,
-    /// Its link is active.
-    pub active: bool,
-    /// Its link weight.
-    pub weight: f64,
-}
-
-/// An obstacle circle of a dump line.
-#[derive(Debug, Clone, Deserialize)]
-pub struct CircleLine {
-    /// Centre x, odometry frame (m).
-    pub x: f64,
-    /// Centre y (m).
-    pub y: f64,
-    /// Radius (m).
-    pub r: f64,
-}
 
 /// The recorded cost of a dump line (its total; the terms are not needed).
 #[derive(Debug, Clone, Deserialize)]
@@ -56,9 +31,9 @@ pub struct ProblemLine {
     /// The follower's position in its odometry frame.
     pub position: [f64; 2],
     /// Every sensed agent.
-    pub sensed: Vec<SensedLine>,
+    pub sensed: Vec<SensedRecord>,
     /// The sensed obstacle circles.
-    pub obstacles: Vec<CircleLine>,
+    pub obstacles: Vec<CircleRecord>,
     /// The parameters in force.
     pub params: Params,
     /// The update mode.
@@ -99,7 +74,7 @@ impl ProblemLine {
         let mut hood = Neighbourhood::classify(&agents, &self.params);
         // the links as recorded (the triplet rules ran on the follower's own view)
         let recorded = |id: AgentId| self.sensed.iter().find(|s| s.id == id);
-        let is = |id: AgentId, f: fn(&SensedLine) -> bool| recorded(id).is_some_and(f);
+        let is = |id: AgentId, f: fn(&SensedRecord) -> bool| recorded(id).is_some_and(f);
         hood.active = hood
             .sensed
             .iter()

@@ -31,9 +31,9 @@ fn replay(sensors: &Sensors, steps: &[Vec<Vec2>], leader: AgentId, d_s: f64) -> 
         let truth = GroundTruth::sense_among(sensors, &index, positions, &present, &near);
         sum += truth.sensing.len();
         for id in 1..=positions.len() as AgentId {
-            let view = sensors.view_among(
+            let view = sensors.view(
                 Some(&index),
-                &near[id as usize - 1],
+                Some(&near[id as usize - 1]),
                 0,
                 id,
                 positions,

@@ -144,9 +144,14 @@ impl Mpc {
             let mut shifted: Vec<Vec2> = previous.iter().skip(1).copied().collect();
             shifted.resize(h, *previous.last().unwrap_or(&Vec2::zeros()));
             let inside = shifted.iter().all(|u| u.amax() <= s.max_step);
-            let ys = Problem::positions(&shifted);
-            let there = safe_set(&shifted);
-            if inside && there.as_ref().unwrap_or(&limits).violation(&ys) <= 0.0 {
+            // (the safe set re-linearised there only when the plan is inside the box)
+            if inside
+                && safe_set(&shifted)
+                    .as_ref()
+                    .unwrap_or(&limits)
+                    .violation(&Problem::positions(&shifted))
+                    <= 0.0
+            {
                 let (m, c, tt) = merit(&shifted);
                 if m < best {
                     current = shifted;

@@ -5,10 +5,8 @@
 //! gives on the same state: the same closest pair below `D_c`, the same agent nearest an
 //! obstacle below `D_o`, the same connectivity of `G_n`.
 
-use crate::simulation::index::CellHasher;
 use crate::simulation::sensing::Sensors;
-use std::collections::HashMap;
-use std::hash::BuildHasherDefault;
+use rustc_hash::FxHashMap;
 use tether_common::geometry::surface_distance;
 use tether_common::{Circle, Params, Vec2};
 
@@ -16,7 +14,7 @@ use tether_common::{Circle, Params, Vec2};
 /// its cell or one of the eight around it.
 pub(crate) struct Grid {
     cell: f64,
-    cells: HashMap<(i64, i64), Vec<usize>, BuildHasherDefault<CellHasher>>,
+    cells: FxHashMap<(i64, i64), Vec<usize>>,
 }
 
 impl Grid {
@@ -24,7 +22,7 @@ impl Grid {
     pub(crate) fn new(cell: f64) -> Self {
         Self {
             cell,
-            cells: HashMap::default(),
+            cells: FxHashMap::default(),
         }
     }
 

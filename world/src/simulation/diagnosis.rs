@@ -298,6 +298,7 @@ pub fn binding(ctx: &Context, moved: &Moved, id: AgentId, decision: &Decision) -
         .collect();
     let view = Sensors::new(ctx.params, ctx.obstacles).view(
         None,
+        None,
         0,
         id,
         &sensed,

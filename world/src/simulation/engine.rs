@@ -125,9 +125,9 @@ impl<'s> World<'s> {
 
     fn view(&self, id: AgentId) -> View {
         let i = id as usize - 1;
-        self.sensors.view_among(
+        self.sensors.view(
             Some(&self.index),
-            &self.near[i],
+            Some(&self.near[i]),
             self.step,
             id,
             &self.positions,

@@ -6,8 +6,7 @@
 //! Both answer with supersets of "within range", sorted by index: the callers then apply
 //! the exact tests of (3.4)-(3.7) unchanged, in the order they always did.
 
-use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
+use rustc_hash::FxHashMap;
 use tether_common::geometry::surface_distance;
 use tether_common::{Circle, Vec2};
 
@@ -171,35 +170,15 @@ impl CircleGrid {
     }
 }
 
-/// A hasher for cell keys (FxHash's multiply-rotate): the keys are the world's own, so
-/// SipHash's resistance to chosen keys buys nothing and costs most of a lookup.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct CellHasher(u64);
-
-impl Hasher for CellHasher {
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.write_u64(u64::from(b));
-        }
-    }
-    fn write_u64(&mut self, v: u64) {
-        self.0 = (self.0.rotate_left(5) ^ v).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-    }
-    fn write_i64(&mut self, v: i64) {
-        self.write_u64(v as u64);
-    }
-    fn finish(&self) -> u64 {
-        self.0
-    }
-}
-
 /// The agents filed by the cell of side `D_s` they stand in: every agent within `D_s` of
 /// another lies in its cell or one of the eight around it.
 #[derive(Debug, Clone)]
 pub struct AgentIndex {
     cell: f64,
     keys: Vec<(i64, i64)>,
-    cells: HashMap<(i64, i64), Vec<u32>, BuildHasherDefault<CellHasher>>,
+    /// By cell, hashed by FxHash: the keys are the world's own, so SipHash's defence against
+    /// chosen keys buys nothing and costs most of a lookup.
+    cells: FxHashMap<(i64, i64), Vec<u32>>,
 }
 
 impl AgentIndex {
@@ -213,7 +192,7 @@ impl AgentIndex {
         let mut index = Self {
             cell,
             keys: Vec::with_capacity(positions.len()),
-            cells: HashMap::default(),
+            cells: FxHashMap::default(),
         };
         for (i, &p) in positions.iter().enumerate() {
             let k = key(p, cell);

@@ -194,31 +194,14 @@ impl<'a> Sensors<'a> {
     /// senses among those `present`, relative to it, and the circles it sees. The leader's
     /// view also carries its absolute position. With an `index` of the agents (kept at
     /// `positions`) only those in the cells around the agent are tested, O(1) per view for
-    /// a bounded density; without, every agent is.
+    /// a bounded density; without, every agent is. `near`: the circles within `D_s` of the
+    /// agent (as [`Self::circles_near`] gives them) when the step's ground truth already
+    /// found them; `None` finds them here.
     #[allow(clippy::too_many_arguments)]
     pub fn view(
         &self,
         index: Option<&AgentIndex>,
-        step: u64,
-        id: AgentId,
-        positions: &[Vec2],
-        present: &[bool],
-        odometry: Vec2,
-        leader: bool,
-    ) -> View {
-        let x = positions[id as usize - 1];
-        let near = self.circles_near(x, self.params.d_s);
-        self.view_among(index, &near, step, id, positions, present, odometry, leader)
-    }
-
-    /// [`Self::view`] with the circles `near` the agent (those within `D_s` of it, as
-    /// [`Self::circles_near`] gives them) already known, as the ground truth of the step
-    /// found them.
-    #[allow(clippy::too_many_arguments)]
-    pub fn view_among(
-        &self,
-        index: Option<&AgentIndex>,
-        near: &[usize],
+        near: Option<&[usize]>,
         step: u64,
         id: AgentId,
         positions: &[Vec2],
@@ -228,6 +211,14 @@ impl<'a> Sensors<'a> {
     ) -> View {
         let i = id as usize - 1;
         let x = positions[i];
+        let found;
+        let near = match near {
+            Some(near) => near,
+            None => {
+                found = self.circles_near(x, self.params.d_s);
+                &found
+            }
+        };
         // increasing indices, a superset of those within D_s
         let candidates: Vec<usize> = match index {
             Some(index) => index.around(x),
@@ -431,8 +422,17 @@ mod tests {
             for id in 1..=n as AgentId {
                 let leader = id == n as AgentId;
                 let odometry = v(0.1, 0.0);
-                let want = s.view(None, 7, id, &positions, &present, odometry, leader);
-                let got = s.view(Some(&index), 7, id, &positions, &present, odometry, leader);
+                let want = s.view(None, None, 7, id, &positions, &present, odometry, leader);
+                let got = s.view(
+                    Some(&index),
+                    None,
+                    7,
+                    id,
+                    &positions,
+                    &present,
+                    odometry,
+                    leader,
+                );
                 assert_eq!(got, want);
                 sensed += got.agents.len();
             }
@@ -447,7 +447,7 @@ mod tests {
         let s = Sensors::new(&p, &obstacles);
         let positions = [v(0.0, 0.0), v(0.5, 0.0), v(2.0, 2.0), v(5.0, 0.0)];
         let present = [true, true, true, false];
-        let view = s.view(None, 3, 1, &positions, &present, v(0.1, 0.0), false);
+        let view = s.view(None, None, 3, 1, &positions, &present, v(0.1, 0.0), false);
         assert_eq!(
             view.agents,
             vec![SensedAgent {
@@ -457,7 +457,7 @@ mod tests {
         );
         assert_eq!(view.obstacles, vec![Circle::new(1.0, 1.0, 0.1)]);
         assert_eq!((view.step, view.agent, view.own_position), (3, 1, None));
-        let leader = s.view(None, 3, 2, &positions, &present, v(0.0, 0.0), true);
+        let leader = s.view(None, None, 3, 2, &positions, &present, v(0.0, 0.0), true);
         assert_eq!(leader.own_position, Some(v(0.5, 0.0)));
         assert_eq!(leader.obstacles[0].center, v(0.5, 1.0));
     }
