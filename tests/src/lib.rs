@@ -8,12 +8,15 @@
 //!   no process and no iceoryx2 file behind;
 //! - [`trajectory`] and the other readers of a run folder ([`records`]);
 //! - [`Rng`]: one seeded random generator for random trials;
+//! - [`netns`]: two network namespaces of the test's own joined by a delayed veth pair, for
+//!   agents on "another computer";
 //! - the output checks of the command-line tests ([`describe`], [`assert_one_line_failure`]).
 //!
 //! The kit depends on no tether library crate (only on the binaries and the files they
 //! write), so `tether-world` and `tether-agent` can take it as a dev-dependency.
 
 pub mod cmd;
+pub mod netns;
 pub mod records;
 pub mod rng;
 pub mod run;
