@@ -279,9 +279,18 @@ impl NetPair {
 fn netem(names: &[String; 2], links: &[String; 2]) -> Result<(), String> {
     let [mean, jitter] = NETEM_DELAY_MS.map(|ms| format!("{ms}ms"));
     for (ns, link) in names.iter().zip(links) {
-        ip(&[
-            "-n", ns, "qdisc", "add", "dev", link, "root", "netem", "delay", &mean, &jitter,
-        ])?;
+        let o = Command::new("ip")
+            .args(["netns", "exec", ns, "tc", "qdisc", "add", "dev", link, "root"])
+            .args(["netem", "delay", &mean, &jitter])
+            .stdin(Stdio::null())
+            .output()
+            .map_err(|e| format!("`tc` cannot run: {e}"))?;
+        if !o.status.success() {
+            return Err(format!(
+                "`tc qdisc add dev {link} root netem delay {mean} {jitter}` failed: {}",
+                String::from_utf8_lossy(&o.stderr).trim()
+            ));
+        }
     }
     Ok(())
 }
