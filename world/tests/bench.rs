@@ -1,4 +1,4 @@
-//! The shape of `bench --json` on tiny benches: the floors and the `floor_ratio` of every row
+//! The shape of `bench --json` on tiny benches: the floors (iceoryx2, Zenoh, Clarabel) and the `floor_ratio` of every row
 //! (present, finite, positive), and the rows of a `--scenario` beside `open-wide`'s. No
 //! speed is asserted: the numbers depend on the machine.
 
@@ -50,11 +50,11 @@ fn the_runtime_bench_has_a_scenario_row_beside_open_wide_with_floor_ratios() {
         &["--agents", "2", "--steps", "3", "--scenario", "fig3-13"],
     );
     assert_eq!(b["steps"], 3);
-    let floor = b["floor_rtt_us"].as_array().expect("the ping-pong floor");
-    assert!(
-        floor.iter().all(|v| v.as_f64().is_some_and(|x| x > 0.0)),
-        "{b}"
-    );
+    for key in ["floor_rtt_us", "zenoh_floor_rtt_us"] {
+        let floor = b[key].as_array().expect("a ping-pong floor");
+        let [p50, p99] = [0, 1].map(|i| floor[i].as_f64().unwrap_or(f64::NAN));
+        assert!(p50 > 0.0 && p99 >= p50, "{key}: {b}");
+    }
     let rows = b["rows"].as_array().expect("rows");
     let seen: Vec<(&str, u64, &str, u64)> = rows
         .iter()

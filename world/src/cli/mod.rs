@@ -55,7 +55,7 @@ pub enum Command {
         overrides: Vec<Override>,
     },
     /// Measure the runtime (in-process against processes, several flock sizes and any
-    /// `--scenario`, beside the bare iceoryx2 floor), or with `--solver` the follower's solve
+    /// `--scenario`, beside the bare iceoryx2 and Zenoh floors), or with `--solver` the follower's solve
     /// time on presets beside a bare Clarabel floor; prints a markdown table.
     Bench(BenchArgs),
     /// Rerun a run from its `world.json` into a new folder and say whether the trajectory is
@@ -136,6 +136,10 @@ pub enum Command {
         /// The ping-pong's run name.
         #[arg(long, value_parser = args::run_name)]
         run: String,
+        /// Connect to the bench over Zenoh at this endpoint instead of iceoryx2 (the Zenoh
+        /// floor).
+        #[arg(long, value_name = "ENDPOINT")]
+        zenoh: Option<String>,
     },
 }
 
@@ -350,7 +354,11 @@ fn dispatch(command: Command) -> Result<i32, String> {
             }
             Ok(0)
         }
-        Command::Pong { run } => crate::study::floor::pong(&run).map(|()| 0),
+        Command::Pong { run, zenoh: None } => crate::study::floor::pong(&run).map(|()| 0),
+        Command::Pong {
+            run,
+            zenoh: Some(endpoint),
+        } => crate::study::zenoh_floor::pong(&run, &endpoint).map(|()| 0),
         Command::Bench(args) => bench(&args).map(|()| 0),
     }
 }

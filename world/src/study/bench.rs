@@ -215,8 +215,10 @@ pub struct RuntimeRow {
 pub struct RuntimeBench {
     /// Steps per `open-wide` run.
     pub steps: u64,
-    /// The bare ping-pong round trip p50 / p99 (µs).
+    /// The bare iceoryx2 ping-pong round trip p50 / p99 (µs).
     pub floor_rtt_us: [f64; 2],
+    /// The bare Zenoh ping-pong round trip over loopback TCP p50 / p99 (µs).
+    pub zenoh_floor_rtt_us: [f64; 2],
     /// One row per flock size and update mode.
     pub rows: Vec<RuntimeRow>,
 }
@@ -301,6 +303,7 @@ pub fn runtime(
     }
     let floor = crate::study::floor::ping(2000)?;
     let floor_rtt_us = p50_p99_us(&floor);
+    let zenoh_floor_rtt_us = p50_p99_us(&crate::study::zenoh_floor::ping(2000)?);
     let mut rows = Vec::new();
     for (tag, scenario) in &cases {
         for update in [UpdateMode::Simultaneous, UpdateMode::Sequential] {
@@ -318,6 +321,7 @@ pub fn runtime(
     Ok(RuntimeBench {
         steps: open_steps,
         floor_rtt_us,
+        zenoh_floor_rtt_us,
         rows,
     })
 }
@@ -401,8 +405,13 @@ impl Pair<'_> {
 /// The runtime bench as a markdown table.
 pub fn runtime_markdown(b: &RuntimeBench) -> String {
     let mut out = format!(
-        "Floor (bare iceoryx2 ping-pong between two processes, pub-sub + event): round trip p50 {:.1} µs, p99 {:.1} µs. {} steps per `open-wide` run; a named scenario runs to its end unless `--steps` caps it.\n\n",
-        b.floor_rtt_us[0], b.floor_rtt_us[1], b.steps
+        "Floor (bare iceoryx2 ping-pong between two processes, pub-sub + event): round trip p50 {:.1} µs, p99 {:.1} µs. Zenoh floor (the same over loopback TCP, sync API): p50 {:.1} µs, p99 {:.1} µs ({:.1}x iceoryx2's p50). {} steps per `open-wide` run; a named scenario runs to its end unless `--steps` caps it.\n\n",
+        b.floor_rtt_us[0],
+        b.floor_rtt_us[1],
+        b.zenoh_floor_rtt_us[0],
+        b.zenoh_floor_rtt_us[1],
+        b.zenoh_floor_rtt_us[0] / b.floor_rtt_us[0].max(1e-9),
+        b.steps
     );
     out.push_str(
         "| scenario | N | update | steps | outcome | steps/s in-process | steps/s processes | step p50/p99 in-process (µs) | step p50/p99 processes (µs) | IPC overhead p50/p99 (µs) | of which world's own work p50/p99 (µs) | processes / in-process | overhead / floor |\n\

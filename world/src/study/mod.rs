@@ -1,9 +1,11 @@
 //! Studies over many runs: parameter sweeps in-process on all cores ([`sweep`]), the
 //! solver and runtime benchmarks ([`bench`](mod@bench)), the bare iceoryx2 ping-pong
-//! that is the runtime's latency floor ([`floor`]), and the bare Clarabel solve that is the
-//! solver's ([`solver_floor`]).
+//! that is the runtime's latency floor ([`floor`]), the bare Zenoh ping-pong over loopback
+//! TCP that is the Zenoh transport's ([`zenoh_floor`]), and the bare Clarabel solve that is
+//! the solver's ([`solver_floor`]).
 
 pub mod bench;
 pub mod floor;
 pub mod solver_floor;
 pub mod sweep;
+pub mod zenoh_floor;
