@@ -80,7 +80,7 @@ fn remote_agents_behind_a_delayed_link_reach_with_the_in_process_trajectory() {
         .args(["--listen", &format!("tcp/{WORLD_ADDR}:{port}"), "--remote", "all"])
         .stderr(Stdio::piped())
         .command();
-    let mut w = p
+    let w = p
         .command(Side::World, world)
         .spawn()
         .expect("the world starts in its namespace");
