@@ -3,7 +3,8 @@
 //! over Zenoh is the in-process one byte for byte; attach mode prints commands that connect
 //! and run as printed; a remote agent's SIGKILL is found by liveliness within 1 s; a killed
 //! world's remote agents exit within 1 s; a client of another run, of another protocol
-//! version, or claiming a taken id is refused and the run goes on unaffected.
+//! version, or claiming a taken id is refused and the run goes on unaffected; the README's
+//! TLS recipe (certificates made by the `openssl` command) runs over `tls/127.0.0.1`.
 
 use std::io::{BufRead, BufReader, Read};
 use std::net::TcpListener;
@@ -18,13 +19,17 @@ use tether_tests::{
 /// The protocol version override the agent reads (for tests only).
 const VERSION_OVERRIDE: &str = "TETHER_ZENOH_TEST_PROTOCOL";
 
-/// A loopback endpoint on a port free a moment ago.
-fn endpoint() -> String {
-    let port = TcpListener::bind("127.0.0.1:0")
+/// A loopback port free a moment ago.
+fn free_port() -> u16 {
+    TcpListener::bind("127.0.0.1:0")
         .and_then(|l| l.local_addr())
         .expect("a free loopback port")
-        .port();
-    format!("tcp/127.0.0.1:{port}")
+        .port()
+}
+
+/// A loopback TCP endpoint on a port free a moment ago.
+fn endpoint() -> String {
+    format!("tcp/127.0.0.1:{}", free_port())
 }
 
 /// The in-process trajectory of `scenario`, as bytes.
@@ -115,7 +120,10 @@ fn attach_over_zenoh_prints_commands_that_connect_and_run_as_printed() {
     let mut line = String::new();
     while printed.len() < 5 {
         line.clear();
-        assert!(err.read_line(&mut line).expect("world stderr") > 0, "no commands");
+        assert!(
+            err.read_line(&mut line).expect("world stderr") > 0,
+            "no commands"
+        );
         if let Some(cmd) = line.strip_prefix("  ") {
             printed.push(cmd.trim_end().to_string());
         }
@@ -165,20 +173,30 @@ fn a_remote_agents_sigkill_is_found_by_liveliness_within_a_second() {
     let events = out.join("events.jsonl");
     let found = loop {
         let text = std::fs::read_to_string(&events).unwrap_or_default();
-        if text.lines().any(|l| l.contains(r#""fault""#) && l.contains(r#""agent":3"#)) {
+        if text
+            .lines()
+            .any(|l| l.contains(r#""fault""#) && l.contains(r#""agent":3"#))
+        {
             break killed.elapsed();
         }
         assert!(killed.elapsed() < Duration::from_secs(20), "never recorded");
         std::thread::sleep(Duration::from_millis(5));
     };
-    println!("a remote agent's SIGKILL recorded after {} ms", found.as_millis());
+    println!(
+        "a remote agent's SIGKILL recorded after {} ms",
+        found.as_millis()
+    );
     assert!(found < Duration::from_secs(1), "recorded after {found:?}");
     assert!(w.wait().expect("the world").success());
     let faults = summary(&out)["faults"].as_array().unwrap().clone();
     assert_eq!(faults.len(), 1, "{faults:?}");
     let f = &faults[0];
     assert_eq!(
-        (f["agent"].as_u64(), f["kind"].as_str(), f["detected_by"].as_str()),
+        (
+            f["agent"].as_u64(),
+            f["kind"].as_str(),
+            f["detected_by"].as_str()
+        ),
         (Some(3), Some("dead"), Some("liveliness"))
     );
     for (i, a) in agents.iter_mut().enumerate() {
@@ -199,15 +217,24 @@ fn a_killed_worlds_remote_agents_exit_within_a_second() {
     let engine = engine_of(w.id());
     w.kill().expect("SIGKILL the world");
     let gone = all_gone(&pids, Duration::from_secs(10)).expect("every agent exits");
-    println!("attached remote agents exited {} ms after the world's SIGKILL", gone.as_millis());
+    println!(
+        "attached remote agents exited {} ms after the world's SIGKILL",
+        gone.as_millis()
+    );
     assert!(gone < Duration::from_secs(1), "after {gone:?}");
-    assert!(all_gone(&[engine], Duration::from_secs(5)).is_some(), "the engine died");
+    assert!(
+        all_gone(&[engine], Duration::from_secs(5)).is_some(),
+        "the engine died"
+    );
     w.wait().expect("the world is reaped");
     drop(agents);
     // as after any killed world, its iceoryx2 files stay until the next world starts
     std::thread::sleep(Duration::from_millis(1100));
     let next = TempRun::new("zwnext");
-    next.world("ch2-open").quiet().out(next.join("run")).succeeds();
+    next.world("ch2-open")
+        .quiet()
+        .out(next.join("run"))
+        .succeeds();
 
     // 2. agents the world started itself, connected over Zenoh; the engine killed (its
     // supervisor stops them too)
@@ -226,7 +253,10 @@ fn a_killed_worlds_remote_agents_exit_within_a_second() {
     // SAFETY: SIGKILL to our own grandchild, the world engine.
     unsafe { libc::kill(engine as libc::pid_t, libc::SIGKILL) };
     let gone = all_gone(&pids, Duration::from_secs(10)).expect("every agent exits");
-    println!("spawned remote agents exited {} ms after the engine's SIGKILL", gone.as_millis());
+    println!(
+        "spawned remote agents exited {} ms after the engine's SIGKILL",
+        gone.as_millis()
+    );
     assert!(gone < Duration::from_secs(1), "after {gone:?}");
     let st = wait_for_exit(&mut w, Duration::from_secs(20)).expect("the supervisor exits");
     assert_eq!(st.code(), Some(4), "the run is recorded as crashed");
@@ -268,7 +298,8 @@ fn another_run_another_version_and_a_taken_id_are_refused_and_the_run_goes_on() 
         .map(|id| {
             let mut cmd = remote(&t, &ep, id, 5);
             if id == 2 {
-                cmd.env("RUST_LOG", "tether_common=info").stderr(Stdio::piped());
+                cmd.env("RUST_LOG", "tether_common=info")
+                    .stderr(Stdio::piped());
             }
             cmd.spawn().expect("an agent starts")
         })
@@ -277,7 +308,10 @@ fn another_run_another_version_and_a_taken_id_are_refused_and_the_run_goes_on() 
     let mut line = String::new();
     while !line.contains("connected") {
         line.clear();
-        assert!(first.read_line(&mut line).expect("agent 2's stderr") > 0, "agent 2 ended");
+        assert!(
+            first.read_line(&mut line).expect("agent 2's stderr") > 0,
+            "agent 2 ended"
+        );
     }
     std::thread::spawn(move || std::io::copy(&mut first, &mut std::io::sink()));
     // a second agent 2 while the first holds the id
@@ -287,7 +321,10 @@ fn another_run_another_version_and_a_taken_id_are_refused_and_the_run_goes_on() 
         .expect("a second agent 2");
     assert!(!taken.status.success());
     let e = stderr(&taken);
-    assert!(e.contains("agent 2 of run") && e.contains("is taken"), "{e}");
+    assert!(
+        e.contains("agent 2 of run") && e.contains("is taken"),
+        "{e}"
+    );
     agents.push(remote(&t, &ep, 5, 5).spawn().expect("the leader starts"));
     let other = other.wait_with_output().expect("the other run's agent");
     assert!(!other.status.success());
@@ -302,4 +339,108 @@ fn another_run_another_version_and_a_taken_id_are_refused_and_the_run_goes_on() 
     }
     assert_eq!(summary(&out)["faults"].as_array().map(Vec::len), Some(0));
     assert!(trajectory_bytes(&out) == in_process(&t, "ch2-open"));
+}
+
+/// Runs `openssl` with `args` in `dir`; panics with its stderr if it fails.
+fn openssl(dir: &Path, args: &[&str]) {
+    let o = Command::new("openssl")
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("the openssl command (.ci/run installs it)");
+    assert!(
+        o.status.success(),
+        "openssl {}: {}",
+        args.join(" "),
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+#[test]
+fn the_readmes_tls_recipe_runs_over_loopback_with_the_in_process_trajectory() {
+    let t = TempRun::new("ztls");
+    let dir = t.join("pki");
+    std::fs::create_dir_all(&dir).expect("the certificates' folder");
+    // The README's recipe, with 127.0.0.1 for host A's address.
+    openssl(
+        &dir,
+        &[
+            "req",
+            "-x509",
+            "-newkey",
+            "rsa:2048",
+            "-nodes",
+            "-days",
+            "365",
+            "-subj",
+            "/CN=tether CA",
+            "-keyout",
+            "ca.key",
+            "-out",
+            "ca.pem",
+        ],
+    );
+    openssl(
+        &dir,
+        &[
+            "req",
+            "-newkey",
+            "rsa:2048",
+            "-nodes",
+            "-subj",
+            "/CN=tether world",
+            "-keyout",
+            "world.key",
+            "-out",
+            "world.csr",
+        ],
+    );
+    std::fs::write(dir.join("world.ext"), "subjectAltName=IP:127.0.0.1\n").expect("world.ext");
+    openssl(
+        &dir,
+        &[
+            "x509",
+            "-req",
+            "-in",
+            "world.csr",
+            "-CA",
+            "ca.pem",
+            "-CAkey",
+            "ca.key",
+            "-CAcreateserial",
+            "-days",
+            "365",
+            "-extfile",
+            "world.ext",
+            "-out",
+            "world.pem",
+        ],
+    );
+    let file = |name: &str| dir.join(name).display().to_string();
+    let config = dir.join("world.json5");
+    std::fs::write(
+        &config,
+        format!(
+            "{{ transport: {{ link: {{ tls: {{\n    listen_certificate: {:?},\n    \
+             listen_private_key: {:?},\n    root_ca_certificate: {:?},\n}} }} }} }}\n",
+            file("world.pem"),
+            file("world.key"),
+            file("ca.pem")
+        ),
+    )
+    .expect("world.json5");
+    let ep = format!("tls/127.0.0.1:{}", free_port());
+    let want = in_process(&t, "ch2-open");
+    let out = t.join("tls");
+    t.world("ch2-open")
+        .out(&out)
+        .quiet()
+        .args(["--listen", &ep, "--remote", "all", "--zenoh-config"])
+        .args([config.as_os_str()])
+        .succeeds();
+    assert_eq!(summary(&out)["outcome"], "reached", "over {ep}");
+    assert!(
+        trajectory_bytes(&out) == want,
+        "over {ep}: trajectory.csv differs from --mode inprocess"
+    );
 }

@@ -117,12 +117,20 @@ mod tests {
 
     #[test]
     fn endpoints_and_remote_ids_parse_or_are_named() {
-        assert_eq!(endpoint("tcp/127.0.0.1:7447").as_deref(), Ok("tcp/127.0.0.1:7447"));
-        assert!(endpoint("udp/127.0.0.1:7447").unwrap_err().contains("tcp/HOST:PORT"));
+        assert_eq!(
+            endpoint("tcp/127.0.0.1:7447").as_deref(),
+            Ok("tcp/127.0.0.1:7447")
+        );
+        assert!(endpoint("udp/127.0.0.1:7447")
+            .unwrap_err()
+            .contains("tcp/HOST:PORT"));
         assert_eq!(remote_ids("all"), Ok(RemoteIds(None)));
         assert_eq!(remote_ids("4,2"), Ok(RemoteIds(Some([2, 4].into()))));
         for bad in ["0", "2,x", "", "-1"] {
-            assert!(remote_ids(bad).unwrap_err().contains("not an agent id"), "{bad}");
+            assert!(
+                remote_ids(bad).unwrap_err().contains("not an agent id"),
+                "{bad}"
+            );
         }
     }
 

@@ -25,6 +25,12 @@ pub fn trajectory_bytes(dir: &Path) -> Vec<u8> {
     std::fs::read(&path).unwrap_or_else(|e| panic!("{}: cannot read: {e}", path.display()))
 }
 
+/// The SHA-256 of `DIR/trajectory.csv`, in lower-case hex: a trajectory's pin.
+pub fn trajectory_sha256(dir: &Path) -> String {
+    use sha2::{Digest, Sha256};
+    format!("{:x}", Sha256::digest(trajectory_bytes(dir)))
+}
+
 /// Writes `rows` to `DIR/trajectory.csv` with the world's own writer.
 pub fn write_trajectory(dir: &Path, rows: &[TrajectoryRow]) {
     let path = trajectory_path(dir);

@@ -1,5 +1,6 @@
-//! The shape of `bench --json` on tiny benches: the floors and the `floor_ratio` of every row
-//! (present, finite, positive), and the rows of a `--scenario` beside `open-wide`'s. No
+//! The shape of `bench --json` on tiny benches: the floors (iceoryx2, Zenoh, Clarabel) and the `floor_ratio` of every row
+//! (present, finite, positive), the rows of a `--scenario` beside `open-wide`'s, and the
+//! Zenoh runs of the sizes of `--zenoh-agents` only. No
 //! speed is asserted: the numbers depend on the machine.
 
 use serde_json::Value;
@@ -47,14 +48,23 @@ fn the_runtime_bench_has_a_scenario_row_beside_open_wide_with_floor_ratios() {
     let t = TempRun::new("bench-runtime-json");
     let b = bench_json(
         &t,
-        &["--agents", "2", "--steps", "3", "--scenario", "fig3-13"],
+        &[
+            "--agents",
+            "2",
+            "--steps",
+            "3",
+            "--scenario",
+            "fig3-13",
+            "--zenoh-agents",
+            "2",
+        ],
     );
     assert_eq!(b["steps"], 3);
-    let floor = b["floor_rtt_us"].as_array().expect("the ping-pong floor");
-    assert!(
-        floor.iter().all(|v| v.as_f64().is_some_and(|x| x > 0.0)),
-        "{b}"
-    );
+    for key in ["floor_rtt_us", "zenoh_floor_rtt_us"] {
+        let floor = b[key].as_array().expect("a ping-pong floor");
+        let [p50, p99] = [0, 1].map(|i| floor[i].as_f64().unwrap_or(f64::NAN));
+        assert!(p50 > 0.0 && p99 >= p50, "{key}: {b}");
+    }
     let rows = b["rows"].as_array().expect("rows");
     let seen: Vec<(&str, u64, &str, u64)> = rows
         .iter()
@@ -83,6 +93,17 @@ fn the_runtime_bench_has_a_scenario_row_beside_open_wide_with_floor_ratios() {
         positive(r, "processes_steps_per_s");
         assert!(r["outcome"].is_string(), "{r}");
         assert!(r.get("overhead_per_floor").is_none(), "renamed: {r}");
+        // `--zenoh-agents 2`: the N = 2 rows ran over Zenoh too, fig3-13's (N = 5) did not.
+        let zenoh = &r["zenoh"];
+        if r["agents"] == 2 {
+            for key in ["steps_per_s", "step_ratio", "floor_ratio"] {
+                positive(zenoh, key);
+            }
+            let step = zenoh["step_us"].as_array().expect("step_us");
+            assert!(step[0].as_f64().unwrap() > 0.0, "{r}");
+        } else {
+            assert!(zenoh.is_null(), "{r}");
+        }
     }
 }
 

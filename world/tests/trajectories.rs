@@ -6,8 +6,7 @@
 //! box, re-linearised half-planes, trust radius 0.025): every preset kept its outcome and
 //! step count, processes and in-process identical; the gradient rows are unchanged.
 
-use sha2::{Digest, Sha256};
-use tether_tests::{describe, trajectory_bytes, TempRun, WorldCmd};
+use tether_tests::{describe, trajectory_sha256, TempRun, WorldCmd};
 
 /// (preset, update, controller, SHA-256 of trajectory.csv).
 const RECORDED: [(&str, &str, &str, &str); 20] = [
@@ -159,7 +158,7 @@ fn hash(
     if o.status.code() != Some(0) {
         return Err(format!("{line}\n{}", describe(&o)));
     }
-    Ok(format!("{:x}", Sha256::digest(trajectory_bytes(&out))))
+    Ok(trajectory_sha256(&out))
 }
 
 fn check(mode: &str, extra: &[&str], updates: &[&str]) {

@@ -55,7 +55,7 @@ pub enum Command {
         overrides: Vec<Override>,
     },
     /// Measure the runtime (in-process against processes, several flock sizes and any
-    /// `--scenario`, beside the bare iceoryx2 floor), or with `--solver` the follower's solve
+    /// `--scenario`, beside the bare iceoryx2 and Zenoh floors), or with `--solver` the follower's solve
     /// time on presets beside a bare Clarabel floor; prints a markdown table.
     Bench(BenchArgs),
     /// Solve every problem of a `--dump-problems` file again with this build's solver and
@@ -156,6 +156,10 @@ pub enum Command {
         /// The ping-pong's run name.
         #[arg(long, value_parser = args::run_name)]
         run: String,
+        /// Connect to the bench over Zenoh at this endpoint instead of iceoryx2 (the Zenoh
+        /// floor).
+        #[arg(long, value_name = "ENDPOINT")]
+        zenoh: Option<String>,
     },
 }
 
@@ -195,6 +199,10 @@ pub struct BenchArgs {
     /// one CPU (default: off).
     #[arg(long)]
     pub pin: bool,
+    /// Flock sizes whose runtime rows also run as processes over Zenoh on loopback TCP
+    /// (`open-wide`'s and a `--scenario`'s whose N is listed); `0` for none.
+    #[arg(long, value_delimiter = ',', value_name = "N,...", default_values_t = crate::study::bench::ZENOH_AGENTS)]
+    pub zenoh_agents: Vec<usize>,
     /// Print JSON instead of a markdown table.
     #[arg(long)]
     pub json: bool,
@@ -402,7 +410,11 @@ fn dispatch(command: Command) -> Result<i32, String> {
             }
             Ok(0)
         }
-        Command::Pong { run } => crate::study::floor::pong(&run).map(|()| 0),
+        Command::Pong { run, zenoh: None } => crate::study::floor::pong(&run).map(|()| 0),
+        Command::Pong {
+            run,
+            zenoh: Some(endpoint),
+        } => crate::study::zenoh_floor::pong(&run, &endpoint).map(|()| 0),
         Command::Bench(args) => bench(&args).map(|()| 0),
         Command::Resolve {
             file,
@@ -496,6 +508,7 @@ fn bench(args: &BenchArgs) -> Result<(), String> {
             &args.scenario,
             &settings,
             args.pin,
+            &args.zenoh_agents,
             args.quiet,
         )?;
         if args.json {

@@ -289,18 +289,16 @@ impl Processes {
         } else {
             self.children.spawn(id)
         };
-        let restarted = respawn
-            .map_err(|e| e.to_string())
-            .and_then(|()| {
-                let missing = self
-                    .await_hello(&[id], self.launch.connect_timeout)
-                    .map_err(|e| e.to_string())?;
-                if missing.is_empty() {
-                    Ok(())
-                } else {
-                    Err("the new process did not connect".into())
-                }
-            });
+        let restarted = respawn.map_err(|e| e.to_string()).and_then(|()| {
+            let missing = self
+                .await_hello(&[id], self.launch.connect_timeout)
+                .map_err(|e| e.to_string())?;
+            if missing.is_empty() {
+                Ok(())
+            } else {
+                Err("the new process did not connect".into())
+            }
+        });
         match restarted {
             Ok(()) => {
                 let restart = |detail: String| {

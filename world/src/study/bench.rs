@@ -1,7 +1,9 @@
 //! `tether-world bench`: measurements, not tests; the numbers go in the README.
 //!
 //! - [`runtime`]: the flock in-process against the flock as processes, for several flock
-//!   sizes and both update modes, beside the bare iceoryx2 round trip ([`crate::study::floor`]);
+//!   sizes and both update modes, beside the bare iceoryx2 round trip ([`crate::study::floor`]),
+//!   and for the sizes asked, the processes again with every agent over Zenoh on loopback TCP,
+//!   beside the bare Zenoh round trip ([`crate::study::zenoh_floor`]);
 //! - [`solver`] (`--solver`): how long the follower's MPC takes per step on each preset,
 //!   beside a bare Clarabel solve of a fixed small SOCP ([`crate::study::solver_floor`]).
 
@@ -11,8 +13,10 @@ use crate::progress::Progress;
 use crate::scenario::{self, Source};
 use crate::simulation::{Event, Sink, StepRecord, World};
 use crate::study::solver_floor::{self, SolverFloor};
+use crate::study::zenoh_floor::free_port;
 use serde::Serialize;
 use std::time::Instant;
+use tether_common::ipc::zenoh::{Remote, ZenohSettings};
 use tether_common::{Mode, RunPlan, SolveStatus, SolverSettings, UpdateMode};
 
 /// One preset in one update mode.
@@ -208,6 +212,25 @@ pub struct RuntimeRow {
     pub step_ratio: f64,
     /// IPC overhead p50 / the floor's round-trip p50.
     pub floor_ratio: f64,
+    /// The processes again with every agent over Zenoh on loopback TCP (`run --listen
+    /// tcp/127.0.0.1:PORT --remote all`), for the flock sizes of `--zenoh-agents`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub zenoh: Option<ZenohRow>,
+}
+
+/// A runtime row's flock as processes over Zenoh.
+#[derive(Debug, Clone, Serialize)]
+pub struct ZenohRow {
+    /// Steps per second.
+    pub steps_per_s: f64,
+    /// Whole step p50 / p99 (µs).
+    pub step_us: [f64; 2],
+    /// IPC overhead per step p50 / p99 (µs), as [`RuntimeRow::overhead_us`].
+    pub overhead_us: [f64; 2],
+    /// Step p50 over Zenoh / step p50 over iceoryx2.
+    pub step_ratio: f64,
+    /// IPC overhead p50 / the Zenoh floor's round-trip p50.
+    pub floor_ratio: f64,
 }
 
 /// The whole runtime bench: the rows and the floor.
@@ -215,8 +238,10 @@ pub struct RuntimeRow {
 pub struct RuntimeBench {
     /// Steps per `open-wide` run.
     pub steps: u64,
-    /// The bare ping-pong round trip p50 / p99 (µs).
+    /// The bare iceoryx2 ping-pong round trip p50 / p99 (µs).
     pub floor_rtt_us: [f64; 2],
+    /// The bare Zenoh ping-pong round trip over loopback TCP p50 / p99 (µs).
+    pub zenoh_floor_rtt_us: [f64; 2],
     /// One row per flock size and update mode.
     pub rows: Vec<RuntimeRow>,
 }
@@ -269,24 +294,24 @@ fn p50_p99_us(v: &[u64]) -> [f64; 2] {
 /// Steps per `open-wide` run of the runtime bench when `--steps` is not given.
 pub const RUNTIME_STEPS: u64 = 100;
 
+/// Flock sizes whose runtime rows also run over Zenoh when `--zenoh-agents` is not given.
+pub const ZENOH_AGENTS: [usize; 3] = [5, 10, 20];
+
 /// Runs the obstacle-free `open-wide` preset with `sizes` agents, then each of `scenarios` (a
-/// preset or a file), in both update modes, in-process and as processes, beside the bare
-/// ping-pong floor, showing the cases done (scenario x update x mode) on stderr unless
-/// `quiet`. With `pin`, the processes runs pin every process to one CPU (`run --pin`). `open-wide` runs `steps` steps ([`RUNTIME_STEPS`] if none), a scenario to its own
-/// end unless `steps` caps it.
+/// preset or a file), in both update modes, in-process and as processes (and, for a flock
+/// whose N is in `zenoh_sizes`, as processes over Zenoh), beside the bare ping-pong floors,
+/// showing the cases done (scenario x update x mode) on stderr unless `quiet`. With `pin`,
+/// the processes runs pin every process to one CPU (`run --pin`). `open-wide` runs `steps`
+/// steps ([`RUNTIME_STEPS`] if none), a scenario to its own end unless `steps` caps it.
 pub fn runtime(
     sizes: &[usize],
     steps: Option<u64>,
     scenarios: &[String],
     settings: &SolverSettings,
     pin: bool,
+    zenoh_sizes: &[usize],
     quiet: bool,
 ) -> Result<RuntimeBench, String> {
-    let progress = Progress::new(
-        "case",
-        ((sizes.len() + scenarios.len()) * 2 * 2) as u64,
-        quiet,
-    );
     let open_steps = steps.unwrap_or(RUNTIME_STEPS);
     let mut cases = Vec::new();
     for &n in sizes {
@@ -300,8 +325,15 @@ pub fn runtime(
         let s = scenario::load(&Source::from_arg(name), &overrides).map_err(|e| e.to_string())?;
         cases.push((format!("c{i}"), s));
     }
+    let over_zenoh = |s: &scenario::Scenario| zenoh_sizes.contains(&s.agents());
+    let modes: usize = cases
+        .iter()
+        .map(|(_, s)| 2 + usize::from(over_zenoh(s)))
+        .sum();
+    let progress = Progress::new("case", (modes * 2) as u64, quiet);
     let floor = crate::study::floor::ping(2000)?;
     let floor_rtt_us = p50_p99_us(&floor);
+    let zenoh_floor_rtt_us = p50_p99_us(&crate::study::zenoh_floor::ping(2000)?);
     let mut rows = Vec::new();
     for (tag, scenario) in &cases {
         for update in [UpdateMode::Simultaneous, UpdateMode::Sequential] {
@@ -311,15 +343,17 @@ pub fn runtime(
                 settings,
                 tag,
                 pin,
+                zenoh: over_zenoh(scenario),
                 progress: &progress,
             };
-            rows.push(bench.row(floor_rtt_us[0])?);
+            rows.push(bench.row(floor_rtt_us[0], zenoh_floor_rtt_us[0])?);
         }
     }
     progress.finish("done");
     Ok(RuntimeBench {
         steps: open_steps,
         floor_rtt_us,
+        zenoh_floor_rtt_us,
         rows,
     })
 }
@@ -334,12 +368,15 @@ struct Pair<'a> {
     tag: &'a str,
     /// Pin the processes to CPUs (`run --pin`).
     pin: bool,
+    /// Run the processes over Zenoh too.
+    zenoh: bool,
     progress: &'a Progress,
 }
 
 impl Pair<'_> {
-    /// Runs both modes; `floor_p50` is the ping-pong's round-trip p50 (µs).
-    fn row(&self, floor_p50: f64) -> Result<RuntimeRow, String> {
+    /// Runs both modes (and over Zenoh if asked); `floor_p50` and `zenoh_floor_p50` are the
+    /// ping-pongs' round-trip p50s (µs).
+    fn row(&self, floor_p50: f64, zenoh_floor_p50: f64) -> Result<RuntimeRow, String> {
         let (scenario, update) = (self.scenario, self.update);
         let sequential = update == UpdateMode::Sequential;
         let measure = |flock: &mut dyn crate::flock::Flock| {
@@ -369,16 +406,18 @@ impl Pair<'_> {
                 .inc(format_args!("last {name} N={n} {} {mode}", update.as_str()))
         };
         done("inprocess");
-        let launch = Launch {
+        let launch = |transport: &str, remote: Option<Remote>| Launch {
             pin: self.pin,
+            remote,
             ..Launch::new(format!(
-                "b{}{}{}",
+                "b{}{}{}{transport}",
                 std::process::id(),
                 self.tag,
                 if sequential { "q" } else { "s" }
             ))
         };
-        let mut processes = Processes::start(&briefing, &launch).map_err(|e| e.to_string())?;
+        let mut processes =
+            Processes::start(&briefing, &launch("", None)).map_err(|e| e.to_string())?;
         let (_, pr_rate, pr_times) = measure(&mut processes);
         drop(processes);
         done("processes");
@@ -387,6 +426,30 @@ impl Pair<'_> {
             p50_p99_us(&pr_times.step),
             p50_p99_us(&pr_times.overhead),
         );
+        let zenoh = if self.zenoh {
+            let remote = Remote {
+                settings: ZenohSettings {
+                    endpoint: format!("tcp/127.0.0.1:{}", free_port()?),
+                    file: None,
+                },
+                ids: None,
+            };
+            let mut processes = Processes::start(&briefing, &launch("z", Some(remote)))
+                .map_err(|e| e.to_string())?;
+            let (_, rate, times) = measure(&mut processes);
+            drop(processes);
+            done("processes over zenoh");
+            let (step, over) = (p50_p99_us(&times.step), p50_p99_us(&times.overhead));
+            Some(ZenohRow {
+                steps_per_s: rate,
+                step_us: step,
+                overhead_us: over,
+                step_ratio: step[0] / prs[0].max(1e-9),
+                floor_ratio: over[0] / zenoh_floor_p50.max(1e-9),
+            })
+        } else {
+            None
+        };
         Ok(RuntimeRow {
             scenario: name.clone(),
             agents: n,
@@ -401,6 +464,7 @@ impl Pair<'_> {
             world_us: p50_p99_us(&pr_times.world),
             step_ratio: prs[0] / ins[0].max(1e-9),
             floor_ratio: over[0] / floor_p50.max(1e-9),
+            zenoh,
         })
     }
 }
@@ -408,8 +472,13 @@ impl Pair<'_> {
 /// The runtime bench as a markdown table.
 pub fn runtime_markdown(b: &RuntimeBench) -> String {
     let mut out = format!(
-        "Floor (bare iceoryx2 ping-pong between two processes, pub-sub + event): round trip p50 {:.1} µs, p99 {:.1} µs. {} steps per `open-wide` run; a named scenario runs to its end unless `--steps` caps it.\n\n",
-        b.floor_rtt_us[0], b.floor_rtt_us[1], b.steps
+        "Floor (bare iceoryx2 ping-pong between two processes, pub-sub + event): round trip p50 {:.1} µs, p99 {:.1} µs. Zenoh floor (the same over loopback TCP, sync API): p50 {:.1} µs, p99 {:.1} µs ({:.1}x iceoryx2's p50). {} steps per `open-wide` run; a named scenario runs to its end unless `--steps` caps it.\n\n",
+        b.floor_rtt_us[0],
+        b.floor_rtt_us[1],
+        b.zenoh_floor_rtt_us[0],
+        b.zenoh_floor_rtt_us[1],
+        b.zenoh_floor_rtt_us[0] / b.floor_rtt_us[0].max(1e-9),
+        b.steps
     );
     out.push_str(
         "| scenario | N | update | steps | outcome | steps/s in-process | steps/s processes | step p50/p99 in-process (µs) | step p50/p99 processes (µs) | IPC overhead p50/p99 (µs) | of which world's own work p50/p99 (µs) | processes / in-process | overhead / floor |\n\
@@ -436,6 +505,29 @@ pub fn runtime_markdown(b: &RuntimeBench) -> String {
             r.step_ratio,
             r.floor_ratio
         ));
+    }
+    if b.rows.iter().any(|r| r.zenoh.is_some()) {
+        out.push_str(
+            "\nOver Zenoh (processes, every agent over loopback TCP):\n\n\
+             | scenario | N | update | steps/s over Zenoh | step p50/p99 over Zenoh (µs) | IPC overhead p50/p99 (µs) | Zenoh / iceoryx2 step p50 | overhead / Zenoh floor |\n\
+             |---|---:|---|---:|---:|---:|---:|---:|\n",
+        );
+        for r in &b.rows {
+            let Some(z) = &r.zenoh else { continue };
+            out.push_str(&format!(
+                "| {} | {} | {} | {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.2} | {:.1} |\n",
+                r.scenario,
+                r.agents,
+                r.update,
+                z.steps_per_s,
+                z.step_us[0],
+                z.step_us[1],
+                z.overhead_us[0],
+                z.overhead_us[1],
+                z.step_ratio,
+                z.floor_ratio
+            ));
+        }
     }
     out
 }

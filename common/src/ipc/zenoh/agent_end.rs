@@ -159,20 +159,23 @@ fn ask(
         let replies = session
             .get(&key)
             .payload(payload.clone())
-            .timeout(until.saturating_duration_since(asked).max(Duration::from_millis(100)))
+            .timeout(
+                until
+                    .saturating_duration_since(asked)
+                    .max(Duration::from_millis(100)),
+            )
             .wait()
             .map_err(ZenohError::of("query", &key))?;
         if let Ok(reply) = replies.recv() {
             return match reply.into_result() {
                 Ok(sample) => {
                     let bytes = sample.payload().to_bytes();
-                    let body =
-                        envelope::open(&bytes, Kind::Config).map_err(|source| {
-                            ConnectError::Envelope {
-                                run: run.into(),
-                                source,
-                            }
-                        })?;
+                    let body = envelope::open(&bytes, Kind::Config).map_err(|source| {
+                        ConnectError::Envelope {
+                            run: run.into(),
+                            source,
+                        }
+                    })?;
                     serde_json::from_slice(body).map_err(ConnectError::Decode)
                 }
                 Err(refusal) => Err(ConnectError::Refused {
@@ -190,7 +193,9 @@ fn ask(
             });
         }
         // no queryable matched (no world of this run yet): ask again shortly
-        std::thread::sleep(Duration::from_millis(100).min(until.saturating_duration_since(Instant::now())));
+        std::thread::sleep(
+            Duration::from_millis(100).min(until.saturating_duration_since(Instant::now())),
+        );
     }
 }
 
@@ -231,7 +236,9 @@ impl AgentEnd for ZenohAgent {
                     return Ok(Order::Decide { view, received_ns });
                 }
                 Ok(Note::WorldAlive) => continue,
-                Ok(Note::WorldGone) | Err(_) => return Err(ServeError::WorldLost(self.run.clone())),
+                Ok(Note::WorldGone) | Err(_) => {
+                    return Err(ServeError::WorldLost(self.run.clone()))
+                }
             }
         }
     }

@@ -60,7 +60,11 @@ pub fn agent(s: &ZenohSettings, timeout: Duration) -> Result<Config, ConfigError
     let mut c = base(s)?;
     set(&mut c, "connect/endpoints", endpoints(&s.endpoint))?;
     set(&mut c, "listen/endpoints", "[]".into())?;
-    set(&mut c, "connect/timeout_ms", timeout.as_millis().to_string())?;
+    set(
+        &mut c,
+        "connect/timeout_ms",
+        timeout.as_millis().to_string(),
+    )?;
     set(&mut c, "connect/exit_on_failure", "true".into())?;
     Ok(c)
 }
@@ -121,7 +125,10 @@ mod tests {
     #[test]
     fn a_bad_endpoint_or_file_is_named() {
         let e = world(&settings("nonsense")).unwrap_err().to_string();
-        assert!(e.contains("listen/endpoints") && e.contains("nonsense"), "{e}");
+        assert!(
+            e.contains("listen/endpoints") && e.contains("nonsense"),
+            "{e}"
+        );
         let e = world(&ZenohSettings {
             endpoint: "tcp/127.0.0.1:1".into(),
             file: Some("no-such-zenoh.json5".into()),

@@ -129,9 +129,7 @@ pub fn message<T: Zeroed>(bytes: &[u8], want: Kind) -> Result<Box<T>, EnvelopeEr
     let mut m = zeroed::<T>();
     // SAFETY: `b` has exactly the size of `T`, and any bit pattern of a `Zeroed` type is
     // valid (integers and floats only).
-    unsafe {
-        std::ptr::copy_nonoverlapping(b.as_ptr(), (&mut *m as *mut T).cast::<u8>(), b.len())
-    };
+    unsafe { std::ptr::copy_nonoverlapping(b.as_ptr(), (&mut *m as *mut T).cast::<u8>(), b.len()) };
     Ok(m)
 }
 

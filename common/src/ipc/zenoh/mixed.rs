@@ -96,11 +96,19 @@ impl WorldEnd for Mixed {
         alive: &mut dyn FnMut(AgentId) -> bool,
     ) -> Result<Vec<Inbox>, StepError> {
         let until = Instant::now() + within;
-        let (remote, local): (Vec<AgentId>, Vec<AgentId>) =
-            wanted.iter().copied().partition(|&id| self.remote.contains(&id));
-        let mut near = self.local.collect(&local, awaited, within, alive)?.into_iter();
+        let (remote, local): (Vec<AgentId>, Vec<AgentId>) = wanted
+            .iter()
+            .copied()
+            .partition(|&id| self.remote.contains(&id));
+        let mut near = self
+            .local
+            .collect(&local, awaited, within, alive)?
+            .into_iter();
         let left = until.saturating_duration_since(Instant::now());
-        let mut far = self.zenoh.collect(&remote, awaited, left, alive)?.into_iter();
+        let mut far = self
+            .zenoh
+            .collect(&remote, awaited, left, alive)?
+            .into_iter();
         Ok(wanted
             .iter()
             .map(|id| {

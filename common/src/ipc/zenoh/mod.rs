@@ -45,10 +45,7 @@ pub struct ZenohError {
 
 impl ZenohError {
     /// A closure that turns Zenoh's error of `op` on `what` into this.
-    pub(crate) fn of<E: std::fmt::Display>(
-        op: &'static str,
-        what: &str,
-    ) -> impl FnOnce(E) -> Self {
+    pub(crate) fn of<E: std::fmt::Display>(op: &'static str, what: &str) -> impl FnOnce(E) -> Self {
         let what = what.to_string();
         move |e| Self {
             op,

@@ -70,7 +70,12 @@ pub struct ZenohWorld {
     run: String,
     views: BTreeMap<AgentId, Publisher<'static>>,
     shared: Arc<Shared>,
-    _declared: (LivelinessToken, Queryable<()>, Subscriber<()>, Subscriber<()>),
+    _declared: (
+        LivelinessToken,
+        Queryable<()>,
+        Subscriber<()>,
+        Subscriber<()>,
+    ),
     session: Session,
 }
 
@@ -359,7 +364,10 @@ mod tests {
         let e = admit(&mut s, &other).unwrap_err();
         assert_eq!(
             e,
-            format!("protocol version mismatch: the agent speaks tether Zenoh protocol 7, the world {}", envelope::PROTOCOL)
+            format!(
+                "protocol version mismatch: the agent speaks tether Zenoh protocol 7, the world {}",
+                envelope::PROTOCOL
+            )
         );
     }
 }

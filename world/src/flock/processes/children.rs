@@ -38,9 +38,7 @@ impl Children {
         Self {
             run: launch.run.clone(),
             agents,
-            remote: remote
-                .and_then(|r| r.ids(agents).ok())
-                .unwrap_or_default(),
+            remote: remote.and_then(|r| r.ids(agents).ok()).unwrap_or_default(),
             connect,
             bin_dir: launch.bin_dir.clone(),
             cpus: Some(super::affinity::allowed()).filter(|c| launch.pin && !c.is_empty()),
