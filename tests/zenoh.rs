@@ -444,3 +444,99 @@ fn the_readmes_tls_recipe_runs_over_loopback_with_the_in_process_trajectory() {
         "over {ep}: trajectory.csv differs from --mode inprocess"
     );
 }
+
+/// The faults of `summary.json` in `out` as (agent, step, kind, detected_by, action).
+fn faults_of(out: &Path) -> Vec<(u64, u64, String, String, String)> {
+    let s = summary(out);
+    let text = |f: &serde_json::Value, k: &str| f[k].as_str().unwrap_or_default().to_string();
+    s["faults"]
+        .as_array()
+        .unwrap_or_else(|| panic!("faults in {s}"))
+        .iter()
+        .map(|f| {
+            (
+                f["agent"].as_u64().unwrap(),
+                f["step"].as_u64().unwrap(),
+                text(f, "kind"),
+                text(f, "detected_by"),
+                text(f, "action"),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn kill_stall_corrupt_and_chaos_work_for_remote_agents_the_world_started() {
+    let t = TempRun::new("zfaults");
+    // The README's fault example, every agent over Zenoh.
+    let out = t.join("faults");
+    t.world("fig3-13")
+        .out(&out)
+        .quiet()
+        .deadline_ms(300)
+        .args(["--listen", &endpoint(), "--remote", "all"])
+        .args(["--kill", "2@20", "--kill", "5@60", "--stall", "3@30:500"])
+        .args(["--corrupt", "4@40", "--on-fault", "restart"])
+        .succeeds();
+    let faults = faults_of(&out);
+    let has = |agent: u64, step: u64, kind: &str, action: &str| {
+        faults
+            .iter()
+            .any(|f| (f.0, f.1, f.2.as_str(), f.4.as_str()) == (agent, step, kind, action))
+    };
+    assert!(has(2, 20, "dead", "restart"), "the killed follower: {faults:?}");
+    assert!(has(5, 60, "dead", "restart"), "the killed leader: {faults:?}");
+    assert!(has(3, 30, "missed_deadline", "skip"), "the stall: {faults:?}");
+    assert!(has(4, 40, "invalid_input", "skip"), "the corrupt input: {faults:?}");
+    let s = summary(&out);
+    let rejoined: Vec<(u64, u64)> = s["rejoined"]
+        .as_array()
+        .expect("rejoined")
+        .iter()
+        .map(|r| (r["agent"].as_u64().unwrap(), r["step"].as_u64().unwrap()))
+        .collect();
+    assert_eq!(rejoined, [(2, 21), (5, 61)], "restarted over Zenoh: {s}");
+    assert_eq!(s["outcome"], "reached", "{s}");
+
+    // A seeded storm over Zenoh (with a restart hold, so that a restarted agent's first
+    // answer is no wall-clock race; see tests/faults.rs): every kill and every stall the
+    // world injected is a recorded fault, and every killed agent came back.
+    let out = t.join("chaos");
+    t.world("fig3-13")
+        .out(&out)
+        .quiet()
+        .deadline_ms(300)
+        .args(["--listen", &endpoint(), "--remote", "all"])
+        .args(["--chaos", "5:0.02", "--on-fault", "restart"])
+        .args(["--restart-hold-ms", "20000", "--set", "run.max_steps=60"])
+        .succeeds();
+    let events = std::fs::read_to_string(out.join("events.jsonl")).expect("events.jsonl");
+    let injected: Vec<(u64, u64, String)> = events
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).expect("an event"))
+        .filter(|e| e["kind"] == "injected")
+        .map(|e| {
+            let fault = e["fault"].as_str().unwrap_or_default().to_string();
+            (e["agent"].as_u64().unwrap(), e["step"].as_u64().unwrap(), fault)
+        })
+        .collect();
+    assert!(!injected.is_empty(), "the storm injected something");
+    let faults = faults_of(&out);
+    for (agent, step, fault) in &injected {
+        let want = if fault == "kill" { "dead" } else { "missed_deadline" };
+        assert!(
+            faults
+                .iter()
+                .any(|f| (f.0, f.1, f.2.as_str()) == (*agent, *step, want)),
+            "the injected {fault} of agent {agent} at step {step} is a recorded {want}: {faults:?}"
+        );
+    }
+    let kills = injected.iter().filter(|i| i.2 == "kill").count();
+    let rejoined = summary(&out)["rejoined"].as_array().map_or(0, Vec::len);
+    assert_eq!(rejoined, kills, "every killed remote agent came back");
+    eprintln!(
+        "chaos 5:0.02 over Zenoh: {kills} kills, {} stalls, {} faults",
+        injected.len() - kills,
+        faults.len()
+    );
+}
