@@ -484,10 +484,22 @@ fn kill_stall_corrupt_and_chaos_work_for_remote_agents_the_world_started() {
             .iter()
             .any(|f| (f.0, f.1, f.2.as_str(), f.4.as_str()) == (agent, step, kind, action))
     };
-    assert!(has(2, 20, "dead", "restart"), "the killed follower: {faults:?}");
-    assert!(has(5, 60, "dead", "restart"), "the killed leader: {faults:?}");
-    assert!(has(3, 30, "missed_deadline", "skip"), "the stall: {faults:?}");
-    assert!(has(4, 40, "invalid_input", "skip"), "the corrupt input: {faults:?}");
+    assert!(
+        has(2, 20, "dead", "restart"),
+        "the killed follower: {faults:?}"
+    );
+    assert!(
+        has(5, 60, "dead", "restart"),
+        "the killed leader: {faults:?}"
+    );
+    assert!(
+        has(3, 30, "missed_deadline", "skip"),
+        "the stall: {faults:?}"
+    );
+    assert!(
+        has(4, 40, "invalid_input", "skip"),
+        "the corrupt input: {faults:?}"
+    );
     let s = summary(&out);
     let rejoined: Vec<(u64, u64)> = s["rejoined"]
         .as_array()
@@ -517,13 +529,21 @@ fn kill_stall_corrupt_and_chaos_work_for_remote_agents_the_world_started() {
         .filter(|e| e["kind"] == "injected")
         .map(|e| {
             let fault = e["fault"].as_str().unwrap_or_default().to_string();
-            (e["agent"].as_u64().unwrap(), e["step"].as_u64().unwrap(), fault)
+            (
+                e["agent"].as_u64().unwrap(),
+                e["step"].as_u64().unwrap(),
+                fault,
+            )
         })
         .collect();
     assert!(!injected.is_empty(), "the storm injected something");
     let faults = faults_of(&out);
     for (agent, step, fault) in &injected {
-        let want = if fault == "kill" { "dead" } else { "missed_deadline" };
+        let want = if fault == "kill" {
+            "dead"
+        } else {
+            "missed_deadline"
+        };
         assert!(
             faults
                 .iter()
