@@ -4,7 +4,9 @@
 //! and run as printed; a remote agent's SIGKILL is found by liveliness within 1 s; a killed
 //! world's remote agents exit within 1 s; a client of another run, of another protocol
 //! version, or claiming a taken id is refused and the run goes on unaffected; the README's
-//! TLS recipe (certificates made by the `openssl` command) runs over `tls/127.0.0.1`.
+//! TLS recipe (certificates made by the `openssl` command) runs over `tls/127.0.0.1`; the
+//! fault flags work for remote agents the world started; `--profile` and `--trace` cover
+//! the remote agents' hops.
 
 use std::io::{BufRead, BufReader, Read};
 use std::net::TcpListener;
@@ -559,4 +561,57 @@ fn kill_stall_corrupt_and_chaos_work_for_remote_agents_the_world_started() {
         injected.len() - kills,
         faults.len()
     );
+}
+
+#[test]
+fn profile_and_trace_cover_the_hops_over_zenoh() {
+    let t = TempRun::new("zprof");
+    let out = t.join("run");
+    let trace = t.join("trace.json");
+    t.world("ch2-open")
+        .out(&out)
+        .quiet()
+        .args([
+            "--listen",
+            &endpoint(),
+            "--remote",
+            "2,4",
+            "--profile",
+            "--trace",
+        ])
+        .args([trace.as_os_str()])
+        .succeeds();
+    let steps = summary(&out)["steps"].as_u64().expect("steps");
+    let csv = std::fs::read_to_string(out.join("latency.csv")).expect("latency.csv");
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().expect("a header").split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).expect(name);
+    let (id, rtt, down) = (col("id"), col("round_trip_us"), col("downlink_us"));
+    let mut remote_rows = 0;
+    for line in lines {
+        let f: Vec<&str> = line.split(',').collect();
+        if ["2", "4"].contains(&f[id]) {
+            remote_rows += 1;
+            for c in [rtt, down] {
+                let v: f64 = f[c].parse().unwrap_or(f64::NAN);
+                assert!(v.is_finite() && v > 0.0, "{} = {v} in {line}", head[c]);
+            }
+        }
+    }
+    assert_eq!(
+        remote_rows,
+        2 * steps,
+        "a latency row for the remote agents 2 and 4 at every step"
+    );
+    let trace: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&trace).expect("the trace")).unwrap();
+    let events = trace["traceEvents"].as_array().expect("traceEvents");
+    for pid in [2, 4] {
+        assert!(
+            events
+                .iter()
+                .any(|e| e["name"] == "downlink" && e["pid"] == pid),
+            "agent {pid}'s track has its Zenoh downlinks"
+        );
+    }
 }
