@@ -3,6 +3,7 @@
 use crate::scenario::Scenario;
 use crate::simulation::diagnosis::{self, Context, Disconnection, DisconnectionEvent};
 use crate::simulation::failure::{self, Failure};
+use crate::simulation::metrics::GroundTruth;
 use crate::simulation::outcome::{Outcome, COLLISION_TOLERANCE};
 use crate::simulation::{Event, RunEnd, Sink, StepRecord};
 use hdrhistogram::Histogram;
@@ -254,7 +255,7 @@ impl Sink for SummaryBuilder {
         }
         s.min_fiedler = s.min_fiedler.min(t.fiedler);
         let positions: Vec<_> = r.agents.iter().map(|a| a.position).collect();
-        s.collisions += count_collisions(&self.scenario, &positions);
+        s.collisions += collisions_at(&self.scenario, &positions, t);
         for a in &r.agents {
             if r.last {
                 continue;
@@ -300,6 +301,29 @@ impl Sink for SummaryBuilder {
     }
 }
 
+/// [`count_collisions`] of a recorded step, whose ground truth `truth` holds the exact
+/// closest pair and closest circle: where neither is under its limit the count is 0 without
+/// a look at every pair (that O(N^2) scan per step was the recording's largest cost past
+/// 1,000 agents).
+fn collisions_at(
+    scenario: &Scenario,
+    positions: &[tether_common::Vec2],
+    truth: &GroundTruth,
+) -> u64 {
+    let p = &scenario.params;
+    let pairs_clear = truth
+        .closest_pair
+        .is_none_or(|c| c.2 >= p.d_c - COLLISION_TOLERANCE);
+    let circles_clear = truth
+        .closest_obstacle
+        .is_none_or(|c| c.1 >= p.d_o - COLLISION_TOLERANCE);
+    if pairs_clear && circles_clear {
+        0
+    } else {
+        count_collisions(scenario, positions)
+    }
+}
+
 /// Counts collisions of one state: pairs closer than `D_c` and agents closer than `D_o` to
 /// an obstacle.
 pub fn count_collisions(scenario: &Scenario, positions: &[tether_common::Vec2]) -> u64 {
@@ -318,4 +342,42 @@ pub fn count_collisions(scenario: &Scenario, positions: &[tether_common::Vec2]) 
         }
     }
     count
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::{self, Source};
+    use rand::{Rng, SeedableRng};
+    use tether_common::Vec2;
+
+    #[test]
+    fn the_collisions_of_a_step_are_counted_as_over_every_pair() {
+        let sc = scenario::load(&Source::from_arg("fig3-13"), &[]).expect("fig3-13");
+        let p = &sc.params;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(305);
+        let (mut hit, mut clear) = (0, 0);
+        for _ in 0..400 {
+            let n = rng.random_range(2..12);
+            // a patch of the corridor, from sparse to crowded, walls included
+            let (cx, cy) = (rng.random_range(-1.0..6.0), rng.random_range(-1.0..1.0));
+            let side = rng.random_range(0.2..4.0);
+            let positions: Vec<Vec2> = (0..n)
+                .map(|_| {
+                    let (dx, dy) = (rng.random_range(-side..side), rng.random_range(-side..side));
+                    Vec2::new(cx + dx, cy + dy)
+                })
+                .collect();
+            let present = vec![true; n];
+            let truth = GroundTruth::measure_present(p, &sc.obstacles, &positions, &present);
+            let want = count_collisions(&sc, &positions);
+            assert_eq!(collisions_at(&sc, &positions, &truth), want);
+            hit += usize::from(want > 0);
+            clear += usize::from(want == 0);
+        }
+        assert!(
+            hit > 50 && clear > 50,
+            "{hit} states with collisions, {clear} without"
+        );
+    }
 }
