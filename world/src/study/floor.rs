@@ -78,6 +78,25 @@ pub fn pong(run: &str) -> Result<(), String> {
     }
 }
 
+/// The timing loop of both floors: `rounds` round trips, each the value `i` sent with `send`
+/// and waited for with `receive` (5 s at most, earlier values skipped), on this host's
+/// monotonic clock (ns). `what` names the floor in an error.
+pub(crate) fn round_trips(
+    rounds: usize,
+    mut send: impl FnMut(u64) -> Result<(), String>,
+    mut receive: impl FnMut(Duration) -> Result<Option<u64>, String>,
+    what: &str,
+) -> Result<Vec<u64>, String> {
+    let mut rtt = Vec::with_capacity(rounds);
+    for i in 1..=rounds as u64 {
+        let t = run_ipc::monotonic_ns();
+        send(i)?;
+        while receive(Duration::from_secs(5))?.ok_or_else(|| format!("{what}: no answer"))? != i {}
+        rtt.push(run_ipc::monotonic_ns() - t);
+    }
+    Ok(rtt)
+}
+
 /// Round-trip times (ns) of `rounds` ping-pongs with a child process.
 pub fn ping(rounds: usize) -> Result<Vec<u64>, String> {
     let run = format!("f{}", std::process::id());
@@ -92,17 +111,12 @@ pub fn ping(rounds: usize) -> Result<Vec<u64>, String> {
         if me.receive(Duration::from_secs(10))?.is_none() {
             return Err("ping-pong: the pong process never came".to_string());
         }
-        let mut rtt = Vec::with_capacity(rounds);
-        for i in 1..=rounds as u64 {
-            let t = run_ipc::monotonic_ns();
-            me.send(i)?;
-            while me
-                .receive(Duration::from_secs(5))?
-                .ok_or("ping-pong: no answer")?
-                != i
-            {}
-            rtt.push(run_ipc::monotonic_ns() - t);
-        }
+        let rtt = round_trips(
+            rounds,
+            |v| me.send(v),
+            |within| me.receive(within),
+            "ping-pong",
+        )?;
         me.send(STOP)?;
         Ok(rtt)
     })();

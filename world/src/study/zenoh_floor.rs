@@ -7,7 +7,6 @@
 use std::net::{Ipv4Addr, TcpListener};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-use tether_common::ipc as run_ipc;
 use tether_common::ipc::zenoh::{config, ZenohSettings};
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::sample::Sample;
@@ -127,18 +126,12 @@ pub fn ping(rounds: usize) -> Result<Vec<u64>, String> {
                 return Err(err("the pong process never answered"));
             }
         }
-        let mut rtt = Vec::with_capacity(rounds);
-        for i in 1..=rounds as u64 {
-            let t = run_ipc::monotonic_ns();
-            me.send(i)?;
-            while me
-                .receive(Duration::from_secs(5))?
-                .ok_or_else(|| err("no answer"))?
-                != i
-            {}
-            rtt.push(run_ipc::monotonic_ns() - t);
-        }
-        Ok(rtt)
+        crate::study::floor::round_trips(
+            rounds,
+            |v| me.send(v),
+            |within| me.receive(within),
+            "zenoh ping-pong",
+        )
     })();
     let _ = me.send(STOP);
     let _ = child.wait();
