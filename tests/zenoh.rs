@@ -21,6 +21,15 @@ use tether_tests::{
 /// The protocol version override the agent reads (for tests only).
 const VERSION_OVERRIDE: &str = "TETHER_ZENOH_TEST_PROTOCOL";
 
+/// The runs of this file go one at a time. Each is a world and five or six agents with
+/// Zenoh's threads; eight of them at once on 2 cores starved a TLS run's links past the 1 s
+/// lease once (an agent saw its world's token go at step 0 and exited), which is what the
+/// lease is for, not what these tests test.
+fn one_at_a_time() -> std::sync::MutexGuard<'static, ()> {
+    static RUNS: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    RUNS.lock().unwrap_or_else(|p| p.into_inner())
+}
+
 /// A loopback port free a moment ago.
 fn free_port() -> u16 {
     TcpListener::bind("127.0.0.1:0")
@@ -95,6 +104,7 @@ fn alive(pid: u32) -> bool {
 
 #[test]
 fn fig3_13_over_zenoh_is_the_in_process_trajectory_all_remote_or_mixed() {
+    let _one = one_at_a_time();
     let t = TempRun::new("zall");
     let want = in_process(&t, "fig3-13");
     for (tag, ids) in [("all", "all"), ("mixed", "2,4")] {
@@ -114,6 +124,7 @@ fn fig3_13_over_zenoh_is_the_in_process_trajectory_all_remote_or_mixed() {
 
 #[test]
 fn attach_over_zenoh_prints_commands_that_connect_and_run_as_printed() {
+    let _one = one_at_a_time();
     let t = TempRun::new("zattach");
     let (out, ep) = (t.join("run"), endpoint());
     let mut w = attached(&t, "ch2-open", &out, &ep);
@@ -156,6 +167,7 @@ fn attach_over_zenoh_prints_commands_that_connect_and_run_as_printed() {
 
 #[test]
 fn a_remote_agents_sigkill_is_found_by_liveliness_within_a_second() {
+    let _one = one_at_a_time();
     let t = TempRun::new("zkill");
     let (out, ep) = (t.join("run"), endpoint());
     // a 10 s deadline: only liveliness can tell within 1 s
@@ -209,6 +221,7 @@ fn a_remote_agents_sigkill_is_found_by_liveliness_within_a_second() {
 
 #[test]
 fn a_killed_worlds_remote_agents_exit_within_a_second() {
+    let _one = one_at_a_time();
     // 1. agents the world did not start; the whole world (its supervisor) killed
     let t = TempRun::new("zwkill");
     let (out, ep) = (t.join("run"), endpoint());
@@ -267,6 +280,7 @@ fn a_killed_worlds_remote_agents_exit_within_a_second() {
 
 #[test]
 fn another_run_another_version_and_a_taken_id_are_refused_and_the_run_goes_on() {
+    let _one = one_at_a_time();
     let t = TempRun::new("zrefuse");
     let (out, ep) = (t.join("run"), endpoint());
     let mut w = attached(&t, "ch2-open", &out, &ep);
@@ -360,6 +374,7 @@ fn openssl(dir: &Path, args: &[&str]) {
 
 #[test]
 fn the_readmes_tls_recipe_runs_over_loopback_with_the_in_process_trajectory() {
+    let _one = one_at_a_time();
     let t = TempRun::new("ztls");
     let dir = t.join("pki");
     std::fs::create_dir_all(&dir).expect("the certificates' folder");
@@ -469,6 +484,7 @@ fn faults_of(out: &Path) -> Vec<(u64, u64, String, String, String)> {
 
 #[test]
 fn kill_stall_corrupt_and_chaos_work_for_remote_agents_the_world_started() {
+    let _one = one_at_a_time();
     let t = TempRun::new("zfaults");
     // The README's fault example, every agent over Zenoh.
     let out = t.join("faults");
@@ -565,6 +581,7 @@ fn kill_stall_corrupt_and_chaos_work_for_remote_agents_the_world_started() {
 
 #[test]
 fn profile_and_trace_cover_the_hops_over_zenoh() {
+    let _one = one_at_a_time();
     let t = TempRun::new("zprof");
     let out = t.join("run");
     let trace = t.join("trace.json");
