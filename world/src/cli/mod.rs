@@ -199,8 +199,7 @@ pub struct BenchArgs {
     /// one CPU (default: off).
     #[arg(long)]
     pub pin: bool,
-    /// Flock sizes whose runtime rows also run as processes over Zenoh on loopback TCP
-    /// (`open-wide`'s and a `--scenario`'s whose N is listed); `0` for none.
+    /// Flock sizes whose runtime rows also run over Zenoh on loopback TCP; `0` for none.
     #[arg(long, value_delimiter = ',', value_name = "N,...", default_values_t = crate::study::bench::ZENOH_AGENTS)]
     pub zenoh_agents: Vec<usize>,
     /// Print JSON instead of a markdown table.
@@ -480,7 +479,7 @@ fn pretty(v: &impl serde::Serialize) -> Result<String, String> {
 /// `tether-world bench`: the runtime bench, or with `--solver` the solver bench, as a
 /// markdown table or JSON.
 fn bench(args: &BenchArgs) -> Result<(), String> {
-    use crate::study::bench;
+    use crate::study::{bench, scaling};
     let settings = args.settings.clone().unwrap_or_default();
     let text = if args.solver {
         let updates = [UpdateMode::Simultaneous, UpdateMode::Sequential];
@@ -495,11 +494,11 @@ fn bench(args: &BenchArgs) -> Result<(), String> {
             std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
         });
         let steps = args.steps.unwrap_or(bench::RUNTIME_STEPS);
-        let rows = bench::scaling(&args.scaling, steps, threads, &settings, args.quiet)?;
+        let rows = scaling::scaling(&args.scaling, steps, threads, &settings, args.quiet)?;
         if args.json {
             pretty(&rows)?
         } else {
-            bench::scaling_markdown(&rows)
+            scaling::scaling_markdown(&rows)
         }
     } else {
         let b = bench::runtime(

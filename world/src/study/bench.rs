@@ -247,11 +247,15 @@ pub struct RuntimeBench {
 }
 
 #[derive(Default)]
-struct StepTimes {
-    step: Vec<u64>,
-    overhead: Vec<u64>,
-    world: Vec<u64>,
-    sequential: bool,
+pub(crate) struct StepTimes {
+    /// Whole steps (ns).
+    pub(crate) step: Vec<u64>,
+    /// The step less the agents' own work (ns).
+    pub(crate) overhead: Vec<u64>,
+    /// The world's own work (ns): the step less the wait for the flock.
+    pub(crate) world: Vec<u64>,
+    /// The agents were served one after another.
+    pub(crate) sequential: bool,
 }
 
 impl Sink for StepTimes {
@@ -272,7 +276,7 @@ impl Sink for StepTimes {
 }
 
 /// The obstacle-free `open-wide` preset with `n` agents and a step limit of `steps`.
-fn open_wide(n: usize, steps: u64) -> Result<scenario::Scenario, String> {
+pub(crate) fn open_wide(n: usize, steps: u64) -> Result<scenario::Scenario, String> {
     let overrides = [
         scenario::parse_override(&format!("params.agents={n}"))?,
         scenario::parse_override(&format!("run.max_steps={steps}"))?,
@@ -280,7 +284,7 @@ fn open_wide(n: usize, steps: u64) -> Result<scenario::Scenario, String> {
     scenario::load(&Source::from_arg("open-wide"), &overrides).map_err(|e| e.to_string())
 }
 
-fn p50_p99_us(v: &[u64]) -> [f64; 2] {
+pub(crate) fn p50_p99_us(v: &[u64]) -> [f64; 2] {
     let mut h = crate::record::latency::histogram();
     for &x in v {
         h.saturating_record(x.max(1));
@@ -528,101 +532,6 @@ pub fn runtime_markdown(b: &RuntimeBench) -> String {
                 z.floor_ratio
             ));
         }
-    }
-    out
-}
-
-/// One flock size in one mode of the scaling bench (`bench --scaling`).
-#[derive(Debug, Clone, Serialize)]
-pub struct ScalingRow {
-    /// N.
-    pub agents: usize,
-    /// `inprocess` or `processes`.
-    pub mode: &'static str,
-    /// Threads of the in-process engine (1 as processes: each agent is its own process).
-    pub threads: usize,
-    /// Steps run.
-    pub steps: u64,
-    /// Steps per second, whole run.
-    pub steps_per_s: f64,
-    /// Whole step p50 (µs).
-    pub step_us: f64,
-    /// t(N)/N: the step p50 per agent (µs), flat when the step is O(N).
-    pub step_us_per_agent: f64,
-    /// The world's own work per step p50 (µs): sensing, ground truth, applying, judging.
-    pub world_us: f64,
-}
-
-/// Runs `open-wide` with each of `sizes` agents for `steps` simultaneous steps: in-process
-/// on `threads` threads, and as processes too for N up to the processes cap.
-pub fn scaling(
-    sizes: &[usize],
-    steps: u64,
-    threads: usize,
-    settings: &SolverSettings,
-    quiet: bool,
-) -> Result<Vec<ScalingRow>, String> {
-    let cap = tether_common::ipc::MAX_AGENTS;
-    let cases = sizes.iter().map(|&n| if n <= cap { 2 } else { 1 }).sum();
-    let progress = Progress::new("case", cases, quiet);
-    let mut rows = Vec::new();
-    for &n in sizes {
-        let scenario = open_wide(n, steps)?;
-        let update = UpdateMode::Simultaneous;
-        let plan = RunPlan {
-            update,
-            solver: settings.clone(),
-            ..RunPlan::default()
-        };
-        let briefing = scenario.briefing(&plan, None);
-        let mut row = |mode: &'static str, threads: usize, flock: &mut dyn crate::flock::Flock| {
-            let mut times = StepTimes::default();
-            let started = Instant::now();
-            let end = World::new(&scenario, update).run(flock, &mut times, &|| false);
-            let step_us = p50_p99_us(&times.step)[0];
-            rows.push(ScalingRow {
-                agents: n,
-                mode,
-                threads,
-                steps: end.steps,
-                steps_per_s: end.steps as f64 / started.elapsed().as_secs_f64().max(1e-9),
-                step_us,
-                step_us_per_agent: step_us / n as f64,
-                world_us: p50_p99_us(&times.world)[0],
-            });
-            progress.inc(format_args!("last N={n} {mode}"));
-        };
-        let engine = InProcess::new(&briefing).map_err(|e| e.to_string())?;
-        let mut engine = engine.with_threads(threads).map_err(|e| e.to_string())?;
-        row("inprocess", engine.threads(), &mut engine);
-        if n <= cap {
-            let launch = Launch::new(format!("b{}n{n}x", std::process::id()));
-            let mut processes = Processes::start(&briefing, &launch).map_err(|e| e.to_string())?;
-            row("processes", 1, &mut processes);
-        }
-    }
-    progress.finish("done");
-    Ok(rows)
-}
-
-/// The scaling rows as a markdown table.
-pub fn scaling_markdown(rows: &[ScalingRow]) -> String {
-    let mut out = String::from(
-        "| N | mode | threads | steps | steps/s | step p50 (µs) | t(N)/N (µs) | world's own work p50 (µs) |\n\
-         |---:|---|---:|---:|---:|---:|---:|---:|\n",
-    );
-    for r in rows {
-        out.push_str(&format!(
-            "| {} | {} | {} | {} | {:.2} | {:.0} | {:.1} | {:.0} |\n",
-            r.agents,
-            r.mode,
-            r.threads,
-            r.steps,
-            r.steps_per_s,
-            r.step_us,
-            r.step_us_per_agent,
-            r.world_us
-        ));
     }
     out
 }
