@@ -32,3 +32,7 @@ fn main() -> ExitCode {
     );
     ipc::exit_code(&format!("tether-agent {id}"), ended)
 }
+
+/// mimalloc: a step allocates many small vectors (the solver's subproblems, the views).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;

@@ -118,3 +118,7 @@ fn main() -> Result<(), String> {
     );
     Ok(())
 }
+
+/// mimalloc: a step allocates many small vectors (the solver's subproblems, the views).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;

@@ -87,8 +87,14 @@ fn the_runtime_bench_has_a_scenario_row_beside_open_wide_with_floor_ratios() {
         ],
         "{b}"
     );
+    let floor = b["floor_rtt_us"][0].as_f64().unwrap();
     for r in rows {
         positive(r, "floor_ratio");
+        // what the processes add to the in-process step, in floors (either sign)
+        let step = |key: &str| r[key][0].as_f64().expect(key);
+        let extra = r["extra_floor_ratio"].as_f64().expect("extra_floor_ratio");
+        let want = (step("processes_step_us") - step("inprocess_step_us")) / floor;
+        assert!((extra - want).abs() <= 1e-9 * want.abs().max(1.0), "{r}");
         positive(r, "inprocess_steps_per_s");
         positive(r, "processes_steps_per_s");
         assert!(r["outcome"].is_string(), "{r}");

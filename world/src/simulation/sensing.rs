@@ -139,7 +139,8 @@ impl<'a> Sensors<'a> {
             .copied()
             .map(|k| (k, surface_distance(x, &self.obstacles[k])))
             .collect();
-        near.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        // no two keys are equal (the index breaks ties): unstable sorts as stable would
+        near.sort_unstable_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
         let occluders = Occluders::of(x, &near, self.obstacles);
         let hides = |m: usize, point: Vec2, ray: Vec2, reach: f64| {
             let c = &self.obstacles[m];
@@ -312,7 +313,8 @@ mod tests {
             .into_iter()
             .map(|k| (k, surface_distance(x, &s.obstacles[k])))
             .collect();
-        near.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        // no two keys are equal (the index breaks ties): unstable sorts as stable would
+        near.sort_unstable_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
         let visible = |k: usize, point: Vec2| {
             let reach = (point - x).norm();
             reach <= s.params.d_s

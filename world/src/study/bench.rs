@@ -212,6 +212,12 @@ pub struct RuntimeRow {
     pub step_ratio: f64,
     /// IPC overhead p50 / the floor's round-trip p50.
     pub floor_ratio: f64,
+    /// (processes step p50 - in-process step p50) / the floor's round-trip p50: the time
+    /// the processes add to a step beyond the same solves on the same cores in one process
+    /// (the in-process engine of a simultaneous step solves on every core too). The
+    /// overhead above also holds the agents' wait for a core, which no transport avoids
+    /// when the agents outnumber the cores.
+    pub extra_floor_ratio: f64,
     /// The processes again with every agent over Zenoh on loopback TCP (`run --listen
     /// tcp/127.0.0.1:PORT --remote all`), for the flock sizes of `--zenoh-agents`.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -468,6 +474,7 @@ impl Pair<'_> {
             world_us: p50_p99_us(&pr_times.world),
             step_ratio: prs[0] / ins[0].max(1e-9),
             floor_ratio: over[0] / floor_p50.max(1e-9),
+            extra_floor_ratio: (prs[0] - ins[0]) / floor_p50.max(1e-9),
             zenoh,
         })
     }
@@ -485,12 +492,12 @@ pub fn runtime_markdown(b: &RuntimeBench) -> String {
         b.steps
     );
     out.push_str(
-        "| scenario | N | update | steps | outcome | steps/s in-process | steps/s processes | step p50/p99 in-process (µs) | step p50/p99 processes (µs) | IPC overhead p50/p99 (µs) | of which world's own work p50/p99 (µs) | processes / in-process | overhead / floor |\n\
-         |---|---:|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| scenario | N | update | steps | outcome | steps/s in-process | steps/s processes | step p50/p99 in-process (µs) | step p50/p99 processes (µs) | IPC overhead p50/p99 (µs) | of which world's own work p50/p99 (µs) | processes / in-process | overhead / floor | (processes - in-process) / floor |\n\
+         |---|---:|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in &b.rows {
         out.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {:.0} | {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.2} | {:.1} |\n",
+            "| {} | {} | {} | {} | {} | {:.0} | {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.2} | {:.1} | {:.1} |\n",
             r.scenario,
             r.agents,
             r.update,
@@ -507,7 +514,8 @@ pub fn runtime_markdown(b: &RuntimeBench) -> String {
             r.world_us[0],
             r.world_us[1],
             r.step_ratio,
-            r.floor_ratio
+            r.floor_ratio,
+            r.extra_floor_ratio
         ));
     }
     if b.rows.iter().any(|r| r.zenoh.is_some()) {
