@@ -22,6 +22,7 @@ fn main() -> ExitCode {
     ipc::exit_code("tether-leader", ended)
 }
 
-/// mimalloc: a step allocates many small vectors (the solver's subproblems, the views).
+/// mimalloc, as in the world and the agents (whose solves and views allocate many small
+/// vectors per step).
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;

@@ -254,8 +254,10 @@ impl Sink for SummaryBuilder {
             self.min_obstacle = self.min_obstacle.min(d);
         }
         s.min_fiedler = s.min_fiedler.min(t.fiedler);
-        let positions: Vec<_> = r.agents.iter().map(|a| a.position).collect();
-        s.collisions += collisions_at(&self.scenario, &positions, t);
+        if !clear_of_collisions(&self.scenario, t) {
+            let positions: Vec<_> = r.agents.iter().map(|a| a.position).collect();
+            s.collisions += count_collisions(&self.scenario, &positions);
+        }
         for a in &r.agents {
             if r.last {
                 continue;
@@ -301,27 +303,18 @@ impl Sink for SummaryBuilder {
     }
 }
 
-/// [`count_collisions`] of a recorded step, whose ground truth `truth` holds the exact
-/// closest pair and closest circle: where neither is under its limit the count is 0 without
-/// a look at every pair (that O(N^2) scan per step was the recording's largest cost past
-/// 1,000 agents).
-fn collisions_at(
-    scenario: &Scenario,
-    positions: &[tether_common::Vec2],
-    truth: &GroundTruth,
-) -> u64 {
+/// Whether a step whose ground truth is `truth` certainly has no collision: its exact
+/// closest pair and closest circle are both at or past their limits. Only a step that is
+/// not clear needs [`count_collisions`] (an O(N^2) scan, the recording's largest cost per
+/// step past 1,000 agents when it ran at every step).
+fn clear_of_collisions(scenario: &Scenario, truth: &GroundTruth) -> bool {
     let p = &scenario.params;
-    let pairs_clear = truth
+    truth
         .closest_pair
-        .is_none_or(|c| c.2 >= p.d_c - COLLISION_TOLERANCE);
-    let circles_clear = truth
-        .closest_obstacle
-        .is_none_or(|c| c.1 >= p.d_o - COLLISION_TOLERANCE);
-    if pairs_clear && circles_clear {
-        0
-    } else {
-        count_collisions(scenario, positions)
-    }
+        .is_none_or(|c| c.2 >= p.d_c - COLLISION_TOLERANCE)
+        && truth
+            .closest_obstacle
+            .is_none_or(|c| c.1 >= p.d_o - COLLISION_TOLERANCE)
 }
 
 /// Counts collisions of one state: pairs closer than `D_c` and agents closer than `D_o` to
@@ -352,11 +345,11 @@ mod tests {
     use tether_common::Vec2;
 
     #[test]
-    fn the_collisions_of_a_step_are_counted_as_over_every_pair() {
+    fn a_step_clear_of_collisions_by_its_ground_truth_has_none() {
         let sc = scenario::load(&Source::from_arg("fig3-13"), &[]).expect("fig3-13");
         let p = &sc.params;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(305);
-        let (mut hit, mut clear) = (0, 0);
+        let (mut hit, mut skipped) = (0, 0);
         for _ in 0..400 {
             let n = rng.random_range(2..12);
             // a patch of the corridor, from sparse to crowded, walls included
@@ -371,13 +364,16 @@ mod tests {
             let present = vec![true; n];
             let truth = GroundTruth::measure_present(p, &sc.obstacles, &positions, &present);
             let want = count_collisions(&sc, &positions);
-            assert_eq!(collisions_at(&sc, &positions, &truth), want);
+            // a clear step is counted 0 without the scan: it must have none
+            if clear_of_collisions(&sc, &truth) {
+                assert_eq!(want, 0, "{positions:?}");
+                skipped += 1;
+            }
             hit += usize::from(want > 0);
-            clear += usize::from(want == 0);
         }
         assert!(
-            hit > 50 && clear > 50,
-            "{hit} states with collisions, {clear} without"
+            hit > 50 && skipped > 50,
+            "{hit} states with collisions, {skipped} cleared without the scan"
         );
     }
 }
