@@ -57,9 +57,12 @@ fn the_runtime_bench_has_a_scenario_row_beside_open_wide_with_floor_ratios() {
             "fig3-13",
             "--zenoh-agents",
             "2",
+            "--repeat",
+            "2",
         ],
     );
     assert_eq!(b["steps"], 3);
+    assert_eq!(b["repeat"], 2);
     for key in ["floor_rtt_us", "zenoh_floor_rtt_us"] {
         let floor = b[key].as_array().expect("a ping-pong floor");
         let [p50, p99] = [0, 1].map(|i| floor[i].as_f64().unwrap_or(f64::NAN));
@@ -88,13 +91,28 @@ fn the_runtime_bench_has_a_scenario_row_beside_open_wide_with_floor_ratios() {
         "{b}"
     );
     let floor = b["floor_rtt_us"][0].as_f64().unwrap();
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1.0);
     for r in rows {
         positive(r, "floor_ratio");
-        // what the processes add to the in-process step, in floors (either sign)
-        let step = |key: &str| r[key][0].as_f64().expect(key);
-        let extra = r["extra_floor_ratio"].as_f64().expect("extra_floor_ratio");
-        let want = (step("processes_step_us") - step("inprocess_step_us")) / floor;
-        assert!((extra - want).abs() <= 1e-9 * want.abs().max(1.0), "{r}");
+        // two turns, each an in-process run and the processes run right after it; the
+        // row's ratios are the medians of the turns' (of two: their mean)
+        let turns = r["turns"].as_array().expect("turns");
+        assert_eq!(turns.len(), 2, "{r}");
+        for key in ["step_ratio", "floor_ratio", "extra_floor_ratio"] {
+            let of = |t: &Value| t[key].as_f64().expect(key);
+            let median = (of(&turns[0]) + of(&turns[1])) / 2.0;
+            assert!(close(r[key].as_f64().expect(key), median), "{key}: {r}");
+        }
+        for t in turns {
+            // what the processes add to the in-process step, in floors (either sign)
+            let (pr, ins) = (
+                positive(t, "processes_step_p50_us"),
+                positive(t, "inprocess_step_p50_us"),
+            );
+            let extra = t["extra_floor_ratio"].as_f64().expect("extra_floor_ratio");
+            assert!(close(extra, (pr - ins) / floor), "{t}");
+            assert!(close(positive(t, "step_ratio"), pr / ins), "{t}");
+        }
         positive(r, "inprocess_steps_per_s");
         positive(r, "processes_steps_per_s");
         assert!(r["outcome"].is_string(), "{r}");
@@ -110,6 +128,41 @@ fn the_runtime_bench_has_a_scenario_row_beside_open_wide_with_floor_ratios() {
         } else {
             assert!(zenoh.is_null(), "{r}");
         }
+    }
+    // per scenario, the processes flock (simultaneous) against the in-process sequential
+    // engine, from the two rows
+    let versus = b["versus_sequential"]
+        .as_array()
+        .expect("versus_sequential");
+    assert_eq!(versus.len(), 2, "{b}");
+    for v in versus {
+        let row = |update: &str| {
+            rows.iter()
+                .find(|r| r["scenario"] == v["scenario"] && r["update"] == update)
+                .expect("its rows")
+        };
+        let (pr, ins) = (
+            positive(row("simultaneous"), "processes_steps_per_s"),
+            positive(row("sequential"), "inprocess_steps_per_s"),
+        );
+        assert!(close(positive(v, "ratio"), pr / ins), "{v}");
+    }
+}
+
+#[test]
+fn a_bench_repeat_out_of_range_is_a_usage_error_naming_it() {
+    let t = TempRun::new("bench-bad-repeat");
+    for bad in ["0", "101", "two"] {
+        let o = WorldCmd::new(["bench", "--repeat", bad])
+            .cwd(t.dir())
+            .quiet()
+            .output();
+        // clap's usage error: exit code 2, the flag and the value on its first line
+        assert_eq!(o.status.code(), Some(2), "--repeat {bad}");
+        let e = tether_tests::stderr(&o);
+        tether_tests::assert_no_panic(&e, "bench --repeat");
+        let first = e.lines().next().unwrap_or_default();
+        assert!(first.contains("--repeat") && first.contains(bad), "{e}");
     }
 }
 

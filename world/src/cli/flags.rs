@@ -90,6 +90,11 @@ pub(super) fn parse_bench_steps(arg: &str) -> Result<u64, String> {
     args::count(arg, "steps", 1, args::MAX_STEPS)
 }
 
+/// `bench --repeat K`: 1 to 100 turns per row.
+pub(super) fn parse_repeat(arg: &str) -> Result<usize, String> {
+    args::count(arg, "turns", 1, 100).map(|k| k as usize)
+}
+
 /// Every outcome a run can end with, in the order `--help` lists them.
 const OUTCOMES: [Outcome; 6] = [
     Outcome::Reached,

@@ -1,19 +1,18 @@
 //! The `tether-world` command line.
 
+mod bench;
 mod flags;
 mod guard;
 mod run;
 
+pub use bench::BenchArgs;
 pub use run::{execute, run, Output};
 
 use crate::scenario::{self, Override, Scenario, Source};
 use crate::simulation::metrics::GroundTruth;
 use crate::simulation::outcome::Outcome;
 use clap::{Parser, Subcommand};
-use flags::{
-    outcome_parser, parse_at, parse_bench_steps, parse_chaos, parse_flock_size, parse_scaling_size,
-    parse_stall, parse_threads,
-};
+use flags::{outcome_parser, parse_at, parse_chaos, parse_stall, parse_threads};
 use std::path::{Path, PathBuf};
 use tether_common::args;
 use tether_common::plan::FaultPolicy;
@@ -161,53 +160,6 @@ pub enum Command {
         #[arg(long, value_name = "ENDPOINT")]
         zenoh: Option<String>,
     },
-}
-
-/// Options of `tether-world bench`.
-#[derive(Debug, clap::Args)]
-pub struct BenchArgs {
-    /// Time the follower's MPC on presets instead of the runtime, beside a bare Clarabel
-    /// solve of a fixed small SOCP (the floor).
-    #[arg(long)]
-    pub solver: bool,
-    /// Time the whole step against N instead (`open-wide`, simultaneous, `--steps` steps):
-    /// each N in-process, and as processes too up to 256, with t(N)/N.
-    #[arg(long, value_delimiter = ',', value_name = "N,...", value_parser = parse_scaling_size)]
-    pub scaling: Vec<usize>,
-    /// The in-process engine's threads in `--scaling` (default: every core).
-    #[arg(long, value_parser = parse_threads)]
-    pub threads: Option<usize>,
-    /// Flock sizes of the runtime bench (2 to the processes mode's cap each).
-    #[arg(long, value_delimiter = ',', default_values_t = [5usize, 10, 20, 50], value_parser = parse_flock_size)]
-    pub agents: Vec<usize>,
-    /// Steps per run of the runtime and scaling benches. Default: 100 on `open-wide`; a
-    /// `--scenario` runs to its own end unless this is given.
-    #[arg(long, value_parser = parse_bench_steps)]
-    pub steps: Option<u64>,
-    /// A scenario (preset or file) whose runtime rows, both update modes in-process and as
-    /// processes, follow `open-wide`'s (repeatable), e.g. `--scenario fig3-13`.
-    #[arg(long, value_name = "NAME")]
-    pub scenario: Vec<String>,
-    /// Presets (or scenario files) of the solver bench.
-    #[arg(default_values_t = ["fig3-12".to_string(), "fig3-13".to_string(), "fig3-14".to_string(), "ch2-open".to_string()])]
-    pub presets: Vec<String>,
-    /// The follower's solver settings, as JSON (`SolverSettings`'s fields; missing ones take
-    /// their default), e.g. `'{"clarabel_tolerance":1e-6}'`. Default: the defaults.
-    #[arg(long, value_name = "JSON", value_parser = parse_solver_settings)]
-    pub settings: Option<SolverSettings>,
-    /// The runtime bench's processes runs with `run --pin`: the world and each agent on
-    /// one CPU (default: off).
-    #[arg(long)]
-    pub pin: bool,
-    /// Flock sizes whose runtime rows also run over Zenoh on loopback TCP; `0` for none.
-    #[arg(long, value_delimiter = ',', value_name = "N,...", default_values_t = crate::study::bench::ZENOH_AGENTS)]
-    pub zenoh_agents: Vec<usize>,
-    /// Print JSON instead of a markdown table.
-    #[arg(long)]
-    pub json: bool,
-    /// No progress on stderr (a bar on a terminal, plain lines otherwise).
-    #[arg(long, short)]
-    pub quiet: bool,
 }
 
 /// `--settings` and `--baseline`: solver settings as JSON.
@@ -414,7 +366,7 @@ fn dispatch(command: Command) -> Result<i32, String> {
             run,
             zenoh: Some(endpoint),
         } => crate::study::zenoh_floor::pong(&run, &endpoint).map(|()| 0),
-        Command::Bench(args) => bench(&args).map(|()| 0),
+        Command::Bench(args) => bench::bench(&args).map(|()| 0),
         Command::Resolve {
             file,
             settings,
@@ -474,50 +426,6 @@ fn pretty(v: &impl serde::Serialize) -> Result<String, String> {
     serde_json::to_string_pretty(v)
         .map(|s| s + "\n")
         .map_err(|e| e.to_string())
-}
-
-/// `tether-world bench`: the runtime bench, or with `--solver` the solver bench, as a
-/// markdown table or JSON.
-fn bench(args: &BenchArgs) -> Result<(), String> {
-    use crate::study::{bench, scaling};
-    let settings = args.settings.clone().unwrap_or_default();
-    let text = if args.solver {
-        let updates = [UpdateMode::Simultaneous, UpdateMode::Sequential];
-        let b = bench::solver(&args.presets, &updates, &settings, args.quiet)?;
-        if args.json {
-            pretty(&b)?
-        } else {
-            bench::solver_markdown(&b)
-        }
-    } else if !args.scaling.is_empty() {
-        let threads = args.threads.unwrap_or_else(|| {
-            std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
-        });
-        let steps = args.steps.unwrap_or(bench::RUNTIME_STEPS);
-        let rows = scaling::scaling(&args.scaling, steps, threads, &settings, args.quiet)?;
-        if args.json {
-            pretty(&rows)?
-        } else {
-            scaling::scaling_markdown(&rows)
-        }
-    } else {
-        let b = bench::runtime(
-            &args.agents,
-            args.steps,
-            &args.scenario,
-            &settings,
-            args.pin,
-            &args.zenoh_agents,
-            args.quiet,
-        )?;
-        if args.json {
-            pretty(&b)?
-        } else {
-            bench::runtime_markdown(&b)
-        }
-    };
-    print!("{text}");
-    Ok(())
 }
 
 /// How many case ids `validate` prints for a sweep file.

@@ -1,0 +1,78 @@
+//! `tether-world bench`: measurements, not tests; the numbers go in the README.
+//!
+//! - [`runtime`]: the flock in-process against the flock as processes, for several flock
+//!   sizes and both update modes, beside the bare iceoryx2 round trip ([`crate::study::floor`]),
+//!   and for the sizes asked, the processes again with every agent over Zenoh on loopback TCP,
+//!   beside the bare Zenoh round trip ([`crate::study::zenoh_floor`]); each row in turns
+//!   (`--repeat`), its figures the medians of the turns';
+//! - [`solver`] (`--solver`): how long the follower's MPC takes per step on each preset,
+//!   beside a bare Clarabel solve of a fixed small SOCP ([`crate::study::solver_floor`]);
+//! - [`markdown`]: both as the README's tables.
+
+pub mod markdown;
+pub mod runtime;
+pub mod solver;
+
+pub use markdown::{runtime_markdown, solver_markdown};
+pub use runtime::{runtime, RuntimeBench, RuntimeOptions, RuntimeRow};
+pub use solver::{solver, SolverBench, SolverRow};
+
+use crate::scenario::{self, Source};
+use crate::simulation::{Event, Sink, StepRecord};
+
+/// A run's step times, as the runtime and scaling benches take them.
+#[derive(Default)]
+pub(crate) struct StepTimes {
+    /// Whole steps (ns).
+    pub(crate) step: Vec<u64>,
+    /// The step less the agents' own work (ns).
+    pub(crate) overhead: Vec<u64>,
+    /// The world's own work (ns): the step less the wait for the flock.
+    pub(crate) world: Vec<u64>,
+    /// The agents were served one after another.
+    pub(crate) sequential: bool,
+}
+
+impl Sink for StepTimes {
+    fn step(&mut self, r: &StepRecord) {
+        let Some(t) = &r.timing else { return };
+        let step = t.applied_ns.saturating_sub(t.started_ns);
+        let work = t.hops.iter().map(|h| h.ns[4].saturating_sub(h.ns[1]));
+        let work = if self.sequential {
+            work.sum()
+        } else {
+            work.max().unwrap_or(0)
+        };
+        self.step.push(step);
+        self.overhead.push(step.saturating_sub(work));
+        self.world.push(step.saturating_sub(t.flock_ns));
+    }
+    fn event(&mut self, _: &Event) {}
+}
+
+/// The obstacle-free `open-wide` preset with `n` agents and a step limit of `steps`.
+pub(crate) fn open_wide(n: usize, steps: u64) -> Result<scenario::Scenario, String> {
+    let overrides = [
+        scenario::parse_override(&format!("params.agents={n}"))?,
+        scenario::parse_override(&format!("run.max_steps={steps}"))?,
+    ];
+    scenario::load(&Source::from_arg("open-wide"), &overrides).map_err(|e| e.to_string())
+}
+
+/// The p50 and the p99 of `v` (ns), in µs.
+pub(crate) fn p50_p99_us(v: &[u64]) -> [f64; 2] {
+    let mut h = crate::record::latency::histogram();
+    for &x in v {
+        h.saturating_record(x.max(1));
+    }
+    [
+        h.value_at_quantile(0.5) as f64 / 1e3,
+        h.value_at_quantile(0.99) as f64 / 1e3,
+    ]
+}
+
+/// Steps per `open-wide` run of the runtime bench when `--steps` is not given.
+pub const RUNTIME_STEPS: u64 = 100;
+
+/// Flock sizes whose runtime rows also run over Zenoh when `--zenoh-agents` is not given.
+pub const ZENOH_AGENTS: [usize; 3] = [5, 10, 20];

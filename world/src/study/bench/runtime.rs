@@ -1,0 +1,431 @@
+//! The runtime bench: the flock in-process against the flock as processes (and over Zenoh),
+//! in turns, beside the ping-pong floors.
+
+use super::{open_wide, p50_p99_us, StepTimes, RUNTIME_STEPS};
+use crate::flock::processes::{Launch, Processes};
+use crate::flock::InProcess;
+use crate::progress::Progress;
+use crate::scenario::{self, Source};
+use crate::simulation::World;
+use crate::study::zenoh_floor::free_port;
+use serde::Serialize;
+use std::time::Instant;
+use tether_common::ipc::zenoh::{Remote, ZenohSettings};
+use tether_common::{RunPlan, SolverSettings, UpdateMode};
+
+/// One scenario (`open-wide` with a flock size, or a `--scenario`) in one update mode,
+/// in-process and as processes.
+#[derive(Debug, Clone, Serialize)]
+pub struct RuntimeRow {
+    /// The scenario's name.
+    pub scenario: String,
+    /// N.
+    pub agents: usize,
+    /// Steps run (the same in both modes: the trajectories are).
+    pub steps: u64,
+    /// How the run ended (`reached` unless the step limit came first, or the flock failed).
+    pub outcome: &'static str,
+    /// `simultaneous` or `sequential`.
+    pub update: &'static str,
+    /// Steps per second, in-process.
+    pub inprocess_steps_per_s: f64,
+    /// Steps per second, as processes.
+    pub processes_steps_per_s: f64,
+    /// Whole step p50 / p99, in-process (µs).
+    pub inprocess_step_us: [f64; 2],
+    /// Whole step p50 / p99, as processes (µs).
+    pub processes_step_us: [f64; 2],
+    /// IPC overhead per step p50 / p99 (µs): the step time less the agents' own work (the
+    /// slowest agent's receive-to-publish time when they work in parallel, their sum when
+    /// they are served one after another), as processes.
+    pub overhead_us: [f64; 2],
+    /// The world's own work per step p50 / p99 (µs), as processes: sensing, ground truth,
+    /// applying, judging (the step less the time waiting for the flock).
+    pub world_us: [f64; 2],
+    /// processes / in-process, step p50.
+    pub step_ratio: f64,
+    /// IPC overhead p50 / the floor's round-trip p50.
+    pub floor_ratio: f64,
+    /// (processes step p50 - in-process step p50) / the floor's round-trip p50: the time
+    /// the processes add to a step beyond the same solves on the same cores in one process
+    /// (the in-process engine of a simultaneous step solves on every core too). The
+    /// overhead above also holds the agents' wait for a core, which no transport avoids
+    /// when the agents outnumber the cores.
+    pub extra_floor_ratio: f64,
+    /// Each turn's own figures, in order (one per `--repeat`); the row's ratios are their
+    /// medians.
+    pub turns: Vec<TurnRatios>,
+    /// The processes again with every agent over Zenoh on loopback TCP (`run --listen
+    /// tcp/127.0.0.1:PORT --remote all`), for the flock sizes of `--zenoh-agents`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub zenoh: Option<ZenohRow>,
+}
+
+/// One turn of a runtime row: its in-process run and the processes run right after it.
+#[derive(Debug, Clone, Serialize)]
+pub struct TurnRatios {
+    /// Step p50 in-process (µs).
+    pub inprocess_step_p50_us: f64,
+    /// Step p50 as processes (µs).
+    pub processes_step_p50_us: f64,
+    /// processes / in-process, step p50.
+    pub step_ratio: f64,
+    /// IPC overhead p50 / the floor's round-trip p50.
+    pub floor_ratio: f64,
+    /// (processes step p50 - in-process step p50) / the floor's round-trip p50.
+    pub extra_floor_ratio: f64,
+}
+
+/// A scenario's processes flock updating simultaneously against its in-process engine
+/// updating sequentially (one agent after another): issue 17's processes-mode yardstick.
+#[derive(Debug, Clone, Serialize)]
+pub struct VersusSequential {
+    /// The scenario.
+    pub scenario: String,
+    /// N.
+    pub agents: usize,
+    /// The simultaneous row's processes steps/s.
+    pub processes_simultaneous_steps_per_s: f64,
+    /// The sequential row's in-process steps/s.
+    pub inprocess_sequential_steps_per_s: f64,
+    /// The first over the second.
+    pub ratio: f64,
+}
+
+/// A runtime row's flock as processes over Zenoh.
+#[derive(Debug, Clone, Serialize)]
+pub struct ZenohRow {
+    /// Steps per second.
+    pub steps_per_s: f64,
+    /// Whole step p50 / p99 (µs).
+    pub step_us: [f64; 2],
+    /// IPC overhead per step p50 / p99 (µs), as [`RuntimeRow::overhead_us`].
+    pub overhead_us: [f64; 2],
+    /// Step p50 over Zenoh / step p50 over iceoryx2.
+    pub step_ratio: f64,
+    /// IPC overhead p50 / the Zenoh floor's round-trip p50.
+    pub floor_ratio: f64,
+}
+
+/// The whole runtime bench: the rows and the floor.
+#[derive(Debug, Clone, Serialize)]
+pub struct RuntimeBench {
+    /// Steps per `open-wide` run.
+    pub steps: u64,
+    /// Turns per row (`--repeat`).
+    pub repeat: usize,
+    /// The bare iceoryx2 ping-pong round trip p50 / p99 (µs).
+    pub floor_rtt_us: [f64; 2],
+    /// The bare Zenoh ping-pong round trip over loopback TCP p50 / p99 (µs).
+    pub zenoh_floor_rtt_us: [f64; 2],
+    /// One row per flock size and update mode.
+    pub rows: Vec<RuntimeRow>,
+    /// Per scenario and N: the processes flock (simultaneous) against the in-process
+    /// sequential engine.
+    pub versus_sequential: Vec<VersusSequential>,
+}
+
+/// What the runtime bench runs ([`runtime`]).
+#[derive(Debug, Clone, Copy)]
+pub struct RuntimeOptions<'a> {
+    /// Flock sizes of `open-wide`.
+    pub sizes: &'a [usize],
+    /// Steps per run: `open-wide` runs this many ([`RUNTIME_STEPS`] if none), a scenario
+    /// to its own end unless this caps it.
+    pub steps: Option<u64>,
+    /// Scenarios (presets or files) whose rows follow `open-wide`'s.
+    pub scenarios: &'a [String],
+    /// The follower's solver settings.
+    pub settings: &'a SolverSettings,
+    /// Pin every process of a processes run to one CPU (`run --pin`).
+    pub pin: bool,
+    /// Flock sizes whose rows also run as processes over Zenoh.
+    pub zenoh_sizes: &'a [usize],
+    /// Turns per row: each turn runs the row in-process and then as processes, one right
+    /// after the other; the row gives the medians of its turns (default 1).
+    pub repeat: usize,
+    /// No progress on stderr.
+    pub quiet: bool,
+}
+
+/// Runs the obstacle-free `open-wide` preset with each of `o.sizes` agents, then each of
+/// `o.scenarios`, in both update modes, in-process and as processes (and, for a flock
+/// whose N is in `o.zenoh_sizes`, as processes over Zenoh), `o.repeat` turns each, beside
+/// the bare ping-pong floors, showing the cases done on stderr unless `o.quiet`.
+pub fn runtime(o: &RuntimeOptions) -> Result<RuntimeBench, String> {
+    let open_steps = o.steps.unwrap_or(RUNTIME_STEPS);
+    let mut cases = Vec::new();
+    for &n in o.sizes {
+        cases.push((format!("n{n}"), open_wide(n, open_steps)?));
+    }
+    for (i, name) in o.scenarios.iter().enumerate() {
+        let overrides = match o.steps {
+            Some(k) => vec![scenario::parse_override(&format!("run.max_steps={k}"))?],
+            None => Vec::new(),
+        };
+        let s = scenario::load(&Source::from_arg(name), &overrides).map_err(|e| e.to_string())?;
+        cases.push((format!("c{i}"), s));
+    }
+    let over_zenoh = |s: &scenario::Scenario| o.zenoh_sizes.contains(&s.agents());
+    let modes: usize = cases
+        .iter()
+        .map(|(_, s)| 2 + usize::from(over_zenoh(s)))
+        .sum();
+    let repeat = o.repeat.max(1);
+    let progress = Progress::new("case", (modes * 2 * repeat) as u64, o.quiet);
+    let floor = crate::study::floor::ping(2000)?;
+    let floor_rtt_us = p50_p99_us(&floor);
+    let zenoh_floor_rtt_us = p50_p99_us(&crate::study::zenoh_floor::ping(2000)?);
+    let mut rows = Vec::new();
+    for (tag, scenario) in &cases {
+        for update in [UpdateMode::Simultaneous, UpdateMode::Sequential] {
+            let bench = Pair {
+                scenario,
+                update,
+                settings: o.settings,
+                tag,
+                pin: o.pin,
+                zenoh: over_zenoh(scenario),
+                progress: &progress,
+            };
+            let turns = (0..repeat)
+                .map(|_| bench.turn())
+                .collect::<Result<Vec<_>, _>>()?;
+            rows.push(bench.row(&turns, floor_rtt_us[0], zenoh_floor_rtt_us[0])?);
+        }
+    }
+    progress.finish("done");
+    let versus_sequential = versus_sequential(&rows);
+    Ok(RuntimeBench {
+        steps: open_steps,
+        repeat,
+        floor_rtt_us,
+        zenoh_floor_rtt_us,
+        rows,
+        versus_sequential,
+    })
+}
+
+/// Each scenario's processes flock updating simultaneously against its in-process engine
+/// updating sequentially (both rows' medians).
+fn versus_sequential(rows: &[RuntimeRow]) -> Vec<VersusSequential> {
+    rows.iter()
+        .filter(|r| r.update == UpdateMode::Simultaneous.as_str())
+        .filter_map(|sim| {
+            let seq = rows.iter().find(|r| {
+                r.update == UpdateMode::Sequential.as_str()
+                    && r.scenario == sim.scenario
+                    && r.agents == sim.agents
+            })?;
+            Some(VersusSequential {
+                scenario: sim.scenario.clone(),
+                agents: sim.agents,
+                processes_simultaneous_steps_per_s: sim.processes_steps_per_s,
+                inprocess_sequential_steps_per_s: seq.inprocess_steps_per_s,
+                ratio: sim.processes_steps_per_s / seq.inprocess_steps_per_s.max(1e-9),
+            })
+        })
+        .collect()
+}
+
+/// The median of `v` (the mean of the middle two when their count is even; 0 if empty).
+fn median_f64(mut v: Vec<f64>) -> f64 {
+    v.sort_unstable_by(f64::total_cmp);
+    match v.len() {
+        0 => 0.0,
+        n if n % 2 == 1 => v[n / 2],
+        n => (v[n / 2 - 1] + v[n / 2]) / 2.0,
+    }
+}
+
+/// The median of `f` over `turns`.
+fn median_of<T>(turns: &[T], f: impl Fn(&T) -> f64) -> f64 {
+    median_f64(turns.iter().map(f).collect())
+}
+
+/// The p50 and the p99 of `f` over `turns`, each the median of the turns'.
+fn median_pair<T>(turns: &[T], f: impl Fn(&T) -> [f64; 2]) -> [f64; 2] {
+    [0, 1].map(|i| median_of(turns, |t| f(t)[i]))
+}
+
+/// One row of the runtime bench: a scenario in one update mode, run in-process and then as
+/// processes, in turns.
+struct Pair<'a> {
+    scenario: &'a scenario::Scenario,
+    update: UpdateMode,
+    settings: &'a SolverSettings,
+    /// Tells this scenario's processes runs apart from the others' in their run name.
+    tag: &'a str,
+    /// Pin the processes to CPUs (`run --pin`).
+    pin: bool,
+    /// Run the processes over Zenoh too.
+    zenoh: bool,
+    progress: &'a Progress,
+}
+
+/// One turn of a row: the in-process run and the processes runs right after it.
+struct Turn {
+    steps: u64,
+    outcome: &'static str,
+    in_rate: f64,
+    in_times: StepTimes,
+    pr_rate: f64,
+    pr_times: StepTimes,
+    /// Over Zenoh: steps/s and the step times.
+    zenoh: Option<(f64, StepTimes)>,
+}
+
+impl Pair<'_> {
+    /// Runs the row's scenario in-process, then as processes (and over Zenoh if asked).
+    fn turn(&self) -> Result<Turn, String> {
+        let (scenario, update) = (self.scenario, self.update);
+        let sequential = update == UpdateMode::Sequential;
+        let measure = |flock: &mut dyn crate::flock::Flock| {
+            let mut times = StepTimes {
+                sequential,
+                ..StepTimes::default()
+            };
+            let started = Instant::now();
+            let end = World::new(scenario, update).run(flock, &mut times, &|| false);
+            (
+                (end.steps, end.outcome.as_str()),
+                end.steps as f64 / started.elapsed().as_secs_f64().max(1e-9),
+                times,
+            )
+        };
+        let plan = RunPlan {
+            update,
+            solver: self.settings.clone(),
+            ..RunPlan::default()
+        };
+        let (n, name) = (scenario.agents(), &scenario.name);
+        let briefing = scenario.briefing(&plan, None);
+        let mut in_process = InProcess::new(&briefing).map_err(|e| e.to_string())?;
+        let ((steps, outcome), in_rate, in_times) = measure(&mut in_process);
+        let done = |mode: &str| {
+            self.progress
+                .inc(format_args!("last {name} N={n} {} {mode}", update.as_str()))
+        };
+        done("inprocess");
+        let launch = |transport: &str, remote: Option<Remote>| Launch {
+            pin: self.pin,
+            remote,
+            ..Launch::new(format!(
+                "b{}{}{}{transport}",
+                std::process::id(),
+                self.tag,
+                if sequential { "q" } else { "s" }
+            ))
+        };
+        let mut processes =
+            Processes::start(&briefing, &launch("", None)).map_err(|e| e.to_string())?;
+        let (_, pr_rate, pr_times) = measure(&mut processes);
+        drop(processes);
+        done("processes");
+        let zenoh = if self.zenoh {
+            let remote = Remote {
+                settings: ZenohSettings {
+                    endpoint: format!("tcp/127.0.0.1:{}", free_port()?),
+                    file: None,
+                },
+                ids: None,
+            };
+            let mut processes = Processes::start(&briefing, &launch("z", Some(remote)))
+                .map_err(|e| e.to_string())?;
+            let (_, rate, times) = measure(&mut processes);
+            drop(processes);
+            done("processes over zenoh");
+            Some((rate, times))
+        } else {
+            None
+        };
+        Ok(Turn {
+            steps,
+            outcome,
+            in_rate,
+            in_times,
+            pr_rate,
+            pr_times,
+            zenoh,
+        })
+    }
+
+    /// The row of `turns` (at least one); `floor_p50` and `zenoh_floor_p50` are the
+    /// ping-pongs' round-trip p50s (µs). Every figure is the median of the turns', every
+    /// ratio the median of the turns' ratios (each turn's two runs ran one right after the
+    /// other, so its ratio is the fair one on a machine whose speed drifts).
+    fn row(
+        &self,
+        turns: &[Turn],
+        floor_p50: f64,
+        zenoh_floor_p50: f64,
+    ) -> Result<RuntimeRow, String> {
+        let first = &turns[0];
+        if let Some(t) = turns
+            .iter()
+            .find(|t| (t.steps, t.outcome) != (first.steps, first.outcome))
+        {
+            return Err(format!(
+                "{} {}: one turn ended {} at step {}, another {} at step {} (the runs are not \
+                 deterministic)",
+                self.scenario.name,
+                self.update.as_str(),
+                first.outcome,
+                first.steps,
+                t.outcome,
+                t.steps
+            ));
+        }
+        let floor = floor_p50.max(1e-9);
+        let ratios: Vec<TurnRatios> = turns
+            .iter()
+            .map(|t| {
+                let (ins, prs) = (p50_p99_us(&t.in_times.step), p50_p99_us(&t.pr_times.step));
+                TurnRatios {
+                    inprocess_step_p50_us: ins[0],
+                    processes_step_p50_us: prs[0],
+                    step_ratio: prs[0] / ins[0].max(1e-9),
+                    floor_ratio: p50_p99_us(&t.pr_times.overhead)[0] / floor,
+                    extra_floor_ratio: (prs[0] - ins[0]) / floor,
+                }
+            })
+            .collect();
+        let zenoh: Vec<(f64, [f64; 2], [f64; 2], f64)> = turns
+            .iter()
+            .filter_map(|t| {
+                let (rate, times) = t.zenoh.as_ref()?;
+                let (step, over) = (p50_p99_us(&times.step), p50_p99_us(&times.overhead));
+                let prs = p50_p99_us(&t.pr_times.step)[0];
+                Some((*rate, step, over, step[0] / prs.max(1e-9)))
+            })
+            .collect();
+        let zenoh = (!zenoh.is_empty()).then(|| {
+            let over = median_pair(&zenoh, |z| z.2);
+            ZenohRow {
+                steps_per_s: median_of(&zenoh, |z| z.0),
+                step_us: median_pair(&zenoh, |z| z.1),
+                overhead_us: over,
+                step_ratio: median_of(&zenoh, |z| z.3),
+                floor_ratio: over[0] / zenoh_floor_p50.max(1e-9),
+            }
+        });
+        Ok(RuntimeRow {
+            scenario: self.scenario.name.clone(),
+            agents: self.scenario.agents(),
+            steps: first.steps,
+            outcome: first.outcome,
+            update: self.update.as_str(),
+            inprocess_steps_per_s: median_of(turns, |t| t.in_rate),
+            processes_steps_per_s: median_of(turns, |t| t.pr_rate),
+            inprocess_step_us: median_pair(turns, |t| p50_p99_us(&t.in_times.step)),
+            processes_step_us: median_pair(turns, |t| p50_p99_us(&t.pr_times.step)),
+            overhead_us: median_pair(turns, |t| p50_p99_us(&t.pr_times.overhead)),
+            world_us: median_pair(turns, |t| p50_p99_us(&t.pr_times.world)),
+            step_ratio: median_of(&ratios, |r| r.step_ratio),
+            floor_ratio: median_of(&ratios, |r| r.floor_ratio),
+            extra_floor_ratio: median_of(&ratios, |r| r.extra_floor_ratio),
+            turns: ratios,
+            zenoh,
+        })
+    }
+}
