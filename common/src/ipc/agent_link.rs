@@ -122,6 +122,10 @@ impl AgentEnd for AgentLink {
     }
 
     fn next_order(&mut self) -> Result<Order, ServeError> {
+        // The world is asked whether it lives only after a sleep that brought no view (a
+        // timeout, or an early wake-up), not after every wake-up: a view that came is served
+        // one system call sooner.
+        let mut slept = false;
         loop {
             if let Some(sample) = self.view.receive()? {
                 let received_ns = monotonic_ns();
@@ -133,10 +137,11 @@ impl AgentEnd for AgentLink {
                 drop(sample);
                 return Ok(Order::Decide { view, received_ns });
             }
-            self.view.sleep(WORLD_CHECK)?;
-            if !self.world_alive() {
+            if slept && !self.world_alive() {
                 return Err(ServeError::WorldGone(self.world_pid));
             }
+            self.view.sleep(WORLD_CHECK)?;
+            slept = true;
         }
     }
 

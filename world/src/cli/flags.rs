@@ -1,5 +1,6 @@
 //! The values of the fault flags (`--kill ID@STEP`, `--stall ID@STEP:MS`, `--corrupt
-//! ID@STEP`, `--chaos SEED:RATE`) and the fault schedule they make.
+//! ID@STEP`, `--chaos SEED:RATE`) and the fault schedule they make, and the counts of the
+//! other flags (flock sizes, steps, threads, `bench --repeat`) with their ranges.
 
 use super::RunArgs;
 use crate::scenario::Scenario;
