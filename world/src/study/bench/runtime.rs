@@ -429,3 +429,19 @@ impl Pair<'_> {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_median_of_the_turns_is_the_middle_one_or_the_mean_of_the_middle_two() {
+        assert_eq!(median_f64(vec![]), 0.0);
+        assert_eq!(median_f64(vec![3.0]), 3.0);
+        assert_eq!(median_f64(vec![9.0, 1.0, 4.0]), 4.0);
+        assert_eq!(median_f64(vec![9.0, 1.0, 4.0, 2.0]), 3.0);
+        // a pair of figures: each the median of its own
+        let turns = [[1.0, 10.0], [5.0, 2.0], [3.0, 6.0]];
+        assert_eq!(median_pair(&turns, |t| *t), [3.0, 6.0]);
+    }
+}
