@@ -263,16 +263,19 @@ struct Pair<'a> {
     progress: &'a Progress,
 }
 
-/// One turn of a row: the in-process run and the processes runs right after it.
+/// One turn of a row: the in-process run and the processes runs right after it, each as
+/// its steps/s and its step-time percentiles (p50, p99; µs).
 struct Turn {
     steps: u64,
     outcome: &'static str,
     in_rate: f64,
-    in_times: StepTimes,
+    in_step: [f64; 2],
     pr_rate: f64,
-    pr_times: StepTimes,
-    /// Over Zenoh: steps/s and the step times.
-    zenoh: Option<(f64, StepTimes)>,
+    pr_step: [f64; 2],
+    pr_overhead: [f64; 2],
+    pr_world: [f64; 2],
+    /// Over Zenoh: steps/s, the step and the overhead.
+    zenoh: Option<(f64, [f64; 2], [f64; 2])>,
 }
 
 impl Pair<'_> {
@@ -335,7 +338,7 @@ impl Pair<'_> {
             let (_, rate, times) = measure(&mut processes);
             drop(processes);
             done("processes over zenoh");
-            Some((rate, times))
+            Some((rate, p50_p99_us(&times.step), p50_p99_us(&times.overhead)))
         } else {
             None
         };
@@ -343,9 +346,11 @@ impl Pair<'_> {
             steps,
             outcome,
             in_rate,
-            in_times,
+            in_step: p50_p99_us(&in_times.step),
             pr_rate,
-            pr_times,
+            pr_step: p50_p99_us(&pr_times.step),
+            pr_overhead: p50_p99_us(&pr_times.overhead),
+            pr_world: p50_p99_us(&pr_times.world),
             zenoh,
         })
     }
@@ -379,35 +384,35 @@ impl Pair<'_> {
         let floor = floor_p50.max(1e-9);
         let ratios: Vec<TurnRatios> = turns
             .iter()
-            .map(|t| {
-                let (ins, prs) = (p50_p99_us(&t.in_times.step), p50_p99_us(&t.pr_times.step));
-                TurnRatios {
-                    inprocess_step_p50_us: ins[0],
-                    processes_step_p50_us: prs[0],
-                    step_ratio: prs[0] / ins[0].max(1e-9),
-                    floor_ratio: p50_p99_us(&t.pr_times.overhead)[0] / floor,
-                    extra_floor_ratio: (prs[0] - ins[0]) / floor,
-                }
+            .map(|t| TurnRatios {
+                inprocess_step_p50_us: t.in_step[0],
+                processes_step_p50_us: t.pr_step[0],
+                step_ratio: t.pr_step[0] / t.in_step[0].max(1e-9),
+                floor_ratio: t.pr_overhead[0] / floor,
+                extra_floor_ratio: (t.pr_step[0] - t.in_step[0]) / floor,
             })
             .collect();
-        let zenoh: Vec<(f64, [f64; 2], [f64; 2], f64)> = turns
+        let zenoh: Vec<ZenohRow> = turns
             .iter()
             .filter_map(|t| {
-                let (rate, times) = t.zenoh.as_ref()?;
-                let (step, over) = (p50_p99_us(&times.step), p50_p99_us(&times.overhead));
-                let prs = p50_p99_us(&t.pr_times.step)[0];
-                Some((*rate, step, over, step[0] / prs.max(1e-9)))
+                let &(steps_per_s, step_us, overhead_us) = t.zenoh.as_ref()?;
+                Some(ZenohRow {
+                    steps_per_s,
+                    step_us,
+                    overhead_us,
+                    step_ratio: step_us[0] / t.pr_step[0].max(1e-9),
+                    floor_ratio: overhead_us[0] / zenoh_floor_p50.max(1e-9),
+                })
             })
             .collect();
-        let zenoh = (!zenoh.is_empty()).then(|| {
-            let over = median_pair(&zenoh, |z| z.2);
-            ZenohRow {
-                steps_per_s: median_of(&zenoh, |z| z.0),
-                step_us: median_pair(&zenoh, |z| z.1),
-                overhead_us: over,
-                step_ratio: median_of(&zenoh, |z| z.3),
-                floor_ratio: over[0] / zenoh_floor_p50.max(1e-9),
-            }
+        // (the floor is the same in every turn, so the median of the floor ratios is the
+        // median overhead's)
+        let zenoh = (!zenoh.is_empty()).then(|| ZenohRow {
+            steps_per_s: median_of(&zenoh, |z| z.steps_per_s),
+            step_us: median_pair(&zenoh, |z| z.step_us),
+            overhead_us: median_pair(&zenoh, |z| z.overhead_us),
+            step_ratio: median_of(&zenoh, |z| z.step_ratio),
+            floor_ratio: median_of(&zenoh, |z| z.floor_ratio),
         });
         Ok(RuntimeRow {
             scenario: self.scenario.name.clone(),
@@ -417,10 +422,10 @@ impl Pair<'_> {
             update: self.update.as_str(),
             inprocess_steps_per_s: median_of(turns, |t| t.in_rate),
             processes_steps_per_s: median_of(turns, |t| t.pr_rate),
-            inprocess_step_us: median_pair(turns, |t| p50_p99_us(&t.in_times.step)),
-            processes_step_us: median_pair(turns, |t| p50_p99_us(&t.pr_times.step)),
-            overhead_us: median_pair(turns, |t| p50_p99_us(&t.pr_times.overhead)),
-            world_us: median_pair(turns, |t| p50_p99_us(&t.pr_times.world)),
+            inprocess_step_us: median_pair(turns, |t| t.in_step),
+            processes_step_us: median_pair(turns, |t| t.pr_step),
+            overhead_us: median_pair(turns, |t| t.pr_overhead),
+            world_us: median_pair(turns, |t| t.pr_world),
             step_ratio: median_of(&ratios, |r| r.step_ratio),
             floor_ratio: median_of(&ratios, |r| r.floor_ratio),
             extra_floor_ratio: median_of(&ratios, |r| r.extra_floor_ratio),
