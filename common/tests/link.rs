@@ -242,6 +242,15 @@ fn a_channel_carries_a_sample_and_its_ring_wakes_the_sleeping_reader() {
     assert!(t.elapsed() < Duration::from_secs(1), "the ring woke it");
     assert_eq!(rx.receive().unwrap().map(|s| *s.payload()), Some(7));
     assert!(rx.receive().unwrap().is_none());
+    // Nothing rung: the reader sleeps out its time, it does not wake again and again (the
+    // ring above was taken with its sample).
+    let (t, mut wakes) = (Instant::now(), 0);
+    while t.elapsed() < Duration::from_millis(60) {
+        rx.sleep(Duration::from_millis(60) - t.elapsed().min(Duration::from_millis(60)))
+            .unwrap();
+        wakes += 1;
+    }
+    assert!(wakes <= 3, "{wakes} wake-ups in 60 ms with nothing rung");
     let e = Channel::<u64>::open(&b, "test/none").unwrap_err();
     assert!(e.to_string().starts_with("open service test/none: "), "{e}");
     drop((tx, rx, made, opened, a, b));

@@ -99,6 +99,8 @@ iceoryx2_errors! {
     Wait(ListenerWaitError),
     /// A publisher's connections (its history to newcomers) not updated.
     Connections(ConnectionFailure),
+    /// Not iceoryx2's: polling a listener's file descriptor failed (see [`Sleeper::sleep`]).
+    Poll(std::io::Error),
 }
 
 /// An iceoryx2 call that failed: the operation, the service (or node) it was for, and
@@ -352,8 +354,32 @@ impl Sleeper {
     /// (a spurious wake-up), so a caller always re-checks what it waits for. A signal that
     /// interrupts the wait (Ctrl-C, whose handler only asks the run to stop at the next
     /// step boundary) is such an early return, not an error: the step goes on.
+    ///
+    /// It sleeps in `ppoll` on the listener's file descriptor (iceoryx2's
+    /// `SynchronousMultiplexing`, what its `WaitSet` waits on), then takes the notifications
+    /// without waiting. `Listener::timed_wait` would instead switch the socket to blocking,
+    /// set its receive timeout and switch it back for each wait: five system calls more
+    /// per wait (the README, "Where the time goes").
     pub fn sleep(&self, timeout: Duration) -> Result<(), ChannelError> {
-        match self.port.timed_wait(|_| {}, timeout) {
+        // SAFETY: the descriptor stays the listener's: it is only polled, never closed.
+        let fd = unsafe { self.port.file_descriptor().native_handle() };
+        let mut poll = libc::pollfd {
+            fd,
+            events: libc::POLLIN,
+            revents: 0,
+        };
+        let within = libc::timespec {
+            tv_sec: libc::time_t::try_from(timeout.as_secs()).unwrap_or(libc::time_t::MAX),
+            tv_nsec: timeout.subsec_nanos().into(),
+        };
+        // SAFETY: one valid `pollfd` and a valid timeout, both live for the call; no mask.
+        if unsafe { libc::ppoll(&mut poll, 1, &within, std::ptr::null()) } < 0 {
+            let e = std::io::Error::last_os_error();
+            if e.kind() != std::io::ErrorKind::Interrupted {
+                return Err(failed("poll the listener of", &self.service)(e));
+            }
+        }
+        match self.port.try_wait(|_| {}) {
             Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(()),
             Err(e) => Err(failed("wait on", &self.service)(e)),
         }
