@@ -90,7 +90,6 @@ fn the_runtime_bench_has_a_scenario_row_beside_open_wide_with_floor_ratios() {
         ],
         "{b}"
     );
-    let floor = b["floor_rtt_us"][0].as_f64().unwrap();
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1.0);
     for r in rows {
         positive(r, "floor_ratio");
@@ -98,7 +97,12 @@ fn the_runtime_bench_has_a_scenario_row_beside_open_wide_with_floor_ratios() {
         // row's ratios are the medians of the turns' (of two: their mean)
         let turns = r["turns"].as_array().expect("turns");
         assert_eq!(turns.len(), 2, "{r}");
-        for key in ["step_ratio", "floor_ratio", "extra_floor_ratio"] {
+        for key in [
+            "step_ratio",
+            "floor_rtt_p50_us",
+            "floor_ratio",
+            "extra_floor_ratio",
+        ] {
             let of = |t: &Value| t[key].as_f64().expect(key);
             let median = (of(&turns[0]) + of(&turns[1])) / 2.0;
             assert!(close(r[key].as_f64().expect(key), median), "{key}: {r}");
@@ -109,6 +113,8 @@ fn the_runtime_bench_has_a_scenario_row_beside_open_wide_with_floor_ratios() {
                 positive(t, "processes_step_p50_us"),
                 positive(t, "inprocess_step_p50_us"),
             );
+            // held against the floor measured in this turn, right before its processes ran
+            let floor = positive(t, "floor_rtt_p50_us");
             let extra = t["extra_floor_ratio"].as_f64().expect("extra_floor_ratio");
             assert!(close(extra, (pr - ins) / floor), "{t}");
             assert!(close(positive(t, "step_ratio"), pr / ins), "{t}");
@@ -120,7 +126,12 @@ fn the_runtime_bench_has_a_scenario_row_beside_open_wide_with_floor_ratios() {
         // `--zenoh-agents 2`: the N = 2 rows ran over Zenoh too, fig3-13's (N = 5) did not.
         let zenoh = &r["zenoh"];
         if r["agents"] == 2 {
-            for key in ["steps_per_s", "step_ratio", "floor_ratio"] {
+            for key in [
+                "steps_per_s",
+                "step_ratio",
+                "floor_rtt_p50_us",
+                "floor_ratio",
+            ] {
                 positive(zenoh, key);
             }
             let step = zenoh["step_us"].as_array().expect("step_us");

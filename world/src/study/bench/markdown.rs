@@ -38,7 +38,7 @@ pub fn solver_markdown(b: &SolverBench) -> String {
 /// The runtime bench as a markdown table.
 pub fn runtime_markdown(b: &RuntimeBench) -> String {
     let mut out = format!(
-        "Floor (bare iceoryx2 ping-pong between two processes, pub-sub + event): round trip p50 {:.1} µs, p99 {:.1} µs. Zenoh floor (the same over loopback TCP, sync API): p50 {:.1} µs, p99 {:.1} µs ({:.1}x iceoryx2's p50). {} steps per `open-wide` run; a named scenario runs to its end unless `--steps` caps it. {}\n\n",
+        "Floor (bare iceoryx2 ping-pong between two processes, pub-sub + event), before the rows: round trip p50 {:.1} µs, p99 {:.1} µs. Zenoh floor (the same over loopback TCP, sync API): p50 {:.1} µs, p99 {:.1} µs ({:.1}x iceoryx2's p50). Each turn of a row measures the floor again right before its processes run, and holds its ratios against that floor (`floor p50`: the turns' median). {} steps per `open-wide` run; a named scenario runs to its end unless `--steps` caps it. {}\n\n",
         b.floor_rtt_us[0],
         b.floor_rtt_us[1],
         b.zenoh_floor_rtt_us[0],
@@ -55,12 +55,12 @@ pub fn runtime_markdown(b: &RuntimeBench) -> String {
         }
     );
     out.push_str(
-        "| scenario | N | update | steps | outcome | steps/s in-process | steps/s processes | step p50/p99 in-process (µs) | step p50/p99 processes (µs) | IPC overhead p50/p99 (µs) | of which world's own work p50/p99 (µs) | processes / in-process | overhead / floor | (processes - in-process) / floor |\n\
-         |---|---:|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| scenario | N | update | steps | outcome | steps/s in-process | steps/s processes | step p50/p99 in-process (µs) | step p50/p99 processes (µs) | IPC overhead p50/p99 (µs) | of which world's own work p50/p99 (µs) | processes / in-process | floor p50 (µs) | overhead / floor | (processes - in-process) / floor |\n\
+         |---|---:|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in &b.rows {
         out.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {:.0} | {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.2} | {:.1} | {:.1} |\n",
+            "| {} | {} | {} | {} | {} | {:.0} | {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.2} | {:.1} | {:.1} | {:.1} |\n",
             r.scenario,
             r.agents,
             r.update,
@@ -77,6 +77,7 @@ pub fn runtime_markdown(b: &RuntimeBench) -> String {
             r.world_us[0],
             r.world_us[1],
             r.step_ratio,
+            r.floor_rtt_p50_us,
             r.floor_ratio,
             r.extra_floor_ratio
         ));
@@ -101,13 +102,13 @@ pub fn runtime_markdown(b: &RuntimeBench) -> String {
     if b.rows.iter().any(|r| r.zenoh.is_some()) {
         out.push_str(
             "\nOver Zenoh (processes, every agent over loopback TCP):\n\n\
-             | scenario | N | update | steps/s over Zenoh | step p50/p99 over Zenoh (µs) | IPC overhead p50/p99 (µs) | Zenoh / iceoryx2 step p50 | overhead / Zenoh floor |\n\
-             |---|---:|---|---:|---:|---:|---:|---:|\n",
+             | scenario | N | update | steps/s over Zenoh | step p50/p99 over Zenoh (µs) | IPC overhead p50/p99 (µs) | Zenoh / iceoryx2 step p50 | Zenoh floor p50 (µs) | overhead / Zenoh floor |\n\
+             |---|---:|---|---:|---:|---:|---:|---:|---:|\n",
         );
         for r in &b.rows {
             let Some(z) = &r.zenoh else { continue };
             out.push_str(&format!(
-                "| {} | {} | {} | {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.2} | {:.1} |\n",
+                "| {} | {} | {} | {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.2} | {:.1} | {:.1} |\n",
                 r.scenario,
                 r.agents,
                 r.update,
@@ -117,6 +118,7 @@ pub fn runtime_markdown(b: &RuntimeBench) -> String {
                 z.overhead_us[0],
                 z.overhead_us[1],
                 z.step_ratio,
+                z.floor_rtt_p50_us,
                 z.floor_ratio
             ));
         }

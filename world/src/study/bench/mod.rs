@@ -74,5 +74,9 @@ pub(crate) fn p50_p99_us(v: &[u64]) -> [f64; 2] {
 /// Steps per `open-wide` run of the runtime bench when `--steps` is not given.
 pub const RUNTIME_STEPS: u64 = 100;
 
+/// Round trips of the ping-pong floor each turn of a runtime row measures right before its
+/// processes run (the bench's own floor, before the rows, takes 2,000).
+pub const TURN_FLOOR_ROUNDS: usize = 500;
+
 /// Flock sizes whose runtime rows also run over Zenoh when `--zenoh-agents` is not given.
 pub const ZENOH_AGENTS: [usize; 3] = [5, 10, 20];

@@ -1,7 +1,7 @@
 //! The runtime bench: the flock in-process against the flock as processes (and over Zenoh),
 //! in turns, beside the ping-pong floors.
 
-use super::{open_wide, p50_p99_us, StepTimes, RUNTIME_STEPS};
+use super::{open_wide, p50_p99_us, StepTimes, RUNTIME_STEPS, TURN_FLOOR_ROUNDS};
 use crate::flock::processes::{Launch, Processes};
 use crate::flock::InProcess;
 use crate::progress::Progress;
@@ -44,13 +44,18 @@ pub struct RuntimeRow {
     pub world_us: [f64; 2],
     /// processes / in-process, step p50.
     pub step_ratio: f64,
-    /// IPC overhead p50 / the floor's round-trip p50.
+    /// The iceoryx2 floor's round-trip p50 (µs) of this row: the median of its turns'
+    /// floors, each measured right before the turn's processes ran.
+    pub floor_rtt_p50_us: f64,
+    /// IPC overhead p50 / the floor's round-trip p50 (the median of the turns' ratios, each
+    /// over its own turn's floor).
     pub floor_ratio: f64,
-    /// (processes step p50 - in-process step p50) / the floor's round-trip p50: the time
-    /// the processes add to a step beyond the same solves on the same cores in one process
-    /// (the in-process engine of a simultaneous step solves on every core too). The
-    /// overhead above also holds the agents' wait for a core, which no transport avoids
-    /// when the agents outnumber the cores.
+    /// (processes step p50 - in-process step p50) / the floor's round-trip p50 (the median
+    /// of the turns', each over its own turn's floor): the time the processes add to a
+    /// step beyond the same solves on the same cores in one process (the in-process engine
+    /// of a simultaneous step solves on every core too). The overhead above also holds the
+    /// agents' wait for a core, which no transport avoids when the agents outnumber the
+    /// cores.
     pub extra_floor_ratio: f64,
     /// Each turn's own figures, in order (one per `--repeat`); the row's ratios are their
     /// medians.
@@ -70,9 +75,13 @@ pub struct TurnRatios {
     pub processes_step_p50_us: f64,
     /// processes / in-process, step p50.
     pub step_ratio: f64,
-    /// IPC overhead p50 / the floor's round-trip p50.
+    /// The iceoryx2 floor's round-trip p50 (µs), measured right before the processes ran
+    /// ([`TURN_FLOOR_ROUNDS`] round trips): the VM's speed drifts within minutes, so each
+    /// turn is held against a floor of its own moment.
+    pub floor_rtt_p50_us: f64,
+    /// IPC overhead p50 / this turn's floor.
     pub floor_ratio: f64,
-    /// (processes step p50 - in-process step p50) / the floor's round-trip p50.
+    /// (processes step p50 - in-process step p50) / this turn's floor.
     pub extra_floor_ratio: f64,
 }
 
@@ -103,7 +112,11 @@ pub struct ZenohRow {
     pub overhead_us: [f64; 2],
     /// Step p50 over Zenoh / step p50 over iceoryx2.
     pub step_ratio: f64,
-    /// IPC overhead p50 / the Zenoh floor's round-trip p50.
+    /// The Zenoh floor's round-trip p50 (µs): the median of the turns', each measured right
+    /// before the turn's run over Zenoh.
+    pub floor_rtt_p50_us: f64,
+    /// IPC overhead p50 / the Zenoh floor's round-trip p50 (the median of the turns', each
+    /// over its own turn's floor).
     pub floor_ratio: f64,
 }
 
@@ -114,9 +127,11 @@ pub struct RuntimeBench {
     pub steps: u64,
     /// Turns per row (`--repeat`).
     pub repeat: usize,
-    /// The bare iceoryx2 ping-pong round trip p50 / p99 (µs).
+    /// The bare iceoryx2 ping-pong round trip p50 / p99 (µs), measured once before the
+    /// rows (the rows' ratios use each turn's own floor, [`TurnRatios::floor_rtt_p50_us`]).
     pub floor_rtt_us: [f64; 2],
-    /// The bare Zenoh ping-pong round trip over loopback TCP p50 / p99 (µs).
+    /// The bare Zenoh ping-pong round trip over loopback TCP p50 / p99 (µs), measured once
+    /// before the rows.
     pub zenoh_floor_rtt_us: [f64; 2],
     /// One row per flock size and update mode.
     pub rows: Vec<RuntimeRow>,
@@ -191,7 +206,7 @@ pub fn runtime(o: &RuntimeOptions) -> Result<RuntimeBench, String> {
             let turns = (0..repeat)
                 .map(|_| bench.turn())
                 .collect::<Result<Vec<_>, _>>()?;
-            rows.push(bench.row(&turns, floor_rtt_us[0], zenoh_floor_rtt_us[0])?);
+            rows.push(bench.row(&turns)?);
         }
     }
     progress.finish("done");
@@ -274,8 +289,19 @@ struct Turn {
     pr_step: [f64; 2],
     pr_overhead: [f64; 2],
     pr_world: [f64; 2],
-    /// Over Zenoh: steps/s, the step and the overhead.
-    zenoh: Option<(f64, [f64; 2], [f64; 2])>,
+    /// The iceoryx2 floor's round-trip p50 (µs), measured right before the processes ran.
+    floor_p50: f64,
+    /// Over Zenoh: steps/s, the step, the overhead and the Zenoh floor's p50 measured right
+    /// before.
+    zenoh: Option<TurnOverZenoh>,
+}
+
+/// A turn's run over Zenoh.
+struct TurnOverZenoh {
+    rate: f64,
+    step: [f64; 2],
+    overhead: [f64; 2],
+    floor_p50: f64,
 }
 
 impl Pair<'_> {
@@ -320,6 +346,7 @@ impl Pair<'_> {
                 if sequential { "q" } else { "s" }
             ))
         };
+        let floor_p50 = p50_p99_us(&crate::study::floor::ping(TURN_FLOOR_ROUNDS)?)[0];
         let mut processes =
             Processes::start(&briefing, &launch("", None)).map_err(|e| e.to_string())?;
         let (_, pr_rate, pr_times) = measure(&mut processes);
@@ -333,12 +360,18 @@ impl Pair<'_> {
                 },
                 ids: None,
             };
+            let floor_p50 = p50_p99_us(&crate::study::zenoh_floor::ping(TURN_FLOOR_ROUNDS)?)[0];
             let mut processes = Processes::start(&briefing, &launch("z", Some(remote)))
                 .map_err(|e| e.to_string())?;
             let (_, rate, times) = measure(&mut processes);
             drop(processes);
             done("processes over zenoh");
-            Some((rate, p50_p99_us(&times.step), p50_p99_us(&times.overhead)))
+            Some(TurnOverZenoh {
+                rate,
+                step: p50_p99_us(&times.step),
+                overhead: p50_p99_us(&times.overhead),
+                floor_p50,
+            })
         } else {
             None
         };
@@ -351,20 +384,15 @@ impl Pair<'_> {
             pr_step: p50_p99_us(&pr_times.step),
             pr_overhead: p50_p99_us(&pr_times.overhead),
             pr_world: p50_p99_us(&pr_times.world),
+            floor_p50,
             zenoh,
         })
     }
 
-    /// The row of `turns` (at least one); `floor_p50` and `zenoh_floor_p50` are the
-    /// ping-pongs' round-trip p50s (µs). Every figure is the median of the turns', every
-    /// ratio the median of the turns' ratios (each turn's two runs ran one right after the
-    /// other, so its ratio is the fair one on a machine whose speed drifts).
-    fn row(
-        &self,
-        turns: &[Turn],
-        floor_p50: f64,
-        zenoh_floor_p50: f64,
-    ) -> Result<RuntimeRow, String> {
+    /// The row of `turns` (at least one). Every figure is the median of the turns', every
+    /// ratio the median of the turns' ratios (each turn's runs and its floors ran one right
+    /// after the other, so its ratio is the fair one on a machine whose speed drifts).
+    fn row(&self, turns: &[Turn]) -> Result<RuntimeRow, String> {
         let first = &turns[0];
         if let Some(t) = turns
             .iter()
@@ -381,37 +409,40 @@ impl Pair<'_> {
                 t.steps
             ));
         }
-        let floor = floor_p50.max(1e-9);
         let ratios: Vec<TurnRatios> = turns
             .iter()
-            .map(|t| TurnRatios {
-                inprocess_step_p50_us: t.in_step[0],
-                processes_step_p50_us: t.pr_step[0],
-                step_ratio: t.pr_step[0] / t.in_step[0].max(1e-9),
-                floor_ratio: t.pr_overhead[0] / floor,
-                extra_floor_ratio: (t.pr_step[0] - t.in_step[0]) / floor,
+            .map(|t| {
+                let floor = t.floor_p50.max(1e-9);
+                TurnRatios {
+                    inprocess_step_p50_us: t.in_step[0],
+                    processes_step_p50_us: t.pr_step[0],
+                    step_ratio: t.pr_step[0] / t.in_step[0].max(1e-9),
+                    floor_rtt_p50_us: t.floor_p50,
+                    floor_ratio: t.pr_overhead[0] / floor,
+                    extra_floor_ratio: (t.pr_step[0] - t.in_step[0]) / floor,
+                }
             })
             .collect();
         let zenoh: Vec<ZenohRow> = turns
             .iter()
             .filter_map(|t| {
-                let &(steps_per_s, step_us, overhead_us) = t.zenoh.as_ref()?;
+                let z = t.zenoh.as_ref()?;
                 Some(ZenohRow {
-                    steps_per_s,
-                    step_us,
-                    overhead_us,
-                    step_ratio: step_us[0] / t.pr_step[0].max(1e-9),
-                    floor_ratio: overhead_us[0] / zenoh_floor_p50.max(1e-9),
+                    steps_per_s: z.rate,
+                    step_us: z.step,
+                    overhead_us: z.overhead,
+                    step_ratio: z.step[0] / t.pr_step[0].max(1e-9),
+                    floor_rtt_p50_us: z.floor_p50,
+                    floor_ratio: z.overhead[0] / z.floor_p50.max(1e-9),
                 })
             })
             .collect();
-        // (the floor is the same in every turn, so the median of the floor ratios is the
-        // median overhead's)
         let zenoh = (!zenoh.is_empty()).then(|| ZenohRow {
             steps_per_s: median_of(&zenoh, |z| z.steps_per_s),
             step_us: median_pair(&zenoh, |z| z.step_us),
             overhead_us: median_pair(&zenoh, |z| z.overhead_us),
             step_ratio: median_of(&zenoh, |z| z.step_ratio),
+            floor_rtt_p50_us: median_of(&zenoh, |z| z.floor_rtt_p50_us),
             floor_ratio: median_of(&zenoh, |z| z.floor_ratio),
         });
         Ok(RuntimeRow {
@@ -427,6 +458,7 @@ impl Pair<'_> {
             overhead_us: median_pair(turns, |t| t.pr_overhead),
             world_us: median_pair(turns, |t| t.pr_world),
             step_ratio: median_of(&ratios, |r| r.step_ratio),
+            floor_rtt_p50_us: median_of(&ratios, |r| r.floor_rtt_p50_us),
             floor_ratio: median_of(&ratios, |r| r.floor_ratio),
             extra_floor_ratio: median_of(&ratios, |r| r.extra_floor_ratio),
             turns: ratios,
