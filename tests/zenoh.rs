@@ -114,7 +114,8 @@ fn fig3_13_over_zenoh_is_the_in_process_trajectory_all_remote_or_mixed() {
             .quiet()
             .args(["--listen", &endpoint(), "--remote", ids])
             .succeeds();
-        assert_eq!(summary(&out)["outcome"], "reached", "--remote {ids}");
+        let s = summary(&out);
+        assert_eq!(s["outcome"], "reached", "--remote {ids}: {s}");
         assert!(
             trajectory_bytes(&out) == want,
             "--remote {ids}: trajectory.csv differs from --mode inprocess"
@@ -455,7 +456,9 @@ fn the_readmes_tls_recipe_runs_over_loopback_with_the_in_process_trajectory() {
         .args(["--listen", &ep, "--remote", "all", "--zenoh-config"])
         .args([config.as_os_str()])
         .succeeds();
-    assert_eq!(summary(&out)["outcome"], "reached", "over {ep}");
+    // the whole summary on failure (its faults say which agent was lost, and when)
+    let s = summary(&out);
+    assert_eq!(s["outcome"], "reached", "over {ep}: {s}");
     assert!(
         trajectory_bytes(&out) == want,
         "over {ep}: trajectory.csv differs from --mode inprocess"
