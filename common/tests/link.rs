@@ -245,9 +245,9 @@ fn a_channel_carries_a_sample_and_its_ring_wakes_the_sleeping_reader() {
     // Nothing rung: the reader sleeps out its time, it does not wake again and again (the
     // ring above was taken with its sample).
     let (t, mut wakes) = (Instant::now(), 0);
-    while t.elapsed() < Duration::from_millis(60) {
-        rx.sleep(Duration::from_millis(60) - t.elapsed().min(Duration::from_millis(60)))
-            .unwrap();
+    let within = Duration::from_millis(60);
+    while t.elapsed() < within {
+        rx.sleep(within.saturating_sub(t.elapsed())).unwrap();
         wakes += 1;
     }
     assert!(wakes <= 3, "{wakes} wake-ups in 60 ms with nothing rung");

@@ -85,22 +85,30 @@ pub fn scaling(
 
 /// The scaling rows as a markdown table.
 pub fn scaling_markdown(rows: &[ScalingRow]) -> String {
-    let mut out = String::from(
-        "| N | mode | threads | steps | steps/s | step p50 (µs) | t(N)/N (µs) | world's own work p50 (µs) |\n\
-         |---:|---|---:|---:|---:|---:|---:|---:|\n",
-    );
-    for r in rows {
-        out.push_str(&format!(
-            "| {} | {} | {} | {} | {:.2} | {:.0} | {:.1} | {:.0} |\n",
-            r.agents,
-            r.mode,
-            r.threads,
-            r.steps,
-            r.steps_per_s,
-            r.step_us,
-            r.step_us_per_agent,
-            r.world_us
-        ));
-    }
-    out
+    use crate::study::bench::markdown::{table, Align::Left as L, Align::Right as R};
+    let columns = [
+        ("N", R),
+        ("mode", L),
+        ("threads", R),
+        ("steps", R),
+        ("steps/s", R),
+        ("step p50 (µs)", R),
+        ("t(N)/N (µs)", R),
+        ("world's own work p50 (µs)", R),
+    ];
+    table(
+        &columns,
+        rows.iter().map(|r| {
+            vec![
+                r.agents.to_string(),
+                r.mode.to_string(),
+                r.threads.to_string(),
+                r.steps.to_string(),
+                format!("{:.2}", r.steps_per_s),
+                format!("{:.0}", r.step_us),
+                format!("{:.1}", r.step_us_per_agent),
+                format!("{:.0}", r.world_us),
+            ]
+        }),
+    )
 }

@@ -3,40 +3,99 @@
 use super::runtime::RuntimeBench;
 use super::solver::SolverBench;
 
+/// How a column of a markdown table aligns its cells.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Align {
+    /// Text.
+    Left,
+    /// Numbers.
+    Right,
+}
+
+/// A markdown table: the header of `columns`, their alignment row, then one line per row
+/// of `rows` (as many cells as columns).
+pub(crate) fn table(
+    columns: &[(&str, Align)],
+    rows: impl IntoIterator<Item = Vec<String>>,
+) -> String {
+    let line = |cells: &mut dyn Iterator<Item = String>| {
+        let mut out = String::from("|");
+        for cell in cells {
+            out.push_str(&format!(" {cell} |"));
+        }
+        out.push('\n');
+        out
+    };
+    let mut out = line(&mut columns.iter().map(|(name, _)| name.to_string()));
+    out.push('|');
+    for (_, align) in columns {
+        out.push_str(match align {
+            Align::Left => "---|",
+            Align::Right => "---:|",
+        });
+    }
+    out.push('\n');
+    for row in rows {
+        debug_assert_eq!(row.len(), columns.len(), "{row:?}");
+        out.push_str(&line(&mut row.into_iter()));
+    }
+    out
+}
+
+/// A p50 / p99 pair (µs) as one cell, rounded to the µs.
+fn pair(v: [f64; 2]) -> String {
+    format!("{:.0} / {:.0}", v[0], v[1])
+}
+
 /// The solver bench as a markdown table, after a line naming the floor.
 pub fn solver_markdown(b: &SolverBench) -> String {
+    use Align::{Left as L, Right as R};
     let f = &b.floor;
     let mut out = format!(
         "Floor (a bare Clarabel solve, setup included, of a fixed SOCP: 4 variables, 8 linear rows, one 3-cone; {} Clarabel iterations): p50 {:.1} µs, p99 {:.1} µs over {} solves.\n\n",
         f.iterations, f.p50_us, f.p99_us, f.repeats
     );
-    out.push_str(
-        "| preset | update | outcome | steps | solves | solve p50 (µs) | p50 / floor | p90 | p99 | max | SCP it. p50 | Clarabel it. p50 | steps/s |\n\
-         |---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
-    );
-    for r in &b.rows {
-        out.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {:.0} | {:.1} | {:.0} | {:.0} | {:.0} | {} | {} | {:.0} |\n",
-            r.preset,
-            r.update,
-            r.outcome,
-            r.steps,
-            r.solves,
-            r.p50_us,
-            r.floor_ratio,
-            r.p90_us,
-            r.p99_us,
-            r.max_us,
-            r.scp_p50,
-            r.ipm_p50,
-            r.steps_per_s
-        ));
-    }
+    let columns = [
+        ("preset", L),
+        ("update", L),
+        ("outcome", L),
+        ("steps", R),
+        ("solves", R),
+        ("solve p50 (µs)", R),
+        ("p50 / floor", R),
+        ("p90", R),
+        ("p99", R),
+        ("max", R),
+        ("SCP it. p50", R),
+        ("Clarabel it. p50", R),
+        ("steps/s", R),
+    ];
+    out.push_str(&table(
+        &columns,
+        b.rows.iter().map(|r| {
+            vec![
+                r.preset.clone(),
+                r.update.to_string(),
+                r.outcome.to_string(),
+                r.steps.to_string(),
+                r.solves.to_string(),
+                format!("{:.0}", r.p50_us),
+                format!("{:.1}", r.floor_ratio),
+                format!("{:.0}", r.p90_us),
+                format!("{:.0}", r.p99_us),
+                format!("{:.0}", r.max_us),
+                r.scp_p50.to_string(),
+                r.ipm_p50.to_string(),
+                format!("{:.0}", r.steps_per_s),
+            ]
+        }),
+    ));
     out
 }
 
 /// The runtime bench as a markdown table.
 pub fn runtime_markdown(b: &RuntimeBench) -> String {
+    use Align::{Left as L, Right as R};
     let mut out = format!(
         "Floor (bare iceoryx2 ping-pong between two processes, pub-sub + event), before the rows: round trip p50 {:.1} µs, p99 {:.1} µs. Zenoh floor (the same over loopback TCP, sync API): p50 {:.1} µs, p99 {:.1} µs ({:.1}x iceoryx2's p50). Each turn of a row measures the floor again right before its processes run, and holds its ratios against that floor (`floor p50`: the turns' median). {} steps per `open-wide` run; a named scenario runs to its end unless `--steps` caps it. {}\n\n",
         b.floor_rtt_us[0],
@@ -54,34 +113,45 @@ pub fn runtime_markdown(b: &RuntimeBench) -> String {
             String::new()
         }
     );
-    out.push_str(
-        "| scenario | N | update | steps | outcome | steps/s in-process | steps/s processes | step p50/p99 in-process (µs) | step p50/p99 processes (µs) | IPC overhead p50/p99 (µs) | of which world's own work p50/p99 (µs) | processes / in-process | floor p50 (µs) | overhead / floor | (processes - in-process) / floor |\n\
-         |---|---:|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
-    );
-    for r in &b.rows {
-        out.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {:.0} | {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.2} | {:.1} | {:.1} | {:.1} |\n",
-            r.scenario,
-            r.agents,
-            r.update,
-            r.steps,
-            r.outcome,
-            r.inprocess_steps_per_s,
-            r.processes_steps_per_s,
-            r.inprocess_step_us[0],
-            r.inprocess_step_us[1],
-            r.processes_step_us[0],
-            r.processes_step_us[1],
-            r.overhead_us[0],
-            r.overhead_us[1],
-            r.world_us[0],
-            r.world_us[1],
-            r.step_ratio,
-            r.floor_rtt_p50_us,
-            r.floor_ratio,
-            r.extra_floor_ratio
-        ));
-    }
+    let columns = [
+        ("scenario", L),
+        ("N", R),
+        ("update", L),
+        ("steps", R),
+        ("outcome", L),
+        ("steps/s in-process", R),
+        ("steps/s processes", R),
+        ("step p50/p99 in-process (µs)", R),
+        ("step p50/p99 processes (µs)", R),
+        ("IPC overhead p50/p99 (µs)", R),
+        ("of which world's own work p50/p99 (µs)", R),
+        ("processes / in-process", R),
+        ("floor p50 (µs)", R),
+        ("overhead / floor", R),
+        ("(processes - in-process) / floor", R),
+    ];
+    out.push_str(&table(
+        &columns,
+        b.rows.iter().map(|r| {
+            vec![
+                r.scenario.clone(),
+                r.agents.to_string(),
+                r.update.to_string(),
+                r.steps.to_string(),
+                r.outcome.to_string(),
+                format!("{:.0}", r.inprocess_steps_per_s),
+                format!("{:.0}", r.processes_steps_per_s),
+                pair(r.inprocess_step_us),
+                pair(r.processes_step_us),
+                pair(r.overhead_us),
+                pair(r.world_us),
+                format!("{:.2}", r.step_ratio),
+                format!("{:.1}", r.floor_rtt_p50_us),
+                format!("{:.1}", r.floor_ratio),
+                format!("{:.1}", r.extra_floor_ratio),
+            ]
+        }),
+    ));
     if !b.versus_sequential.is_empty() {
         out.push_str(
             "\nThe processes flock (simultaneous) against the in-process sequential engine, steps/s:",
@@ -100,28 +170,170 @@ pub fn runtime_markdown(b: &RuntimeBench) -> String {
         out.push_str(".\n");
     }
     if b.rows.iter().any(|r| r.zenoh.is_some()) {
-        out.push_str(
-            "\nOver Zenoh (processes, every agent over loopback TCP):\n\n\
-             | scenario | N | update | steps/s over Zenoh | step p50/p99 over Zenoh (µs) | IPC overhead p50/p99 (µs) | Zenoh / iceoryx2 step p50 | Zenoh floor p50 (µs) | overhead / Zenoh floor |\n\
-             |---|---:|---|---:|---:|---:|---:|---:|---:|\n",
-        );
-        for r in &b.rows {
-            let Some(z) = &r.zenoh else { continue };
-            out.push_str(&format!(
-                "| {} | {} | {} | {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.2} | {:.1} | {:.1} |\n",
-                r.scenario,
-                r.agents,
-                r.update,
-                z.steps_per_s,
-                z.step_us[0],
-                z.step_us[1],
-                z.overhead_us[0],
-                z.overhead_us[1],
-                z.step_ratio,
-                z.floor_rtt_p50_us,
-                z.floor_ratio
-            ));
-        }
+        out.push_str("\nOver Zenoh (processes, every agent over loopback TCP):\n\n");
+        let columns = [
+            ("scenario", L),
+            ("N", R),
+            ("update", L),
+            ("steps/s over Zenoh", R),
+            ("step p50/p99 over Zenoh (µs)", R),
+            ("IPC overhead p50/p99 (µs)", R),
+            ("Zenoh / iceoryx2 step p50", R),
+            ("Zenoh floor p50 (µs)", R),
+            ("overhead / Zenoh floor", R),
+        ];
+        out.push_str(&table(
+            &columns,
+            b.rows.iter().filter_map(|r| {
+                let z = r.zenoh.as_ref()?;
+                Some(vec![
+                    r.scenario.clone(),
+                    r.agents.to_string(),
+                    r.update.to_string(),
+                    format!("{:.0}", z.steps_per_s),
+                    pair(z.step_us),
+                    pair(z.overhead_us),
+                    format!("{:.2}", z.step_ratio),
+                    format!("{:.1}", z.floor_rtt_p50_us),
+                    format!("{:.1}", z.floor_ratio),
+                ])
+            }),
+        ));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::study::bench::runtime::{RuntimeRow, VersusSequential, ZenohRow};
+    use crate::study::bench::solver::SolverRow;
+    use crate::study::scaling::{scaling_markdown, ScalingRow};
+    use crate::study::solver_floor::SolverFloor;
+
+    fn runtime_row(update: &'static str, zenoh: bool) -> RuntimeRow {
+        RuntimeRow {
+            scenario: "open-wide".into(),
+            agents: 5,
+            steps: 100,
+            outcome: "timeout",
+            update,
+            inprocess_steps_per_s: 3429.4,
+            processes_steps_per_s: 1949.6,
+            inprocess_step_us: [231.2, 992.7],
+            processes_step_us: [446.5, 1226.1],
+            overhead_us: [316.4, 674.9],
+            world_us: [29.3, 50.8],
+            step_ratio: 1.914,
+            floor_rtt_p50_us: 39.12,
+            floor_ratio: 7.06,
+            extra_floor_ratio: 4.84,
+            turns: Vec::new(),
+            zenoh: zenoh.then_some(ZenohRow {
+                steps_per_s: 349.2,
+                step_us: [1986.4, 7457.3],
+                overhead_us: [1838.6, 7305.1],
+                step_ratio: 4.384,
+                floor_rtt_p50_us: 246.53,
+                floor_ratio: 8.31,
+            }),
+        }
+    }
+
+    /// Every table the benches print: the header, the alignment row and each row have
+    /// the same number of cells.
+    fn assert_tables_whole(text: &str) {
+        let mut width = None;
+        for line in text.lines() {
+            if !line.starts_with('|') {
+                width = None;
+                continue;
+            }
+            assert!(line.ends_with('|'), "{line}");
+            let cells = line.matches('|').count() - 1;
+            assert_eq!(*width.get_or_insert(cells), cells, "{line}\n{text}");
+        }
+    }
+
+    #[test]
+    fn the_bench_tables_have_one_cell_per_column_in_every_row() {
+        let runtime = RuntimeBench {
+            steps: 100,
+            repeat: 10,
+            floor_rtt_us: [31.5, 57.8],
+            zenoh_floor_rtt_us: [159.2, 254.8],
+            rows: vec![
+                runtime_row("simultaneous", true),
+                runtime_row("sequential", false),
+            ],
+            versus_sequential: vec![VersusSequential {
+                scenario: "fig3-13".into(),
+                agents: 5,
+                processes_simultaneous_steps_per_s: 454.2,
+                inprocess_sequential_steps_per_s: 343.9,
+                ratio: 1.3207,
+            }],
+        };
+        let solver = SolverBench {
+            floor: SolverFloor {
+                repeats: 2000,
+                p50_us: 74.21,
+                p99_us: 120.5,
+                iterations: 8,
+            },
+            rows: vec![SolverRow {
+                preset: "fig3-13".into(),
+                update: "simultaneous",
+                outcome: "reached",
+                steps: 182,
+                solves: 728,
+                p50_us: 383.4,
+                p90_us: 610.2,
+                p99_us: 901.7,
+                max_us: 1500.1,
+                scp_p50: 2,
+                ipm_p50: 11,
+                steps_per_s: 498.6,
+                floor_ratio: 5.17,
+            }],
+        };
+        let scaling = [ScalingRow {
+            agents: 1000,
+            mode: "inprocess",
+            threads: 2,
+            steps: 5,
+            steps_per_s: 12.94,
+            step_us: 77412.8,
+            step_us_per_agent: 77.41,
+            world_us: 3912.5,
+        }];
+        let text = [
+            runtime_markdown(&runtime),
+            solver_markdown(&solver),
+            scaling_markdown(&scaling),
+        ]
+        .join("\n");
+        assert_tables_whole(&text);
+        // the cells as the README's tables show them
+        for line in [
+            "| open-wide | 5 | simultaneous | 100 | timeout | 3429 | 1950 | 231 / 993 | 446 / 1226 | 316 / 675 | 29 / 51 | 1.91 | 39.1 | 7.1 | 4.8 |",
+            "| open-wide | 5 | simultaneous | 349 | 1986 / 7457 | 1839 / 7305 | 4.38 | 246.5 | 8.3 |",
+            "| fig3-13 | simultaneous | reached | 182 | 728 | 383 | 5.2 | 610 | 902 | 1500 | 2 | 11 | 499 |",
+            "| 1000 | inprocess | 2 | 5 | 12.94 | 77413 | 77.4 | 3912 |",
+        ] {
+            assert!(text.lines().any(|l| l == line), "{line}\n{text}");
+        }
+    }
+
+    #[test]
+    fn a_table_is_its_header_its_alignment_and_a_line_per_row() {
+        let t = table(
+            &[("name", Align::Left), ("n", Align::Right)],
+            [
+                vec!["a".to_string(), "1".to_string()],
+                vec!["b".into(), "22".into()],
+            ],
+        );
+        assert_eq!(t, "| name | n |\n|---|---:|\n| a | 1 |\n| b | 22 |\n");
+    }
 }

@@ -291,17 +291,8 @@ struct Turn {
     pr_world: [f64; 2],
     /// The iceoryx2 floor's round-trip p50 (µs), measured right before the processes ran.
     floor_p50: f64,
-    /// Over Zenoh: steps/s, the step, the overhead and the Zenoh floor's p50 measured right
-    /// before.
-    zenoh: Option<TurnOverZenoh>,
-}
-
-/// A turn's run over Zenoh.
-struct TurnOverZenoh {
-    rate: f64,
-    step: [f64; 2],
-    overhead: [f64; 2],
-    floor_p50: f64,
+    /// The run over Zenoh, against the Zenoh floor measured right before it.
+    zenoh: Option<ZenohRow>,
 }
 
 impl Pair<'_> {
@@ -352,6 +343,7 @@ impl Pair<'_> {
         let (_, pr_rate, pr_times) = measure(&mut processes);
         drop(processes);
         done("processes");
+        let pr_step = p50_p99_us(&pr_times.step);
         let zenoh = if self.zenoh {
             let remote = Remote {
                 settings: ZenohSettings {
@@ -366,11 +358,14 @@ impl Pair<'_> {
             let (_, rate, times) = measure(&mut processes);
             drop(processes);
             done("processes over zenoh");
-            Some(TurnOverZenoh {
-                rate,
-                step: p50_p99_us(&times.step),
-                overhead: p50_p99_us(&times.overhead),
-                floor_p50,
+            let (step, overhead) = (p50_p99_us(&times.step), p50_p99_us(&times.overhead));
+            Some(ZenohRow {
+                steps_per_s: rate,
+                step_us: step,
+                overhead_us: overhead,
+                step_ratio: step[0] / pr_step[0].max(1e-9),
+                floor_rtt_p50_us: floor_p50,
+                floor_ratio: overhead[0] / floor_p50.max(1e-9),
             })
         } else {
             None
@@ -381,7 +376,7 @@ impl Pair<'_> {
             in_rate,
             in_step: p50_p99_us(&in_times.step),
             pr_rate,
-            pr_step: p50_p99_us(&pr_times.step),
+            pr_step,
             pr_overhead: p50_p99_us(&pr_times.overhead),
             pr_world: p50_p99_us(&pr_times.world),
             floor_p50,
@@ -423,20 +418,7 @@ impl Pair<'_> {
                 }
             })
             .collect();
-        let zenoh: Vec<ZenohRow> = turns
-            .iter()
-            .filter_map(|t| {
-                let z = t.zenoh.as_ref()?;
-                Some(ZenohRow {
-                    steps_per_s: z.rate,
-                    step_us: z.step,
-                    overhead_us: z.overhead,
-                    step_ratio: z.step[0] / t.pr_step[0].max(1e-9),
-                    floor_rtt_p50_us: z.floor_p50,
-                    floor_ratio: z.overhead[0] / z.floor_p50.max(1e-9),
-                })
-            })
-            .collect();
+        let zenoh: Vec<&ZenohRow> = turns.iter().filter_map(|t| t.zenoh.as_ref()).collect();
         let zenoh = (!zenoh.is_empty()).then(|| ZenohRow {
             steps_per_s: median_of(&zenoh, |z| z.steps_per_s),
             step_us: median_pair(&zenoh, |z| z.step_us),
