@@ -101,6 +101,7 @@ fn the_runtime_bench_has_a_scenario_row_beside_open_wide_with_floor_ratios() {
             "step_ratio",
             "floor_rtt_p50_us",
             "floor_ratio",
+            "inprocess_floor_ratio",
             "extra_floor_ratio",
         ] {
             let of = |t: &Value| t[key].as_f64().expect(key);
@@ -118,7 +119,18 @@ fn the_runtime_bench_has_a_scenario_row_beside_open_wide_with_floor_ratios() {
             let extra = t["extra_floor_ratio"].as_f64().expect("extra_floor_ratio");
             assert!(close(extra, (pr - ins) / floor), "{t}");
             assert!(close(positive(t, "step_ratio"), pr / ins), "{t}");
+            // the in-process engine taken as the IPC overhead is: a step is at least the
+            // agents' own work, so the rest is under the whole step
+            let inprocess = positive(t, "inprocess_floor_ratio");
+            assert!(inprocess * floor <= ins * (1.0 + 1e-9), "{t}");
         }
+        let overhead = r["inprocess_overhead_us"]
+            .as_array()
+            .expect("inprocess_overhead_us");
+        assert!(
+            overhead[0].as_f64() <= overhead[1].as_f64(),
+            "p50 above p99: {r}"
+        );
         positive(r, "inprocess_steps_per_s");
         positive(r, "processes_steps_per_s");
         assert!(r["outcome"].is_string(), "{r}");

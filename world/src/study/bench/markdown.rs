@@ -97,7 +97,7 @@ pub fn solver_markdown(b: &SolverBench) -> String {
 pub fn runtime_markdown(b: &RuntimeBench) -> String {
     use Align::{Left as L, Right as R};
     let mut out = format!(
-        "Floor (bare iceoryx2 ping-pong between two processes, pub-sub + event), before the rows: round trip p50 {:.1} µs, p99 {:.1} µs. Zenoh floor (the same over loopback TCP, sync API): p50 {:.1} µs, p99 {:.1} µs ({:.1}x iceoryx2's p50). Each turn of a row measures the floor again right before its processes run, and holds its ratios against that floor (`floor p50`: the turns' median). {} steps per `open-wide` run; a named scenario runs to its end unless `--steps` caps it. {}\n\n",
+        "Floor (bare iceoryx2 ping-pong between two processes, pub-sub + event), before the rows: round trip p50 {:.1} µs, p99 {:.1} µs. Zenoh floor (the same over loopback TCP, sync API): p50 {:.1} µs, p99 {:.1} µs ({:.1}x iceoryx2's p50). Each turn of a row measures the floor again right before its processes run, and holds its ratios against that floor (`floor p50`: the turns' median). {} steps per `open-wide` run; a named scenario runs to its end unless `--steps` caps it. The IPC overhead is the step less the agents' own work (the slowest agent's receive-to-publish, or their sum in sequence); `in-process, the same` takes the in-process engine's step the same way, where no message passes: the world's own work, and the agents' wait for a core when they outnumber the cores. {}\n\n",
         b.floor_rtt_us[0],
         b.floor_rtt_us[1],
         b.zenoh_floor_rtt_us[0],
@@ -128,6 +128,7 @@ pub fn runtime_markdown(b: &RuntimeBench) -> String {
         ("processes / in-process", R),
         ("floor p50 (µs)", R),
         ("overhead / floor", R),
+        ("in-process, the same / floor", R),
         ("(processes - in-process) / floor", R),
     ];
     out.push_str(&table(
@@ -148,6 +149,7 @@ pub fn runtime_markdown(b: &RuntimeBench) -> String {
                 format!("{:.2}", r.step_ratio),
                 format!("{:.1}", r.floor_rtt_p50_us),
                 format!("{:.1}", r.floor_ratio),
+                format!("{:.1}", r.inprocess_floor_ratio),
                 format!("{:.1}", r.extra_floor_ratio),
             ]
         }),
@@ -227,6 +229,8 @@ mod tests {
             step_ratio: 1.914,
             floor_rtt_p50_us: 39.12,
             floor_ratio: 7.06,
+            inprocess_overhead_us: [190.3, 801.2],
+            inprocess_floor_ratio: 4.86,
             extra_floor_ratio: 4.84,
             turns: Vec::new(),
             zenoh: zenoh.then_some(ZenohRow {
@@ -316,7 +320,7 @@ mod tests {
         assert_tables_whole(&text);
         // the cells as the README's tables show them
         for line in [
-            "| open-wide | 5 | simultaneous | 100 | timeout | 3429 | 1950 | 231 / 993 | 446 / 1226 | 316 / 675 | 29 / 51 | 1.91 | 39.1 | 7.1 | 4.8 |",
+            "| open-wide | 5 | simultaneous | 100 | timeout | 3429 | 1950 | 231 / 993 | 446 / 1226 | 316 / 675 | 29 / 51 | 1.91 | 39.1 | 7.1 | 4.9 | 4.8 |",
             "| open-wide | 5 | simultaneous | 349 | 1986 / 7457 | 1839 / 7305 | 4.38 | 246.5 | 8.3 |",
             "| fig3-13 | simultaneous | reached | 182 | 728 | 383 | 5.2 | 610 | 902 | 1500 | 2 | 11 | 499 |",
             "| 1000 | inprocess | 2 | 5 | 12.94 | 77413 | 77.4 | 3912 |",

@@ -50,6 +50,14 @@ pub struct RuntimeRow {
     /// IPC overhead p50 / the floor's round-trip p50 (the median of the turns' ratios, each
     /// over its own turn's floor).
     pub floor_ratio: f64,
+    /// The same measure of the in-process engine, p50 / p99 (µs): its step less the
+    /// agents' own work, taken the same way. No message passes there, so this is what
+    /// the measure holds beyond IPC: the world's own work and, when the agents outnumber
+    /// the cores, their wait for one.
+    pub inprocess_overhead_us: [f64; 2],
+    /// [`RuntimeRow::inprocess_overhead_us`] p50 / the floor's round-trip p50 (the median
+    /// of the turns', each over its own turn's floor).
+    pub inprocess_floor_ratio: f64,
     /// (processes step p50 - in-process step p50) / the floor's round-trip p50 (the median
     /// of the turns', each over its own turn's floor): the time the processes add to a
     /// step beyond the same solves on the same cores in one process (the in-process engine
@@ -81,6 +89,8 @@ pub struct TurnRatios {
     pub floor_rtt_p50_us: f64,
     /// IPC overhead p50 / this turn's floor.
     pub floor_ratio: f64,
+    /// The in-process engine's overhead p50, taken the same way, / this turn's floor.
+    pub inprocess_floor_ratio: f64,
     /// (processes step p50 - in-process step p50) / this turn's floor.
     pub extra_floor_ratio: f64,
 }
@@ -285,6 +295,7 @@ struct Turn {
     outcome: &'static str,
     in_rate: f64,
     in_step: [f64; 2],
+    in_overhead: [f64; 2],
     pr_rate: f64,
     pr_step: [f64; 2],
     pr_overhead: [f64; 2],
@@ -375,6 +386,7 @@ impl Pair<'_> {
             outcome,
             in_rate,
             in_step: p50_p99_us(&in_times.step),
+            in_overhead: p50_p99_us(&in_times.overhead),
             pr_rate,
             pr_step,
             pr_overhead: p50_p99_us(&pr_times.overhead),
@@ -414,6 +426,7 @@ impl Pair<'_> {
                     step_ratio: t.pr_step[0] / t.in_step[0].max(1e-9),
                     floor_rtt_p50_us: t.floor_p50,
                     floor_ratio: t.pr_overhead[0] / floor,
+                    inprocess_floor_ratio: t.in_overhead[0] / floor,
                     extra_floor_ratio: (t.pr_step[0] - t.in_step[0]) / floor,
                 }
             })
@@ -442,6 +455,8 @@ impl Pair<'_> {
             step_ratio: median_of(&ratios, |r| r.step_ratio),
             floor_rtt_p50_us: median_of(&ratios, |r| r.floor_rtt_p50_us),
             floor_ratio: median_of(&ratios, |r| r.floor_ratio),
+            inprocess_overhead_us: median_pair(turns, |t| t.in_overhead),
+            inprocess_floor_ratio: median_of(&ratios, |r| r.inprocess_floor_ratio),
             extra_floor_ratio: median_of(&ratios, |r| r.extra_floor_ratio),
             turns: ratios,
             zenoh,
