@@ -124,12 +124,15 @@ fn the_runtime_bench_has_a_scenario_row_beside_open_wide_with_floor_ratios() {
             let inprocess = positive(t, "inprocess_floor_ratio");
             assert!(inprocess * floor <= ins * (1.0 + 1e-9), "{t}");
         }
-        let overhead = r["inprocess_overhead_us"]
+        let overhead: Vec<f64> = r["inprocess_overhead_us"]
             .as_array()
-            .expect("inprocess_overhead_us");
+            .expect("inprocess_overhead_us")
+            .iter()
+            .map(|x| x.as_f64().expect("a number"))
+            .collect();
         assert!(
-            overhead[0].as_f64() <= overhead[1].as_f64(),
-            "p50 above p99: {r}"
+            overhead.len() == 2 && 0.0 < overhead[0] && overhead[0] <= overhead[1],
+            "p50, p99: {r}"
         );
         positive(r, "inprocess_steps_per_s");
         positive(r, "processes_steps_per_s");
