@@ -1,6 +1,6 @@
 //! The shape of `bench --json` on tiny benches: the floors (iceoryx2, Zenoh, Clarabel) and the `floor_ratio` of every row
 //! (present, finite, positive), the rows of a `--scenario` beside `open-wide`'s, and the
-//! Zenoh runs of the sizes of `--zenoh-agents` only. No
+//! Zenoh runs of the sizes of `--zenoh-agents` only, and the rows of `--scaling`. No
 //! speed is asserted: the numbers depend on the machine.
 
 use serde_json::Value;
@@ -202,4 +202,35 @@ fn a_bench_scenario_that_does_not_exist_is_a_one_line_error() {
         .output();
     let e = tether_tests::assert_one_line_failure(&o, "bench --scenario no-such-preset");
     assert!(e.contains("no-such-preset"), "{e}");
+}
+
+#[test]
+fn the_scaling_bench_gives_each_flock_size_in_process_and_as_processes() {
+    let t = TempRun::new("bench-scaling-json");
+    let b = bench_json(&t, &["--scaling", "2,3", "--steps", "2"]);
+    let rows = b.as_array().expect("rows");
+    let seen: Vec<(u64, &str)> = rows
+        .iter()
+        .map(|r| (r["agents"].as_u64().unwrap(), r["mode"].as_str().unwrap()))
+        .collect();
+    assert_eq!(
+        seen,
+        [
+            (2, "inprocess"),
+            (2, "processes"),
+            (3, "inprocess"),
+            (3, "processes")
+        ],
+        "{b}"
+    );
+    for r in rows {
+        assert_eq!(r["steps"], 2, "{r}");
+        // t(N)/N is the step p50 over N
+        let (step, n) = (positive(r, "step_us"), r["agents"].as_f64().unwrap());
+        let per_agent = positive(r, "step_us_per_agent");
+        assert!((per_agent - step / n).abs() <= 1e-9 * step, "{r}");
+        // the world's own work is a part of the step
+        assert!(positive(r, "world_us") <= step, "{r}");
+        positive(r, "steps_per_s");
+    }
 }

@@ -5,7 +5,7 @@ use crate::flock::processes::{Launch, Processes};
 use crate::flock::InProcess;
 use crate::progress::Progress;
 use crate::simulation::World;
-use crate::study::bench::{open_wide, p50_p99_us, StepTimes};
+use crate::study::bench::{open_wide, StepTimes};
 use serde::Serialize;
 use std::time::Instant;
 use tether_common::{RunPlan, SolverSettings, UpdateMode};
@@ -57,7 +57,8 @@ pub fn scaling(
             let mut times = StepTimes::default();
             let started = Instant::now();
             let end = World::new(&scenario, update).run(flock, &mut times, &|| false);
-            let step_us = p50_p99_us(&times.step)[0];
+            let times = times.percentiles();
+            let step_us = times.step[0];
             rows.push(ScalingRow {
                 agents: n,
                 mode,
@@ -66,7 +67,7 @@ pub fn scaling(
                 steps_per_s: end.steps as f64 / started.elapsed().as_secs_f64().max(1e-9),
                 step_us,
                 step_us_per_agent: step_us / n as f64,
-                world_us: p50_p99_us(&times.world)[0],
+                world_us: times.world[0],
             });
             progress.inc(format_args!("last N={n} {mode}"));
         };

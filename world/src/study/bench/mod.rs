@@ -50,6 +50,28 @@ impl Sink for StepTimes {
     fn event(&mut self, _: &Event) {}
 }
 
+/// A run's step times as p50 / p99 pairs (µs), from its [`StepTimes`].
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Percentiles {
+    /// Whole steps.
+    pub(crate) step: [f64; 2],
+    /// The step less the agents' own work.
+    pub(crate) overhead: [f64; 2],
+    /// The world's own work.
+    pub(crate) world: [f64; 2],
+}
+
+impl StepTimes {
+    /// The p50 and p99 of each kind of time.
+    pub(crate) fn percentiles(&self) -> Percentiles {
+        Percentiles {
+            step: p50_p99_us(&self.step),
+            overhead: p50_p99_us(&self.overhead),
+            world: p50_p99_us(&self.world),
+        }
+    }
+}
+
 /// The obstacle-free `open-wide` preset with `n` agents and a step limit of `steps`.
 pub(crate) fn open_wide(n: usize, steps: u64) -> Result<scenario::Scenario, String> {
     let overrides = [

@@ -1,7 +1,7 @@
 //! The runtime bench: the flock in-process against the flock as processes (and over Zenoh),
 //! in turns, beside the ping-pong floors.
 
-use super::{open_wide, p50_p99_us, StepTimes, RUNTIME_STEPS, TURN_FLOOR_ROUNDS};
+use super::{open_wide, p50_p99_us, Percentiles, StepTimes, RUNTIME_STEPS, TURN_FLOOR_ROUNDS};
 use crate::flock::processes::{Launch, Processes};
 use crate::flock::InProcess;
 use crate::progress::Progress;
@@ -289,17 +289,14 @@ struct Pair<'a> {
 }
 
 /// One turn of a row: the in-process run and the processes runs right after it, each as
-/// its steps/s and its step-time percentiles (p50, p99; µs).
+/// its steps/s and its step-time percentiles.
 struct Turn {
     steps: u64,
     outcome: &'static str,
     in_rate: f64,
-    in_step: [f64; 2],
-    in_overhead: [f64; 2],
+    inprocess: Percentiles,
     pr_rate: f64,
-    pr_step: [f64; 2],
-    pr_overhead: [f64; 2],
-    pr_world: [f64; 2],
+    processes: Percentiles,
     /// The iceoryx2 floor's round-trip p50 (µs), measured right before the processes ran.
     floor_p50: f64,
     /// The run over Zenoh, against the Zenoh floor measured right before it.
@@ -354,7 +351,7 @@ impl Pair<'_> {
         let (_, pr_rate, pr_times) = measure(&mut processes);
         drop(processes);
         done("processes");
-        let pr_step = p50_p99_us(&pr_times.step);
+        let pr = pr_times.percentiles();
         let zenoh = if self.zenoh {
             let remote = Remote {
                 settings: ZenohSettings {
@@ -369,14 +366,14 @@ impl Pair<'_> {
             let (_, rate, times) = measure(&mut processes);
             drop(processes);
             done("processes over zenoh");
-            let (step, overhead) = (p50_p99_us(&times.step), p50_p99_us(&times.overhead));
+            let times = times.percentiles();
             Some(ZenohRow {
                 steps_per_s: rate,
-                step_us: step,
-                overhead_us: overhead,
-                step_ratio: step[0] / pr_step[0].max(1e-9),
+                step_us: times.step,
+                overhead_us: times.overhead,
+                step_ratio: times.step[0] / pr.step[0].max(1e-9),
                 floor_rtt_p50_us: floor_p50,
-                floor_ratio: overhead[0] / floor_p50.max(1e-9),
+                floor_ratio: times.overhead[0] / floor_p50.max(1e-9),
             })
         } else {
             None
@@ -385,12 +382,9 @@ impl Pair<'_> {
             steps,
             outcome,
             in_rate,
-            in_step: p50_p99_us(&in_times.step),
-            in_overhead: p50_p99_us(&in_times.overhead),
+            inprocess: in_times.percentiles(),
             pr_rate,
-            pr_step,
-            pr_overhead: p50_p99_us(&pr_times.overhead),
-            pr_world: p50_p99_us(&pr_times.world),
+            processes: pr,
             floor_p50,
             zenoh,
         })
@@ -421,13 +415,13 @@ impl Pair<'_> {
             .map(|t| {
                 let floor = t.floor_p50.max(1e-9);
                 TurnRatios {
-                    inprocess_step_p50_us: t.in_step[0],
-                    processes_step_p50_us: t.pr_step[0],
-                    step_ratio: t.pr_step[0] / t.in_step[0].max(1e-9),
+                    inprocess_step_p50_us: t.inprocess.step[0],
+                    processes_step_p50_us: t.processes.step[0],
+                    step_ratio: t.processes.step[0] / t.inprocess.step[0].max(1e-9),
                     floor_rtt_p50_us: t.floor_p50,
-                    floor_ratio: t.pr_overhead[0] / floor,
-                    inprocess_floor_ratio: t.in_overhead[0] / floor,
-                    extra_floor_ratio: (t.pr_step[0] - t.in_step[0]) / floor,
+                    floor_ratio: t.processes.overhead[0] / floor,
+                    inprocess_floor_ratio: t.inprocess.overhead[0] / floor,
+                    extra_floor_ratio: (t.processes.step[0] - t.inprocess.step[0]) / floor,
                 }
             })
             .collect();
@@ -448,14 +442,14 @@ impl Pair<'_> {
             update: self.update.as_str(),
             inprocess_steps_per_s: median_of(turns, |t| t.in_rate),
             processes_steps_per_s: median_of(turns, |t| t.pr_rate),
-            inprocess_step_us: median_pair(turns, |t| t.in_step),
-            processes_step_us: median_pair(turns, |t| t.pr_step),
-            overhead_us: median_pair(turns, |t| t.pr_overhead),
-            world_us: median_pair(turns, |t| t.pr_world),
+            inprocess_step_us: median_pair(turns, |t| t.inprocess.step),
+            processes_step_us: median_pair(turns, |t| t.processes.step),
+            overhead_us: median_pair(turns, |t| t.processes.overhead),
+            world_us: median_pair(turns, |t| t.processes.world),
             step_ratio: median_of(&ratios, |r| r.step_ratio),
             floor_rtt_p50_us: median_of(&ratios, |r| r.floor_rtt_p50_us),
             floor_ratio: median_of(&ratios, |r| r.floor_ratio),
-            inprocess_overhead_us: median_pair(turns, |t| t.in_overhead),
+            inprocess_overhead_us: median_pair(turns, |t| t.inprocess.overhead),
             inprocess_floor_ratio: median_of(&ratios, |r| r.inprocess_floor_ratio),
             extra_floor_ratio: median_of(&ratios, |r| r.extra_floor_ratio),
             turns: ratios,
