@@ -10,7 +10,9 @@
 //! - [`triplet`]: the two link-deactivation rules;
 //! - [`weights`]: the link weights;
 //! - [`potential`]: the cost `J` term by term (`U`'s four terms, `u^T R u`), with their SCP models;
-//! - [`mpc`]: the MPC step (quadratic model, keep-out set, SCP loop, Clarabel wrapper);
+//! - [`qp`]: the convex subproblem one SCP iteration solves, and the Clarabel solver reused
+//!   across subproblems;
+//! - [`mpc`]: the MPC step (the step's data, the keep-out set, the SCP loop);
 //! - [`state`]: what a follower carries between steps, whatever its controller;
 //! - [`follower`]: [`Follower`], the [`tether_common::Controller`] that ties them together;
 //! - [`build`]: the follower controller a run plan asks for (the MPC's or \[2\]'s);
@@ -33,6 +35,7 @@ pub mod history;
 pub mod mpc;
 pub mod neighbours;
 pub mod potential;
+pub mod qp;
 pub mod resolve;
 pub mod state;
 pub mod triplet;

@@ -4,7 +4,7 @@
 //! anything is built. Each is a plain `fn(&str) -> Result<T, String>`, so it serves as a
 //! clap `value_parser` and can be called by hand.
 
-use crate::ipc::names::check_run_name;
+use crate::run_name::check_run_name;
 
 /// Longest duration any flag in seconds may ask for: one day.
 pub const MAX_SECONDS: f64 = 86_400.0;

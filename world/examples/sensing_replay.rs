@@ -11,11 +11,12 @@
 use std::time::Instant;
 use tether_common::{AgentId, RunPlan, Vec2};
 use tether_world::flock::InProcess;
+use tether_world::report::Memory;
 use tether_world::scenario::{self, Source};
-use tether_world::simulation::index::AgentIndex;
-use tether_world::simulation::metrics::GroundTruth;
-use tether_world::simulation::sensing::Sensors;
-use tether_world::simulation::{Memory, World};
+use tether_world::sensing::index::AgentIndex;
+use tether_world::sensing::Sensors;
+use tether_world::simulation::World;
+use tether_world::truth::GroundTruth;
 
 /// One replay of every step: the ground truth and each agent's view. Returns a checksum
 /// (the views' sizes) so that nothing is optimised away, and each step's time (ns).

@@ -15,6 +15,8 @@
 //! - [`study`]: sweeps, benchmarks and the runtime's latency floor;
 //! - [`plot`]: the figures, one file each;
 //! - [`progress`]: the progress of long jobs on stderr (a bar, plain lines, or nothing);
+//! - [`run`]: one run from start to end, and its replay;
+//! - [`output`]: the checks on every file a run is told to write;
 //! - [`cli`]: the `tether-world` command line;
 //! - [`supervisor`]: the parent of `tether-world run` that records a world engine's death;
 //! - [`viewer`]: `viewer.html`, the page that animates a run folder.
@@ -23,11 +25,17 @@
 pub mod cli;
 pub mod export;
 pub mod flock;
+pub mod outcome;
+pub mod output;
 pub mod plot;
 pub mod progress;
 pub mod record;
+pub mod report;
+pub mod run;
 pub mod scenario;
+pub mod sensing;
 pub mod simulation;
 pub mod study;
 pub mod supervisor;
+pub mod truth;
 pub mod viewer;

@@ -8,10 +8,12 @@
 use tether_common::geometry::min_clearance;
 use tether_common::{AgentId, ControllerKind, Mode, RunPlan, UpdateMode, Vec2};
 use tether_world::flock::InProcess;
+use tether_world::outcome::Outcome;
+use tether_world::outcome::RunEnd;
+use tether_world::report::{Memory, StepRecord};
 use tether_world::scenario::{load, parse_override, Scenario, Source};
-use tether_world::simulation::outcome::Outcome;
-use tether_world::simulation::sensing::Sensors;
-use tether_world::simulation::{Memory, RunEnd, StepRecord, World};
+use tether_world::sensing::Sensors;
+use tether_world::simulation::World;
 
 const MODES: [UpdateMode; 2] = [UpdateMode::Sequential, UpdateMode::Simultaneous];
 

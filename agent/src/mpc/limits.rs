@@ -3,7 +3,7 @@
 //! and how far the agent can get by each stage.
 
 use super::problem::Problem;
-use super::qp::{self, Qp};
+use crate::qp::{self, Qp};
 use crate::SolverSettings;
 use tether_common::geometry::{closest_point_on_segment, unit_or_x};
 use tether_common::{UpdateMode, Vec2};

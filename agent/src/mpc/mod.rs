@@ -11,15 +11,13 @@
 //! accepted only when the true `J` decreases. Every accepted iterate is safe.
 //!
 //! The terms' values, gradients and convex models live with the terms, in
-//! [`crate::potential`]; here:
+//! [`crate::potential`], the convex subproblem and its Clarabel solver in [`crate::qp`]; here:
 //! - [`problem`]: the step's data ([`Problem`], [`Stage`]) and the true cost;
 //! - [`limits`]: the convex safe set ([`Limits`]) and the step's reach ([`reach`]);
-//! - [`qp`]: the convex subproblem and the Clarabel solver reused across subproblems;
 //! - [`scp`]: the SCP loop ([`Mpc`]) and its result ([`Solution`]).
 
 pub mod limits;
 pub mod problem;
-pub mod qp;
 pub mod scp;
 
 pub use limits::{reach, Ball, HalfPlane, Limits};

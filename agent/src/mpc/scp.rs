@@ -8,8 +8,8 @@
 
 use super::limits::{reach, Limits};
 use super::problem::Problem;
-use super::qp::{Columns, Qp, QpSolver};
 use crate::potential::{StageModel, Terms, TERMS};
+use crate::qp::{Columns, Qp, QpSolver};
 use crate::SolverSettings;
 use nalgebra::Vector2;
 use tether_common::{SolveStatus, Vec2};

@@ -8,7 +8,7 @@
 //! bounds `f1` neither way. Every link counts at every stage: no relevance filter, no slack.
 
 use super::{Link, Planned, StageModel, Surroundings, Term, Value};
-use crate::mpc::qp::{Columns, Qp};
+use crate::qp::{Columns, Qp};
 use nalgebra::Matrix2;
 use tether_common::geometry::unit_or_x;
 use tether_common::{Params, Vec2};

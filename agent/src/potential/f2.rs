@@ -8,7 +8,7 @@
 //! the model equals `c2 f2` at `ybar` and bounds it from above within the step's reach.
 
 use super::{hinge_row, Planned, StageModel, Surroundings, Term, Value};
-use crate::mpc::qp::{Columns, Qp};
+use crate::qp::{Columns, Qp};
 use tether_common::geometry::unit_or_x;
 use tether_common::{Circle, Params, Vec2};
 

@@ -12,7 +12,7 @@
 //! (along some directions it is concave).
 
 use super::{hinge, hinge_row, Link, Planned, StageModel, Surroundings, Term, Value};
-use crate::mpc::qp::{Columns, Qp};
+use crate::qp::{Columns, Qp};
 use tether_common::geometry::{closest_point_on_segment, unit_or_x};
 use tether_common::{Circle, LosMargin, Params, Vec2};
 

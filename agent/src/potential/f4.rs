@@ -8,7 +8,7 @@
 //! equals `c4 f4` at every `y`, convex as `f4` is.
 
 use super::{hinge, Planned, StageModel, Surroundings, Term, Value};
-use crate::mpc::qp::{self, Columns, Qp};
+use crate::qp::{self, Columns, Qp};
 use tether_common::geometry::unit_or_x;
 use tether_common::{CohesionScale, Params, Vec2};
 

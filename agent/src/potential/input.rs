@@ -2,7 +2,7 @@
 //! (`Params::validate`), so the cost is convex and its SCP model is the cost itself.
 
 use super::{Planned, StageModel, Surroundings, Term};
-use crate::mpc::qp::{Columns, Qp};
+use crate::qp::{Columns, Qp};
 use tether_common::{Params, Vec2};
 
 /// `u^T R u` (3.27), evaluated as `u_x (R u)_x + u_y (R u)_y`.

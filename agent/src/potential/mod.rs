@@ -27,7 +27,7 @@ pub mod f3;
 pub mod f4;
 pub mod input;
 
-use crate::mpc::qp::{self, Columns, Qp};
+use crate::qp::{self, Columns, Qp};
 use serde::{Deserialize, Serialize};
 use tether_common::{AgentId, Circle, Params, Vec2};
 

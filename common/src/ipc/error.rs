@@ -5,11 +5,11 @@
 //! [`ChannelError`], whose source is iceoryx2's typed error).
 
 use super::channel::ChannelError;
-use super::names::RunNameError;
 use super::zenoh::config::ConfigError;
 use super::zenoh::envelope::EnvelopeError;
 use super::zenoh::ZenohError;
 use crate::plan::Detection;
+use crate::run_name::RunNameError;
 use crate::view::AgentId;
 use crate::wire::WireError;
 use thiserror::Error;

@@ -43,7 +43,7 @@ pub use logging::init_logging;
 pub use names::{
     check_run_name, config, input_service, prefix, view_service, RunNameError, CONFIG, INBOX,
 };
-pub use run_config::RunConfig;
+pub use run_config::{ConfigSizeError, RunConfig};
 #[cfg(feature = "clap")]
 pub use runtime::JoinArgs;
 pub use runtime::{exit_code, run_agent, run_leader, serve, Ending};

@@ -3,11 +3,11 @@
 //! runs never see each other's services, nor two users' runs of the same name; its files
 //! other than shared memory go under the user's own root path (see [`super::private`]).
 
+pub use crate::run_name::{check_run_name, RunNameError};
 use crate::view::AgentId;
 use iceoryx2::config::Config;
 use iceoryx2::prelude::{FileName, Path, SemanticString};
 use std::os::unix::ffi::OsStrExt;
-use thiserror::Error;
 
 /// The world's inbox event service: every agent's input wakes the world through it.
 pub const INBOX: &str = "tether/world/inbox";
@@ -18,30 +18,9 @@ pub(crate) const WORLD_NODE: &str = "tether-world";
 /// The node name of a process that only reads the configuration (the leader learning N).
 pub(crate) const PROBE_NODE: &str = "tether-probe";
 
-/// A run name iceoryx2 cannot use as a prefix.
-#[derive(Debug, Clone, PartialEq, Eq, Error)]
-#[error("run name {0:?}: use 1-32 characters out of A-Z a-z 0-9 -, not starting with -")]
-pub struct RunNameError(pub String);
-
 /// The iceoryx2 prefix of a run of this user: `tether_<uid>_<run>_`.
 pub fn prefix(run: &str) -> String {
     format!("tether_{}_{run}_", super::private::uid())
-}
-
-/// The one rule of run names: 1-32 characters out of A-Z a-z 0-9 `-`, not starting with
-/// `-`. No `_`: it ends the run's name inside the prefix, so a dead run's files can be told
-/// apart. No leading `-`: the world passes the name to its agents as `--run NAME`, where it
-/// would be read as a flag.
-pub fn check_run_name(run: &str) -> Result<(), RunNameError> {
-    let ok = !run.is_empty()
-        && run.len() <= 32
-        && !run.starts_with('-')
-        && run.chars().all(|c| c.is_ascii_alphanumeric() || c == '-');
-    if ok {
-        Ok(())
-    } else {
-        Err(RunNameError(run.to_string()))
-    }
 }
 
 /// The isolated iceoryx2 configuration of run `run`.

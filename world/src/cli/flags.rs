@@ -3,8 +3,8 @@
 //! other flags (flock sizes, steps, threads, `bench --repeat`) with their ranges.
 
 use super::RunArgs;
+use crate::outcome::Outcome;
 use crate::scenario::Scenario;
-use crate::simulation::outcome::Outcome;
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use tether_common::args;
 use tether_common::plan::{FaultPlan, Kill, PlannedFault};

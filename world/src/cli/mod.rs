@@ -2,15 +2,14 @@
 
 mod bench;
 mod flags;
-mod guard;
 mod run;
 
 pub use bench::BenchArgs;
-pub use run::{execute, run, Output};
+pub use run::run;
 
+use crate::outcome::Outcome;
 use crate::scenario::{self, Override, Scenario, Source};
-use crate::simulation::metrics::GroundTruth;
-use crate::simulation::outcome::Outcome;
+use crate::truth::GroundTruth;
 use clap::{Parser, Subcommand};
 use flags::{outcome_parser, parse_at, parse_chaos, parse_stall, parse_threads};
 use std::path::{Path, PathBuf};
@@ -286,7 +285,7 @@ pub fn main() -> i32 {
     let cli = Cli::parse();
     if let Command::Run(args) = &cli.command {
         // the supervising parent returns here; the engine goes on below
-        if let Some(code) = crate::supervisor::supervise(args) {
+        if let Some(code) = crate::supervisor::supervise(&args.run_name()) {
             return code;
         }
     }
@@ -333,7 +332,8 @@ fn dispatch(command: Command) -> Result<i32, String> {
         Command::Check { dir } => check(&dir),
         Command::Export { dir, mcap } => export(&dir, &mcap).map(|()| 0),
         Command::View { dir } => {
-            println!("{}", crate::viewer::write(&dir)?.display());
+            let page = crate::viewer::write(&dir).map_err(|e| e.to_string())?;
+            println!("{}", page.display());
             Ok(0)
         }
         Command::Sweep {
@@ -389,7 +389,7 @@ fn dispatch(command: Command) -> Result<i32, String> {
 
 /// `tether-world check`: 0 when every recomputed fact agrees with `summary.json`, else 1.
 fn check(dir: &Path) -> Result<i32, String> {
-    let report = crate::record::check::check(dir)?;
+    let report = crate::record::check::check(dir).map_err(|e| e.to_string())?;
     for (name, mine, theirs) in &report.facts {
         println!("{name:<22} recomputed {mine:<24} summary {theirs}");
     }
@@ -409,7 +409,7 @@ fn check(dir: &Path) -> Result<i32, String> {
 
 /// `tether-world export`: the run folder `dir` as MCAP in `file`; prints what it wrote.
 pub(crate) fn export(dir: &Path, file: &Path) -> Result<(), String> {
-    let e = crate::export::mcap(dir, file)?;
+    let e = crate::export::mcap(dir, file).map_err(|e| e.to_string())?;
     println!(
         "{}: {} steps, {} messages on {} channels, {} bytes",
         file.display(),

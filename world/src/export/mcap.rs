@@ -1,7 +1,7 @@
 //! The MCAP file: its schemas and channels, and every step's messages, written with the
 //! `mcap` crate (uncompressed chunks, with the summary and indexes Foxglove seeks by).
 
-use super::{scene, state, Exported, STEP_NS};
+use super::{scene, state, ExportError, Exported, STEP_NS};
 use crate::record::playback::Playback;
 use mcap::records::MessageHeader;
 use serde_json::Value;
@@ -23,13 +23,16 @@ struct Out<'a> {
 }
 
 impl Out<'_> {
-    fn fail(&self, e: impl std::fmt::Display) -> String {
-        format!("--mcap {}: cannot write: {e}", self.file.display())
+    fn fail(&self, source: mcap::McapError) -> ExportError {
+        ExportError::Mcap {
+            file: self.file.to_path_buf(),
+            source,
+        }
     }
 
     /// Adds a JSON channel on `topic` with the JSON schema `schema` named `name`.
-    fn channel(&mut self, topic: &str, name: &str, schema: &Value) -> Result<u16, String> {
-        let text = serde_json::to_vec(schema).map_err(|e| self.fail(e))?;
+    fn channel(&mut self, topic: &str, name: &str, schema: &Value) -> Result<u16, ExportError> {
+        let text = serde_json::to_vec(schema).expect("a JSON value serialises");
         let id = self
             .writer
             .add_schema(name, JSON_SCHEMA, &text)
@@ -40,9 +43,11 @@ impl Out<'_> {
     }
 
     /// Writes `message` on `channel` at step `step` (log and publish time step * dt).
-    fn write(&mut self, channel: u16, step: u64, message: &Value) -> Result<(), String> {
-        let ns =
-            log_time(step).ok_or_else(|| self.fail(format!("step {step} overflows the time")))?;
+    fn write(&mut self, channel: u16, step: u64, message: &Value) -> Result<(), ExportError> {
+        let ns = log_time(step).ok_or_else(|| ExportError::Time {
+            file: self.file.to_path_buf(),
+            step,
+        })?;
         let sequence = self.sequences.entry(channel).or_insert(0);
         let header = MessageHeader {
             channel_id: channel,
@@ -51,7 +56,7 @@ impl Out<'_> {
             publish_time: ns,
         };
         *sequence = sequence.wrapping_add(1);
-        let data = serde_json::to_vec(message).map_err(|e| self.fail(e))?;
+        let data = serde_json::to_vec(message).expect("a JSON value serialises");
         self.writer
             .write_to_known_channel(&header, &data)
             .map_err(|e| self.fail(e))?;
@@ -67,19 +72,18 @@ pub fn log_time(step: u64) -> Option<u64> {
 
 /// The step an event of the run folder `dir` happened at; the error names the file and
 /// the line.
-fn event_step(dir: &Path, number: usize, event: &Value) -> Result<u64, String> {
-    event["step"].as_u64().ok_or_else(|| {
-        let path = dir.join("events.jsonl");
-        format!(
-            "{}: line {}: no step in {event}",
-            path.display(),
-            number + 1
-        )
-    })
+fn event_step(dir: &Path, number: usize, event: &Value) -> Result<u64, ExportError> {
+    event["step"]
+        .as_u64()
+        .ok_or_else(|| ExportError::EventStep {
+            path: dir.join("events.jsonl"),
+            line: number + 1,
+            event: event.to_string(),
+        })
 }
 
 /// Writes `playback`, read from `dir`, into `out` (see [`super::mcap`]).
-fn write_all(out: &mut Out, playback: &Playback, dir: &Path) -> Result<(), String> {
+fn write_all(out: &mut Out, playback: &Playback, dir: &Path) -> Result<(), ExportError> {
     let scene_channel = out.channel("/scene", scene::SCHEMA_NAME, &scene::schema()?)?;
     let agent_schema = state::agent_schema();
     let mut agents = BTreeMap::new();
@@ -108,9 +112,10 @@ fn write_all(out: &mut Out, playback: &Playback, dir: &Path) -> Result<(), Strin
         let ns = log_time(frame.step).unwrap_or(u64::MAX);
         out.write(scene_channel, frame.step, &scene.update(frame, ns))?;
         for a in &frame.agents {
-            let channel = *agents
-                .get(&a.id)
-                .ok_or_else(|| format!("trajectory.csv: step {}: no agent {}", frame.step, a.id))?;
+            let channel = *agents.get(&a.id).ok_or(ExportError::NoAgent {
+                step: frame.step,
+                agent: a.id,
+            })?;
             out.write(
                 channel,
                 frame.step,
@@ -126,8 +131,11 @@ fn write_all(out: &mut Out, playback: &Playback, dir: &Path) -> Result<(), Strin
 
 /// Writes `playback`, the run folder `dir` read back, as MCAP to `file` (created or
 /// replaced); a file left half-written by an error is removed.
-pub fn write(playback: &Playback, dir: &Path, file: &Path) -> Result<Exported, String> {
-    let fail = |e: std::io::Error| format!("--mcap {}: cannot write: {e}", file.display());
+pub fn write(playback: &Playback, dir: &Path, file: &Path) -> Result<Exported, ExportError> {
+    let fail = |source: std::io::Error| ExportError::Write {
+        file: file.to_path_buf(),
+        source,
+    };
     if file.is_dir() {
         return Err(fail(std::io::Error::other("is a folder")));
     }
@@ -135,7 +143,10 @@ pub fn write(playback: &Playback, dir: &Path, file: &Path) -> Result<Exported, S
     let options = mcap::WriteOptions::new().compression(None).profile("");
     let writer = options
         .create(BufWriter::new(handle))
-        .map_err(|e| format!("--mcap {}: cannot write: {e}", file.display()))?;
+        .map_err(|source| ExportError::Mcap {
+            file: file.to_path_buf(),
+            source,
+        })?;
     let mut out = Out {
         file,
         writer,

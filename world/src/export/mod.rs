@@ -16,7 +16,8 @@ pub mod mcap;
 pub mod scene;
 pub mod state;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
 
 /// The log time of one step (ns): 0.1 s, the thesis giving none.
 pub const STEP_NS: u64 = 100_000_000;
@@ -36,7 +37,60 @@ pub struct Exported {
 
 /// Writes the run folder `dir` as MCAP to `file` (created or replaced). Errors name the run
 /// folder's file at fault, or `file`.
-pub fn mcap(dir: &Path, file: &Path) -> Result<Exported, String> {
+pub fn mcap(dir: &Path, file: &Path) -> Result<Exported, ExportError> {
     let playback = crate::record::playback::read(dir)?;
     mcap::write(&playback, dir, file)
+}
+
+/// Why a run folder could not be exported.
+#[derive(Debug, Error)]
+pub enum ExportError {
+    /// The run folder cannot be read back.
+    #[error(transparent)]
+    Read(#[from] crate::record::ReadError),
+    /// The file cannot be written.
+    #[error("--mcap {}: cannot write: {source}", file.display())]
+    Write {
+        /// The file.
+        file: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The MCAP writer failed.
+    #[error("--mcap {}: cannot write: {source}", file.display())]
+    Mcap {
+        /// The file.
+        file: PathBuf,
+        /// Why.
+        source: ::mcap::McapError,
+    },
+    /// A step too late for MCAP's clock.
+    #[error("--mcap {}: cannot write: step {step} overflows the time", file.display())]
+    Time {
+        /// The file.
+        file: PathBuf,
+        /// The step.
+        step: u64,
+    },
+    /// An event without a step.
+    #[error("{}: line {line}: no step in {event}", path.display())]
+    EventStep {
+        /// `events.jsonl`.
+        path: PathBuf,
+        /// Its line, from 1.
+        line: usize,
+        /// The event.
+        event: String,
+    },
+    /// A row of an agent the scenario does not have.
+    #[error("trajectory.csv: step {step}: no agent {agent}")]
+    NoAgent {
+        /// The step.
+        step: u64,
+        /// The agent.
+        agent: u32,
+    },
+    /// The scene's schema, built into the binary, is broken.
+    #[error("scene_update.schema.json: {0}")]
+    Schema(#[from] scene::SchemaError),
 }

@@ -37,17 +37,17 @@ const LABEL: Rgba = [1.0, 1.0, 1.0, 1.0];
 
 /// `value` with every `{"$ref": "#/$defs/NAME"}` replaced by the definition `NAME`,
 /// recursively.
-fn inline(value: &Value, defs: &Map<String, Value>) -> Result<Value, String> {
+fn inline(value: &Value, defs: &Map<String, Value>) -> Result<Value, SchemaError> {
     Ok(match value {
         Value::Object(o) => {
             if let Some(r) = o.get("$ref") {
                 let name = r
                     .as_str()
                     .and_then(|s| s.strip_prefix("#/$defs/"))
-                    .ok_or_else(|| format!("scene_update.schema.json: unknown $ref {r}"))?;
+                    .ok_or_else(|| SchemaError::UnknownRef(r.to_string()))?;
                 let def = defs
                     .get(name)
-                    .ok_or_else(|| format!("scene_update.schema.json: no $defs/{name}"))?;
+                    .ok_or_else(|| SchemaError::NoDef(name.to_string()))?;
                 return inline(def, defs);
             }
             let mut out = Map::new();
@@ -67,14 +67,30 @@ fn inline(value: &Value, defs: &Map<String, Value>) -> Result<Value, String> {
 
 /// The `foxglove.SceneUpdate` JSON schema as written into the MCAP file: the document with
 /// its `$ref`s inlined and its `$defs` dropped.
-pub fn schema() -> Result<Value, String> {
-    let mut doc: Value =
-        serde_json::from_str(DOCUMENT).map_err(|e| format!("scene_update.schema.json: {e}"))?;
+pub fn schema() -> Result<Value, SchemaError> {
+    let mut doc: Value = serde_json::from_str(DOCUMENT)?;
     let defs = match doc.as_object_mut().and_then(|o| o.remove("$defs")) {
         Some(Value::Object(defs)) => defs,
-        _ => return Err("scene_update.schema.json: no $defs object".to_string()),
+        _ => return Err(SchemaError::NoDefs),
     };
     inline(&doc, &defs)
+}
+
+/// What is wrong with the scene's schema document.
+#[derive(Debug, thiserror::Error)]
+pub enum SchemaError {
+    /// It is not JSON.
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
+    /// It has no `$defs` object.
+    #[error("no $defs object")]
+    NoDefs,
+    /// A `$ref` outside `#/$defs/`.
+    #[error("unknown $ref {0}")]
+    UnknownRef(String),
+    /// A `$ref` to a definition it lacks.
+    #[error("no $defs/{0}")]
+    NoDef(String),
 }
 
 /// A time or duration as Foxglove's `{sec, nsec}`.

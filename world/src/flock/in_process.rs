@@ -4,7 +4,8 @@
 //! controller, and the replies come back in the views' order: the same decisions, the same
 //! trajectory, whatever the number of threads.
 
-use super::{Flock, Hops, Reply};
+use super::Flock;
+use crate::report::{Hops, Reply};
 use rayon::prelude::*;
 use tether_agent::BuildError;
 use tether_common::ipc::monotonic_ns;

@@ -21,8 +21,9 @@ mod affinity;
 mod children;
 mod hold;
 
-use crate::flock::{AgentFault, FaultAction, Flock, Hops, Pipelined, Reply};
-use crate::simulation::Event;
+use crate::flock::{Flock, Pipelined};
+use crate::report::Event;
+use crate::report::{AgentFault, FaultAction, Hops, Reply};
 use children::Children;
 use std::collections::BTreeSet;
 use std::path::PathBuf;

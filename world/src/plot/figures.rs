@@ -2,9 +2,9 @@
 //! scenario and the records of a run; and [`run_plots`], the figures every run writes.
 
 use super::{fiedler, inputs, snapshots, PlotError};
+use crate::report::StepRecord;
 use crate::scenario::Scenario;
 use crate::simulation::diagnosis::Disconnection;
-use crate::simulation::StepRecord;
 use std::path::Path;
 use tether_common::{Circle, Vec2};
 

@@ -2,11 +2,12 @@
 //! `world.json` and `trajectory.csv` alone, with the world's own ground-truth code, and
 //! reports every disagreement with its `summary.json`.
 
+use crate::outcome::{Outcome, Referee};
+use crate::record::read::ReadError;
 use crate::record::summary::count_collisions;
 use crate::record::world_file::WorldFile;
 use crate::scenario::Scenario;
-use crate::simulation::metrics::GroundTruth;
-use crate::simulation::outcome::{Outcome, Referee};
+use crate::truth::GroundTruth;
 use std::collections::BTreeMap;
 use std::path::Path;
 use tether_common::trajectory::{self, RowStatus, TrajectoryRow};
@@ -28,17 +29,14 @@ pub struct Report {
 pub(crate) fn rows(
     dir: &Path,
     n: usize,
-) -> Result<BTreeMap<u64, BTreeMap<u32, TrajectoryRow>>, String> {
+) -> Result<BTreeMap<u64, BTreeMap<u32, TrajectoryRow>>, ReadError> {
     let path = dir.join(trajectory::FILE);
     let mut out: BTreeMap<u64, BTreeMap<u32, TrajectoryRow>> = BTreeMap::new();
-    for row in trajectory::read(&path).map_err(|e| e.to_string())? {
-        let bad = |what: &str| {
-            format!(
-                "{}: step {} agent {}: {what}",
-                path.display(),
-                row.step,
-                row.id
-            )
+    for row in trajectory::read(&path)? {
+        let bad = |what: &str| ReadError::Malformed {
+            path: path.clone(),
+            at: format!("step {} agent {}", row.step, row.id),
+            what: what.to_string(),
         };
         if row.id == 0 || row.id as usize > n {
             return Err(bad("no such agent"));
@@ -77,7 +75,7 @@ pub(crate) fn for_each_state(
     dir: &Path,
     scenario: &Scenario,
     mut visit: impl FnMut(RecordedState<'_>),
-) -> Result<(), String> {
+) -> Result<(), ReadError> {
     let n = scenario.agents();
     let mut positions = scenario.initial.clone();
     let mut present = vec![false; n];
@@ -133,7 +131,7 @@ pub struct Recomputed {
 }
 
 /// Recomputes the figures of the run in `dir` (see [`Recomputed`]).
-pub fn recompute(dir: &Path) -> Result<Recomputed, String> {
+pub fn recompute(dir: &Path) -> Result<Recomputed, ReadError> {
     let (world, scenario) = WorldFile::read_scenario(dir)?;
     let n = scenario.agents();
     let mut referee = Referee::new(n);
@@ -208,13 +206,9 @@ pub fn recompute(dir: &Path) -> Result<Recomputed, String> {
 }
 
 /// Checks the run in `dir`.
-pub fn check(dir: &Path) -> Result<Report, String> {
+pub fn check(dir: &Path) -> Result<Report, ReadError> {
     let r = recompute(dir)?;
-    let path = dir.join("summary.json");
-    let summary: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?,
-    )
-    .map_err(|e| format!("{}: {e}", path.display()))?;
+    let summary = super::read::json(&dir.join("summary.json"))?;
     let (last, collisions, min_pair, min_fiedler) =
         (r.last, r.collisions, r.min_agent_distance, r.min_fiedler);
     let ended = r.ended.map(|(_, step)| step);

@@ -11,8 +11,8 @@
 //! judging; the step less the time spent waiting for the flock) and `step` (the whole step).
 //! Percentiles come from HDR histograms at 3 significant figures, in microseconds.
 
-use crate::flock::Hops;
-use crate::simulation::{Event, Sink, StepRecord};
+use crate::report::Hops;
+use crate::report::{Event, Sink, StepRecord};
 use hdrhistogram::Histogram;
 use serde::Serialize;
 use std::collections::BTreeMap;

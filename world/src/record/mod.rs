@@ -2,14 +2,19 @@
 //! ([`run_folder`]), `summary.json` ([`summary`]), `world.json` ([`world_file`]), the
 //! profile ([`latency`]) and the Chrome trace ([`trace`]), `tether-world check`
 //! ([`check`]), which recomputes a run's facts from its files, and [`playback`], the folder
-//! read back frame by frame for the viewer and the MCAP export.
+//! read back frame by frame for the viewer and the MCAP export, and [`read`], the error
+//! and the readers every one of them shares.
 
 pub mod check;
 pub mod latency;
 pub mod playback;
+pub mod read;
 pub mod run_folder;
 pub mod summary;
 pub mod trace;
 pub mod world_file;
 
-pub use run_folder::{merge_problems, prepare, refuse_occupied, RunFolder, RunFolderError};
+pub use read::ReadError;
+pub use run_folder::{
+    merge_problems, prepare, refuse_occupied, Finished, RunFolder, RunFolderError, Watcher,
+};

@@ -6,6 +6,7 @@
 //! (2.18)-(2.20) of `problems.jsonl` when the run was made with `--dump-problems`.
 
 use crate::record::check::{for_each_state, RecordedState};
+use crate::record::read::{json_lines, optional_json, ReadError};
 use crate::record::world_file::WorldFile;
 use crate::scenario::Scenario;
 use serde_json::Value;
@@ -74,7 +75,7 @@ pub struct AgentState {
 /// Reads the run folder `dir`: `world.json` and `trajectory.csv` must be there,
 /// `events.jsonl`, `summary.json` and `problems.jsonl` are read when present. Errors name the
 /// file, and the line for line-based files.
-pub fn read(dir: &Path) -> Result<Playback, String> {
+pub fn read(dir: &Path) -> Result<Playback, ReadError> {
     let (world, scenario) = WorldFile::read_scenario(dir)?;
     let events = read_events(dir)?;
     let mut deactivated = Deactivated::new(&events);
@@ -134,48 +135,28 @@ fn ids(edges: &[tether_common::graph::Edge]) -> Vec<(u32, u32)> {
         .collect()
 }
 
-/// The lines of a JSON-lines file, each parsed; `None` when the file is absent.
-fn json_lines(path: &Path) -> Result<Option<Vec<Value>>, String> {
-    let text = match std::fs::read_to_string(path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(format!("{}: {e}", path.display())),
-    };
-    text.lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty())
-        .map(|(k, l)| {
-            serde_json::from_str(l).map_err(|e| format!("{}: line {}: {e}", path.display(), k + 1))
-        })
-        .collect::<Result<Vec<_>, _>>()
-        .map(Some)
-}
-
-fn read_events(dir: &Path) -> Result<Vec<Value>, String> {
+fn read_events(dir: &Path) -> Result<Vec<Value>, ReadError> {
     Ok(json_lines(&dir.join("events.jsonl"))?.unwrap_or_default())
 }
 
-fn read_summary(dir: &Path) -> Result<Option<Value>, String> {
-    let path = dir.join("summary.json");
-    match std::fs::read_to_string(&path) {
-        Ok(t) => serde_json::from_str(&t)
-            .map(Some)
-            .map_err(|e| format!("{}: {e}", path.display())),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-        Err(e) => Err(format!("{}: {e}", path.display())),
-    }
+fn read_summary(dir: &Path) -> Result<Option<Value>, ReadError> {
+    optional_json(&dir.join("summary.json"))
 }
 
 /// The weights of `problems.jsonl`: for each line, its `step`, its `agent` and the `weight`
 /// of every sensed agent whose link is `active`, in the order of the line.
-fn read_weights(dir: &Path) -> Result<Option<Weights>, String> {
+fn read_weights(dir: &Path) -> Result<Option<Weights>, ReadError> {
     let path = dir.join("problems.jsonl");
     let Some(lines) = json_lines(&path)? else {
         return Ok(None);
     };
     let mut out = Weights::new();
     for (k, v) in lines.iter().enumerate() {
-        let bad = |what: &str| format!("{}: line {}: {what}", path.display(), k + 1);
+        let bad = |what: &str| ReadError::Malformed {
+            path: path.clone(),
+            at: format!("line {}", k + 1),
+            what: what.to_string(),
+        };
         let number = |key: &str| v[key].as_u64().ok_or_else(|| bad(&format!("no {key}")));
         let (step, agent) = (number("step")?, number("agent")?);
         let agent = u32::try_from(agent).map_err(|_| bad("agent out of range"))?;
@@ -251,7 +232,7 @@ impl<'a> Deactivated<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::simulation::Memory;
+    use crate::report::Memory;
 
     /// A fresh run folder of `preset` run in-process, for one test.
     fn run(preset: &str, tag: &str) -> std::path::PathBuf {
@@ -352,16 +333,16 @@ mod tests {
     fn bad_files_are_named_with_their_line() {
         let dir = run("fig3-14", "bad");
         std::fs::write(dir.join("events.jsonl"), "{\"kind\":\"end\"}\n{oops\n").unwrap();
-        let e = read(&dir).unwrap_err();
+        let e = read(&dir).unwrap_err().to_string();
         assert!(e.contains("events.jsonl: line 2"), "{e}");
         std::fs::write(dir.join("events.jsonl"), "").unwrap();
         std::fs::write(dir.join("problems.jsonl"), "{\"step\":0}\n").unwrap();
-        let e = read(&dir).unwrap_err();
+        let e = read(&dir).unwrap_err().to_string();
         assert!(e.contains("problems.jsonl: line 1: no agent"), "{e}");
         std::fs::remove_file(dir.join("problems.jsonl")).unwrap();
         assert!(read(&dir).unwrap().weights.is_none());
         std::fs::remove_file(dir.join("world.json")).unwrap();
-        let e = read(&dir).unwrap_err();
+        let e = read(&dir).unwrap_err().to_string();
         assert!(e.contains("world.json"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }

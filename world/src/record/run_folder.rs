@@ -1,11 +1,14 @@
 //! The run folder: `trajectory.csv`, `timing.csv` and `events.jsonl` written step by step
-//! and flushed, so a crash loses at most the step in flight; `summary.json`, the plots and
-//! `viewer.html` at the end.
+//! and flushed, so a crash loses at most the step in flight; `summary.json` (and the Chrome
+//! trace) at the end. What is drawn from the folder (the plots, `viewer.html`) is the run's
+//! caller's to write, once the folder is complete ([`crate::run`]).
 
+use crate::outcome::RunEnd;
 use crate::record::latency::Profile;
 use crate::record::summary::{Summary, SummaryBuilder};
+use crate::record::world_file::{self, WorldFile};
+use crate::report::{Event, Memory, Sink, StepRecord};
 use crate::scenario::Scenario;
-use crate::simulation::{Event, Memory, RunEnd, Sink, StepRecord};
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -156,6 +159,25 @@ pub fn merge_problems(dir: &Path) -> Result<(), RunFolderError> {
     Ok(())
 }
 
+/// Who is told as a run folder fills: the supervisor of a supervised engine, which records
+/// the run should the engine die.
+pub trait Watcher {
+    /// `world.json` is written into `dir`.
+    fn folder(&mut self, dir: &Path);
+    /// Step `step` is written whole and flushed.
+    fn step(&mut self, step: u64);
+}
+
+/// What a finished run folder hands back: the summary it wrote, and every step record, for
+/// what is drawn from them.
+#[derive(Debug)]
+pub struct Finished {
+    /// `summary.json`, as written.
+    pub summary: Summary,
+    /// Every step record of the run, in order.
+    pub steps: Vec<StepRecord>,
+}
+
 /// Writes a run into its folder as it happens.
 pub struct RunFolder {
     dir: PathBuf,
@@ -166,6 +188,7 @@ pub struct RunFolder {
     memory: Memory,
     profile: Option<Profile<BufWriter<File>>>,
     trace: Option<PathBuf>,
+    watcher: Option<Box<dyn Watcher>>,
     error: Option<RunFolderError>,
 }
 
@@ -197,20 +220,26 @@ impl RunFolder {
             memory: Memory::default(),
             profile: None,
             trace: None,
+            watcher: None,
             error: None,
         })
     }
 
     /// Writes `world.json` (before the first step).
-    pub fn write_world(
-        &self,
-        world: &crate::record::world_file::WorldFile,
-    ) -> Result<(), RunFolderError> {
-        let path = self.dir.join("world.json");
+    pub fn write_world(&mut self, world: &WorldFile) -> Result<(), RunFolderError> {
+        let path = self.dir.join(world_file::FILE);
         let text = serde_json::to_string_pretty(world).expect("world.json serialises");
         std::fs::write(&path, text + "\n").map_err(|e| RunFolderError::Io(path, e))?;
-        crate::supervisor::report_folder(&self.dir);
+        if let Some(w) = &mut self.watcher {
+            w.folder(&self.dir);
+        }
         Ok(())
+    }
+
+    /// Tells `watcher` of the folder and of every step as it is flushed.
+    pub fn with_watcher(mut self, watcher: Box<dyn Watcher>) -> Self {
+        self.watcher = Some(watcher);
+        self
     }
 
     /// Also profiles the run: `latency.csv` step by step, `latency` in the summary.
@@ -269,9 +298,9 @@ impl RunFolder {
         }
     }
 
-    /// Writes `summary.json`, the plots and `viewer.html` (from the folder's files, once
-    /// every other is written); returns the summary.
-    pub fn finish(mut self, scenario: &Scenario, end: &RunEnd) -> Result<Summary, RunFolderError> {
+    /// Writes `summary.json` (and the trace, if asked), once every other record is in the
+    /// folder; returns the summary and the run's step records.
+    pub fn finish(mut self, scenario: &Scenario, end: &RunEnd) -> Result<Finished, RunFolderError> {
         if let Some(e) = self.error.take() {
             return Err(e);
         }
@@ -290,17 +319,14 @@ impl RunFolder {
         let path = self.dir.join("summary.json");
         let text = serde_json::to_string_pretty(&summary).expect("summary serialises");
         std::fs::write(&path, text + "\n").map_err(|e| RunFolderError::Io(path, e))?;
-        let split = summary.disconnection.as_ref();
-        crate::plot::run_plots(&self.dir, scenario, &self.memory.steps, split)
-            .map_err(|e| RunFolderError::Io(self.dir.clone(), io::Error::other(e.to_string())))?;
-        // the viewer reads the folder: the end event must be in events.jsonl
+        // readers of the folder need the end event in events.jsonl
         self.events
             .flush()
             .map_err(|e| RunFolderError::Io(self.dir.join("events.jsonl"), e))?;
-        crate::viewer::write(&self.dir).map_err(|e| {
-            RunFolderError::Io(self.dir.join(crate::viewer::FILE), io::Error::other(e))
-        })?;
-        Ok(summary)
+        Ok(Finished {
+            summary,
+            steps: self.memory.steps,
+        })
     }
 }
 
@@ -316,7 +342,11 @@ impl Sink for RunFolder {
         }
         if self.error.is_none() {
             match self.write_step(r) {
-                Ok(()) => crate::supervisor::report_step(r.step),
+                Ok(()) => {
+                    if let Some(w) = &mut self.watcher {
+                        w.step(r.step);
+                    }
+                }
                 Err(e) => self.error = Some(RunFolderError::Io(self.dir.join(trajectory::FILE), e)),
             }
         }

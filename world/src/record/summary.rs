@@ -1,11 +1,12 @@
 //! `summary.json`: the run in a few numbers, accumulated step by step.
 
+use crate::outcome::RunEnd;
+use crate::outcome::{Outcome, COLLISION_TOLERANCE};
+use crate::report::{Event, Sink, StepRecord};
 use crate::scenario::Scenario;
 use crate::simulation::diagnosis::{self, Context, Disconnection, DisconnectionEvent};
 use crate::simulation::failure::{self, Failure};
-use crate::simulation::metrics::GroundTruth;
-use crate::simulation::outcome::{Outcome, COLLISION_TOLERANCE};
-use crate::simulation::{Event, RunEnd, Sink, StepRecord};
+use crate::truth::GroundTruth;
 use hdrhistogram::Histogram;
 use serde::Serialize;
 use std::collections::BTreeMap;

@@ -4,7 +4,7 @@
 //! `downlink`, an `agent` span holding its `solve`, and an `uplink`. The world builds it from
 //! the timestamps the agents send back with their inputs, so no process merges files.
 
-use crate::simulation::StepRecord;
+use crate::report::StepRecord;
 use serde_json::{json, Value};
 
 /// The trace of `steps` (the run's records), times relative to its first step.

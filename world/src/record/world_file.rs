@@ -4,7 +4,9 @@
 
 use crate::scenario::{ExitLine, Scenario};
 use serde::{Deserialize, Serialize};
-use tether_common::{Circle, Params, RunPlan, Vec2};
+use std::path::{Path, PathBuf};
+use tether_common::{Circle, Params, ParamsError, RunPlan, Vec2};
+use thiserror::Error;
 
 /// One obstacle circle.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -155,14 +157,13 @@ impl WorldFile {
     }
 
     /// The scenario back, checked: parameters valid, one start per agent in id order.
-    pub fn scenario(&self) -> Result<Scenario, String> {
-        self.params.validate().map_err(|e| format!("params: {e}"))?;
+    pub fn scenario(&self) -> Result<Scenario, RecordedError> {
+        self.params.validate()?;
         if self.initial.len() != self.agents || self.params.agents != self.agents {
-            return Err(format!(
-                "{} starts for {} agents",
-                self.initial.len(),
-                self.agents
-            ));
+            return Err(RecordedError::Starts {
+                starts: self.initial.len(),
+                agents: self.agents,
+            });
         }
         if let Some((k, s)) = self
             .initial
@@ -170,10 +171,10 @@ impl WorldFile {
             .enumerate()
             .find(|(k, s)| s.id as usize != k + 1)
         {
-            return Err(format!("initial[{k}] has id {}, expected {}", s.id, k + 1));
+            return Err(RecordedError::StartId { index: k, id: s.id });
         }
         if self.path.is_empty() {
-            return Err("path: no waypoint".into());
+            return Err(RecordedError::NoPath);
         }
         Ok(Scenario {
             name: self.name.clone(),
@@ -207,21 +208,83 @@ impl WorldFile {
 
     /// Reads `world.json` from a run folder and its scenario, checked (see
     /// [`WorldFile::scenario`]), with an error naming the file.
-    pub fn read_scenario(dir: &std::path::Path) -> Result<(Self, Scenario), String> {
+    pub fn read_scenario(dir: &Path) -> Result<(Self, Scenario), WorldFileError> {
         let world = Self::read(dir)?;
-        let scenario = world
-            .scenario()
-            .map_err(|e| format!("{}: {e}", dir.join("world.json").display()))?;
+        let scenario = world.scenario().map_err(|source| WorldFileError::Invalid {
+            path: dir.join(FILE),
+            source,
+        })?;
         Ok((world, scenario))
     }
 
     /// Reads `world.json` from a run folder, with an error naming the file.
-    pub fn read(dir: &std::path::Path) -> Result<Self, String> {
-        let path = dir.join("world.json");
-        let text =
-            std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+    pub fn read(dir: &Path) -> Result<Self, WorldFileError> {
+        let path = dir.join(FILE);
+        let text = match std::fs::read_to_string(&path) {
+            Ok(text) => text,
+            Err(source) => return Err(WorldFileError::Read { path, source }),
+        };
+        serde_json::from_str(&text).map_err(|source| WorldFileError::Parse { path, source })
     }
+}
+
+/// The file's name in a run folder.
+pub const FILE: &str = "world.json";
+
+/// Why a run folder's `world.json` cannot be used.
+#[derive(Debug, Error)]
+pub enum WorldFileError {
+    /// It cannot be read.
+    #[error("{}: {source}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// It is not the JSON of a `world.json`.
+    #[error("{}: {source}", path.display())]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: serde_json::Error,
+    },
+    /// Its scenario does not hold together.
+    #[error("{}: {source}", path.display())]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        source: RecordedError,
+    },
+}
+
+/// Why the scenario a `world.json` records does not hold together.
+#[derive(Debug, Error)]
+pub enum RecordedError {
+    /// Its parameters are invalid.
+    #[error("params: {0}")]
+    Params(#[from] ParamsError),
+    /// Not one start per agent.
+    #[error("{starts} starts for {agents} agents")]
+    Starts {
+        /// The starts recorded.
+        starts: usize,
+        /// The agents recorded.
+        agents: usize,
+    },
+    /// A start out of id order.
+    #[error("initial[{index}] has id {id}, expected {}", index + 1)]
+    StartId {
+        /// Its index.
+        index: usize,
+        /// Its id.
+        id: u32,
+    },
+    /// The leader has no path.
+    #[error("path: no waypoint")]
+    NoPath,
 }
 
 #[cfg(test)]

@@ -1,11 +1,11 @@
 //! The checks of a scenario's initial state (Assumption 3.1: `G_n` connected at k = 0; no
 //! collision), in O(N) expected time over a grid of cells, so that building a scenario of
 //! thousands of agents takes milliseconds. They give the answers the ground truth
-//! ([`crate::simulation::metrics::GroundTruth`], O(N^2) pairs and an eigenvalue problem)
+//! ([`crate::truth::GroundTruth`], O(N^2) pairs and an eigenvalue problem)
 //! gives on the same state: the same closest pair below `D_c`, the same agent nearest an
 //! obstacle below `D_o`, the same connectivity of `G_n`.
 
-use crate::simulation::sensing::Sensors;
+use crate::sensing::Sensors;
 use rustc_hash::FxHashMap;
 use tether_common::geometry::surface_distance;
 use tether_common::{Circle, Params, Vec2};
@@ -172,7 +172,7 @@ pub(crate) fn check(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::simulation::metrics::GroundTruth;
+    use crate::truth::GroundTruth;
 
     /// The ground truth's verdict on the same state, in [`check`]'s terms.
     fn truth(

@@ -19,8 +19,8 @@
 //! past it); of several, the one with the largest violation is reported. The leader has no
 //! hard limits: its binding is `none`.
 
-use super::events::StepRecord;
-use super::sensing::Sensors;
+use crate::report::StepRecord;
+use crate::sensing::Sensors;
 use serde::Serialize;
 use tether_agent::mpc::{Limits, Problem, Stage};
 use tether_agent::potential::Link;

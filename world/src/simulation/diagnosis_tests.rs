@@ -1,8 +1,8 @@
 //! Tests of the disconnection diagnosis on constructed configurations.
 
 use super::*;
-use crate::simulation::events::AgentStep;
-use crate::simulation::metrics::GroundTruth;
+use crate::report::AgentStep;
+use crate::truth::GroundTruth;
 
 const BACKOFF: f64 = 1e-6;
 

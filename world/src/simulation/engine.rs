@@ -7,13 +7,15 @@
 //! the followers go in id order, each seeing the new positions of lower ids, then the leader
 //! (decision 1 in docs/decisions.md).
 
-use super::events::{AgentStep, Event, RunEnd, Sink, StepRecord, StepTiming};
-use super::index::AgentIndex;
-use super::metrics::GroundTruth;
-use super::outcome::{Outcome, Referee};
-use super::sensing::Sensors;
-use crate::flock::{AgentFault, FaultAction, Flock, Pipelined, Reply};
+use crate::flock::{Flock, Pipelined};
+use crate::outcome::RunEnd;
+use crate::outcome::{Outcome, Referee};
+use crate::report::{AgentFault, FaultAction, Reply};
+use crate::report::{AgentStep, Event, Sink, StepRecord, StepTiming};
 use crate::scenario::Scenario;
+use crate::sensing::index::AgentIndex;
+use crate::sensing::Sensors;
+use crate::truth::GroundTruth;
 use tether_common::ipc::monotonic_ns;
 use tether_common::plan::{Detection, FaultKind};
 use tether_common::{AgentId, SolveStatus, UpdateMode, Vec2, View};

@@ -22,8 +22,8 @@
 //! - `straight`: anywhere else, past the exit included.
 
 use super::diagnosis::{self, Binding, Context, Crossed, Disconnection, Moved};
-use super::events::StepRecord;
-use super::outcome::{Outcome, COLLISION_TOLERANCE};
+use crate::outcome::{Outcome, COLLISION_TOLERANCE};
+use crate::report::StepRecord;
 use crate::scenario::Scenario;
 use serde::Serialize;
 use tether_common::geometry::{

@@ -1,17 +1,11 @@
-//! The simulation: the world loop over the ground truth ([`engine`]), what each agent senses
-//! ([`sensing`], (3.4)-(3.7)), the ground truth's graphs and margins ([`metrics`]), how a run
-//! ends ([`outcome`]), what the loop reports as it runs ([`events`]), and, read from those
-//! records, the diagnosis of a disconnection ([`diagnosis`]) and the class of a failed run
-//! ([`failure`]).
+//! The simulation: the world loop over the ground truth ([`engine`], (3.1)), and, read from
+//! its records, the diagnosis of a disconnection ([`diagnosis`]) and the class of a failed
+//! run ([`failure`]). What each agent senses is [`crate::sensing`], the ground truth
+//! [`crate::truth`], how a run ends [`crate::outcome`], and what the loop reports
+//! [`crate::report`].
 
 pub mod diagnosis;
 pub mod engine;
-pub mod events;
 pub mod failure;
-pub mod index;
-pub mod metrics;
-pub mod outcome;
-pub mod sensing;
 
 pub use engine::World;
-pub use events::{AgentStep, Event, Memory, RunEnd, Sink, StepRecord, StepTiming};

@@ -112,9 +112,9 @@ fn solve_data(d: &Data, settings: DefaultSettings<f64>) -> Result<(Vec<f64>, f64
 }
 
 /// Times `repeats` (at least 1) solves of the floor's problem with the follower's Clarabel
-/// settings ([`tether_agent::mpc::qp::clarabel_settings`]), each with its own setup.
+/// settings ([`tether_agent::qp::clarabel_settings`]), each with its own setup.
 pub fn measure(settings: &SolverSettings, repeats: usize) -> Result<SolverFloor, String> {
-    let clarabel = tether_agent::mpc::qp::clarabel_settings(settings);
+    let clarabel = tether_agent::qp::clarabel_settings(settings);
     let d = data();
     let mut h = crate::record::latency::histogram();
     let mut iterations = 0;
@@ -143,7 +143,7 @@ mod tests {
             clarabel_tolerance: tol,
             ..SolverSettings::default()
         };
-        solve(tether_agent::mpc::qp::clarabel_settings(&settings)).unwrap()
+        solve(tether_agent::qp::clarabel_settings(&settings)).unwrap()
     }
 
     #[test]

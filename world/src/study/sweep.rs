@@ -194,7 +194,9 @@ pub fn run_case(plan: &Plan, k: usize, keep: Option<&Path>) -> Result<Row, Strin
                 .write_world(&WorldFile::new(scenario, run.clone()))
                 .map_err(|e| failed(&e))?;
             let end = world.run(&mut flock, &mut folder, &|| false);
-            folder.finish(scenario, &end).map_err(|e| failed(&e))?
+            let finished = folder.finish(scenario, &end).map_err(|e| failed(&e))?;
+            crate::run::draw(dir, scenario, &finished).map_err(|e| failed(&e))?;
+            finished.summary
         }
     };
     Ok(Row {

@@ -2,9 +2,9 @@
 //! an `end` event, and `summary.json` with the outcome `crashed`, its ground-truth figures
 //! recomputed from `world.json` and the trajectory by [`crate::record::check::recompute`].
 
+use crate::outcome::Outcome;
 use crate::record::summary::{Crash, FaultRecord, Rejoin, SolveTimes, Summary};
-use crate::simulation::outcome::Outcome;
-use crate::simulation::Event;
+use crate::report::Event;
 use serde_json::Value;
 use std::path::Path;
 use tether_common::trajectory;
@@ -70,8 +70,11 @@ fn row_step(line: &str) -> Option<u64> {
 
 /// Rewrites `path` with the whole lines `keep` accepts (and the first, with `header`);
 /// returns the kept lines.
-fn rewrite(path: &Path, header: bool, keep: impl Fn(&str) -> bool) -> Result<String, String> {
-    let io = |e: std::io::Error| format!("{}: {e}", path.display());
+fn rewrite(path: &Path, header: bool, keep: impl Fn(&str) -> bool) -> Result<String, CrashError> {
+    let io = |source| CrashError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
     let text = std::fs::read_to_string(path).map_err(io)?;
     let mut out = String::with_capacity(text.len());
     for (i, line) in whole_lines(&text).enumerate() {
@@ -124,7 +127,7 @@ impl Tally {
 /// Completes the run folder `dir` of an engine that died (`death`) after writing step
 /// `last` whole (`None`: before its first): cuts `trajectory.csv` and `events.jsonl` to
 /// it, appends the `end` event and writes `summary.json`.
-pub(super) fn record(dir: &Path, last: Option<u64>, death: Death) -> Result<(), String> {
+pub(super) fn record(dir: &Path, last: Option<u64>, death: Death) -> Result<(), CrashError> {
     let upto = |step: Option<u64>| step.zip(last).is_some_and(|(s, l)| s <= l);
     rewrite(&dir.join(trajectory::FILE), true, |l| upto(row_step(l)))?;
     let events = dir.join("events.jsonl");
@@ -148,9 +151,12 @@ pub(super) fn record(dir: &Path, last: Option<u64>, death: Death) -> Result<(), 
         step: last.unwrap_or(0),
         outcome: Outcome::Crashed,
     };
-    text.push_str(&serde_json::to_string(&end).map_err(|e| e.to_string())?);
+    text.push_str(&serde_json::to_string(&end).expect("events serialise"));
     text.push('\n');
-    std::fs::write(&events, text).map_err(|e| format!("{}: {e}", events.display()))?;
+    std::fs::write(&events, text).map_err(|source| CrashError::Io {
+        path: events.clone(),
+        source,
+    })?;
     let r = crate::record::check::recompute(dir)?;
     let plan = &r.world.run;
     let summary = Summary {
@@ -186,37 +192,56 @@ pub(super) fn record(dir: &Path, last: Option<u64>, death: Death) -> Result<(), 
         }),
     };
     let path = dir.join("summary.json");
-    let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
-    std::fs::write(&path, json + "\n").map_err(|e| format!("{}: {e}", path.display()))?;
+    let json = serde_json::to_string_pretty(&summary).expect("the summary serialises");
+    std::fs::write(&path, json + "\n").map_err(|source| CrashError::Io { path, source })?;
     // the viewer of the run as completed, as a run that ends by its rules writes
-    crate::viewer::write(dir).map(|_| ())
+    crate::viewer::write(dir)?;
+    Ok(())
+}
+
+/// Why the folder of a run whose engine died could not be completed.
+#[derive(Debug, thiserror::Error)]
+pub(super) enum CrashError {
+    /// A file of the folder cannot be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: std::path::PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The folder cannot be read back.
+    #[error(transparent)]
+    Read(#[from] crate::record::ReadError),
+    /// Its viewer cannot be written.
+    #[error(transparent)]
+    Viewer(#[from] crate::viewer::ViewerError),
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cli::{execute, load, Output};
     use crate::flock::processes::Launch;
+    use crate::run::{execute, Output};
+    use crate::scenario::{load, Source};
     use tether_common::{Mode, RunPlan};
 
     /// A whole in-process run of fig3-13 in a fresh folder.
     fn finished_run(tag: &str) -> std::path::PathBuf {
         let dir = std::env::temp_dir().join(format!("tether-crash-{tag}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
-        let scenario = load("fig3-13", &[]).unwrap();
+        let scenario = load(&Source::from_arg("fig3-13"), &[]).unwrap();
         let plan = RunPlan {
             mode: Mode::Inprocess,
             ..RunPlan::default()
         };
-        let output = Output {
-            dir: dir.clone(),
-            force: false,
-            quiet: true,
-            profile: false,
-            trace: None,
-            threads: None,
-        };
-        execute(&scenario, &plan, &Launch::new("crashtest"), &output).unwrap();
+        execute(
+            &scenario,
+            &plan,
+            &Launch::new("crashtest"),
+            &Output::quiet(&dir),
+        )
+        .unwrap();
         dir
     }
 

@@ -28,7 +28,7 @@
 mod crash;
 mod reap;
 
-use crate::cli::RunArgs;
+use crate::record::Watcher;
 use std::fs::File;
 use std::io::{BufRead, BufReader, Write};
 use std::os::fd::{FromRawFd, RawFd};
@@ -61,9 +61,9 @@ static PENDING: AtomicBool = AtomicBool::new(false);
 /// Runs `tether-world run` under a supervisor: in the supervising parent, starts the engine
 /// and returns its exit code when it is done (`Some`); in the engine, takes the pipe to the
 /// supervisor and returns `None`, for the run to go on as it always did.
-pub fn supervise(args: &RunArgs) -> Option<i32> {
+pub fn supervise(run: &str) -> Option<i32> {
     match std::env::var(ENGINE_FD) {
-        Ok(fd) => match engine_init(&fd, args) {
+        Ok(fd) => match engine_init(&fd, run) {
             Ok(()) => None,
             Err(e) => {
                 eprintln!("tether-world: {e}");
@@ -79,7 +79,7 @@ pub fn supervise(args: &RunArgs) -> Option<i32> {
 
 /// In the engine: keeps the pipe's descriptor (closed on exec, so no agent holds it) and
 /// reports the run's name.
-fn engine_init(value: &str, args: &RunArgs) -> Result<(), String> {
+fn engine_init(value: &str, run: &str) -> Result<(), String> {
     let bad = |why: String| format!("{ENGINE_FD}={value:?}: {why}");
     let fd: RawFd = value
         .parse()
@@ -93,7 +93,7 @@ fn engine_init(value: &str, args: &RunArgs) -> Result<(), String> {
     // SAFETY: the descriptor is open (fcntl succeeded) and owned by this process from now.
     let file = unsafe { File::from_raw_fd(fd) };
     let _ = REPORT.set(Mutex::new(file));
-    report("run", args.launch().run.as_bytes());
+    report("run", run.as_bytes());
     Ok(())
 }
 
@@ -108,23 +108,30 @@ fn report(key: &str, value: &[u8]) {
     }
 }
 
-/// Tells the supervisor the run folder, once `world.json` is in it. A folder whose path
-/// holds a newline is not told (the line would be misread): its run, should the engine
-/// die, is cleaned up but not recorded.
-pub fn report_folder(dir: &Path) {
-    use std::os::unix::ffi::OsStrExt;
-    if REPORT.get().is_some() {
+/// In a supervised engine, what tells the supervisor of the run folder as it fills (see
+/// [`crate::record::Watcher`]); `None` when the run is not supervised.
+pub fn watcher() -> Option<Box<dyn Watcher>> {
+    REPORT.get().map(|_| Box::new(Pipe) as Box<dyn Watcher>)
+}
+
+/// The engine's end of the pipe to its supervisor, as a run folder's watcher.
+struct Pipe;
+
+impl Watcher for Pipe {
+    /// Tells the supervisor the run folder, once `world.json` is in it. A folder whose path
+    /// holds a newline is not told (the line would be misread): its run, should the engine
+    /// die, is cleaned up but not recorded.
+    fn folder(&mut self, dir: &Path) {
+        use std::os::unix::ffi::OsStrExt;
         let dir = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
         let bytes = dir.as_os_str().as_bytes();
         if !bytes.contains(&b'\n') {
             report("dir", bytes);
         }
     }
-}
 
-/// Tells the supervisor that step `step` is written whole and flushed.
-pub fn report_step(step: u64) {
-    if REPORT.get().is_some() {
+    /// Tells the supervisor that step `step` is written whole and flushed.
+    fn step(&mut self, step: u64) {
         report("step", step.to_string().as_bytes());
     }
 }

@@ -214,11 +214,29 @@ pub fn html(p: &Playback) -> String {
 
 /// Writes (or refreshes) `viewer.html` in the run folder `dir` from the folder's files
 /// alone; returns its path. Errors name the file at fault.
-pub fn write(dir: &Path) -> Result<PathBuf, String> {
+pub fn write(dir: &Path) -> Result<PathBuf, ViewerError> {
     let p = playback::read(dir)?;
     let path = dir.join(FILE);
-    std::fs::write(&path, html(&p)).map_err(|e| format!("{}: {e}", path.display()))?;
-    Ok(path)
+    match std::fs::write(&path, html(&p)) {
+        Ok(()) => Ok(path),
+        Err(source) => Err(ViewerError::Write { path, source }),
+    }
+}
+
+/// Why `viewer.html` could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum ViewerError {
+    /// The run folder cannot be read back.
+    #[error(transparent)]
+    Read(#[from] crate::record::ReadError),
+    /// The page cannot be written.
+    #[error("{}: {source}", path.display())]
+    Write {
+        /// The page.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
 }
 
 #[cfg(test)]

@@ -106,7 +106,7 @@ fn an_absent_agent_is_null_in_its_arrays() {
 fn write_names_the_missing_file() {
     let dir = std::env::temp_dir().join(format!("tether-viewer-empty-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let e = write(&dir).unwrap_err();
+    let e = write(&dir).unwrap_err().to_string();
     assert!(e.contains("world.json"), "{e}");
     assert!(!dir.join(FILE).exists());
     std::fs::remove_dir_all(&dir).unwrap();

@@ -11,9 +11,9 @@
 use super::envelope::{self, Kind};
 use super::{config, keys, Join, ZenohError, ZenohSettings};
 use crate::ipc::error::{ConnectError, ServeError};
-use crate::ipc::names::check_run_name;
 use crate::ipc::run_config::RunConfig;
 use crate::ipc::transport::{monotonic_ns, AgentEnd, Order, Stamps};
+use crate::run_name::check_run_name;
 use crate::view::{AgentId, Decision};
 use crate::wire::{InputKind, InputMsg, ViewKind, ViewMsg};
 use std::sync::mpsc;

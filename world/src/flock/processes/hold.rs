@@ -19,8 +19,8 @@
 //! hold ran out, and the agent rejoins at the first later step it answers.
 
 use super::{hops, liveness, Processes};
-use crate::flock::{AgentFault, Reply};
-use crate::simulation::Event;
+use crate::report::Event;
+use crate::report::{AgentFault, Reply};
 use std::time::Instant;
 use tether_common::ipc::{Awaited, Inbox, Received};
 use tether_common::{Decision, View};

@@ -17,8 +17,8 @@ pub use markdown::{runtime_markdown, solver_markdown};
 pub use runtime::{runtime, RuntimeBench, RuntimeOptions, RuntimeRow};
 pub use solver::{solver, SolverBench, SolverRow};
 
+use crate::report::{Event, Sink, StepRecord};
 use crate::scenario::{self, Source};
-use crate::simulation::{Event, Sink, StepRecord};
 
 /// A run's step times, as the runtime and scaling benches take them.
 #[derive(Default)]

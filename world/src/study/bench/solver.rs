@@ -3,8 +3,9 @@
 
 use crate::flock::InProcess;
 use crate::progress::Progress;
+use crate::report::{Event, Sink, StepRecord};
 use crate::scenario::{self, Source};
-use crate::simulation::{Event, Sink, StepRecord, World};
+use crate::simulation::World;
 use crate::study::solver_floor::{self, SolverFloor};
 use serde::Serialize;
 use std::time::Instant;

@@ -1,13 +1,50 @@
-//! Checks on the paths a run is told to write, made before anything is written: a replay
-//! never writes into the run it reads, and every output file can be written.
+//! The files tether writes, checked before anything is written: a replay never writes into
+//! the run it reads, and every output file can be written.
 
 use std::path::{Component, Path, PathBuf};
+use thiserror::Error;
+
+/// Why an output path is refused.
+#[derive(Debug, Error)]
+pub enum OutputError {
+    /// The path cannot be made absolute.
+    #[error("{}: {source}", path.display())]
+    Absolute {
+        /// The path.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// A replay would write into the run it reads.
+    #[error("replay --out {}: {relation} ({}); give another folder (--force does not lift this)", out.display(), source_dir.display())]
+    IntoReplayed {
+        /// The folder asked for.
+        out: PathBuf,
+        /// The run being replayed, resolved.
+        source_dir: PathBuf,
+        /// How the two are related.
+        relation: &'static str,
+    },
+    /// An output file that cannot be written.
+    #[error("{flag} {}: cannot write: {source}", path.display())]
+    NotWritable {
+        /// The flag that named it.
+        flag: String,
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+}
 
 /// `path` as the file system will find it: absolute, with every symlink, `.` and `..` of its
 /// existing part resolved, and the rest (not yet created) appended with `.` and `..` taken
 /// lexically.
-pub(super) fn resolved(path: &Path) -> Result<PathBuf, String> {
-    let absolute = std::path::absolute(path).map_err(|e| format!("{}: {e}", path.display()))?;
+pub fn resolved(path: &Path) -> Result<PathBuf, OutputError> {
+    let absolute = std::path::absolute(path).map_err(|source| OutputError::Absolute {
+        path: path.to_path_buf(),
+        source,
+    })?;
     let mut existing = absolute.as_path();
     let mut rest: Vec<Component> = Vec::new();
     let base = loop {
@@ -37,7 +74,7 @@ pub(super) fn resolved(path: &Path) -> Result<PathBuf, String> {
 /// Refuses a replay of `source` into `out` when `out` is `source` itself (through a symlink,
 /// `..`, `latest` or any other spelling), a folder inside it, or a folder holding it: the
 /// replay would overwrite or mix with what it reads. `--force` does not lift this.
-pub(super) fn refuse_replay_into(source: &Path, out: &Path) -> Result<(), String> {
+pub fn refuse_replay_into(source: &Path, out: &Path) -> Result<(), OutputError> {
     let (s, o) = (resolved(source)?, resolved(out)?);
     let relation = if s == o {
         "is the run being replayed"
@@ -48,17 +85,21 @@ pub(super) fn refuse_replay_into(source: &Path, out: &Path) -> Result<(), String
     } else {
         return Ok(());
     };
-    Err(format!(
-        "replay --out {}: {relation} ({}); give another folder (--force does not lift this)",
-        out.display(),
-        s.display()
-    ))
+    Err(OutputError::IntoReplayed {
+        out: out.to_path_buf(),
+        source_dir: s,
+        relation,
+    })
 }
 
 /// Checks that the file `path` (`--trace`) can be written, without changing it: an existing
 /// file is opened for writing and left as it is, a new one is created and removed again.
-pub(super) fn writable_file(flag: &str, path: &Path) -> Result<(), String> {
-    let fail = |e: std::io::Error| format!("{flag} {}: cannot write: {e}", path.display());
+pub fn writable_file(flag: &str, path: &Path) -> Result<(), OutputError> {
+    let fail = |source: std::io::Error| OutputError::NotWritable {
+        flag: flag.to_string(),
+        path: path.to_path_buf(),
+        source,
+    };
     if path.is_dir() {
         return Err(fail(std::io::Error::other("is a folder")));
     }
@@ -104,7 +145,7 @@ mod tests {
             d.join("runs"),
             d.clone(),
         ] {
-            let e = refuse_replay_into(&src, &out).unwrap_err();
+            let e = refuse_replay_into(&src, &out).unwrap_err().to_string();
             assert!(e.starts_with("replay --out "), "{e}");
             assert!(e.contains("the run being replayed"), "{e}");
         }
@@ -115,9 +156,8 @@ mod tests {
             d.join("runs/002"),
             d.join("other/x"),
         ] {
-            assert_eq!(
-                refuse_replay_into(&src, &fine),
-                Ok(()),
+            assert!(
+                refuse_replay_into(&src, &fine).is_ok(),
                 "{}",
                 fine.display()
             );
@@ -134,12 +174,16 @@ mod tests {
         std::fs::write(&new, "keep").unwrap();
         writable_file("--trace", &new).unwrap();
         assert_eq!(std::fs::read_to_string(&new).unwrap(), "keep");
-        let e = writable_file("--trace", &d.join("missing/trace.json")).unwrap_err();
+        let e = writable_file("--trace", &d.join("missing/trace.json"))
+            .unwrap_err()
+            .to_string();
         assert!(
             e.starts_with("--trace ") && e.contains("cannot write"),
             "{e}"
         );
-        let e = writable_file("--trace", &d.join("runs")).unwrap_err();
+        let e = writable_file("--trace", &d.join("runs"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("is a folder"), "{e}");
         std::fs::remove_dir_all(d).unwrap();
     }

@@ -5,9 +5,10 @@
 //! It sees an obstacle circle when some point of its outline within `D_s` is the first
 //! obstacle point on the ray from the agent (3.6)-(3.7), see [`Sensors::visible_obstacles`].
 
+pub mod index;
 mod occlusion;
 
-use super::index::{AgentIndex, CircleGrid};
+use index::{AgentIndex, CircleGrid};
 use occlusion::Occluders;
 use tether_common::geometry::{closest_point_on_segment, surface_distance, unit_or_x};
 use tether_common::{AgentId, Circle, Params, SensedAgent, Vec2, View};

@@ -12,7 +12,7 @@
 //! - `interrupted` (Ctrl-C) and `crashed` (the world engine died) are not the rules' ends.
 
 use crate::scenario::Scenario;
-use crate::simulation::metrics::GroundTruth;
+use crate::truth::GroundTruth;
 use serde::Serialize;
 use tether_common::{SolveStatus, Vec2};
 
@@ -55,6 +55,15 @@ impl Outcome {
             Self::Crashed => "crashed",
         }
     }
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunEnd {
+    /// Why the run stopped (`reached`, `collision`, `deadlock`, ...).
+    pub outcome: Outcome,
+    /// The step of the final state (steps to reach, for `reached`).
+    pub steps: u64,
 }
 
 /// Watches the run step by step and says when it ends.

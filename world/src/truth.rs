@@ -2,8 +2,8 @@
 //! graph `G_n` and its Laplacian `L_n` (3.9)-(3.10), the Fiedler value, the closest pair and
 //! the closest agent-obstacle distance.
 
-use crate::simulation::index::AgentIndex;
-use crate::simulation::sensing::Sensors;
+use crate::sensing::index::AgentIndex;
+use crate::sensing::Sensors;
 use tether_common::geometry::surface_distance;
 use tether_common::graph::{fiedler_value, is_connected, laplacian, Edge};
 use tether_common::{Circle, Params, Vec2};
