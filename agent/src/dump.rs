@@ -4,7 +4,8 @@
 //! One line per step: `step`, `agent`, `frame` (always `odometry`: the follower's own frame,
 //! origin where it started, axes of the world), its `position` in that frame, every sensed
 //! agent (`id`, `position`, whether it is a neighbour (within `D_n`), whether its link is
-//! active, its `weight`), the sensed `obstacles` (`x`, `y`, `r`), the `params` in force and
+//! active, its `weight`), the sensed `obstacles` (`x`, `y`, `r`), the `params` in force (and
+//! `c1`, the gain's number and the rule that gave it, when the scenario wrote `"rule"`) and
 //! the `update` mode (which sets the collision limit), `max_step` (the solver's per-axis
 //! input box, m), the chosen `input`, the cost `J` it
 //! reached (`cost`) with each term (`f1`..`f4` before their gains, `input_cost = u^T R u`),
@@ -16,6 +17,7 @@ use serde::{Deserialize, Serialize};
 use std::fs::{File, OpenOptions};
 use std::io::{BufWriter, Write};
 use std::path::Path;
+use tether_common::params::C1InForce;
 use tether_common::{AgentId, Decision, Params, UpdateMode, Vec2, View};
 
 /// A sensed agent in a problem record (also read back by [`crate::resolve`]).
@@ -78,6 +80,8 @@ pub struct ProblemRecord<'a> {
     pub obstacles: Vec<CircleRecord>,
     /// The parameters in force.
     pub params: &'a Params,
+    /// `c1` in force: its number, and the rule that gave it when `params.c1` is `"rule"`.
+    pub c1: C1InForce,
     /// The update mode, which sets the collision limit.
     pub update: UpdateMode,
     /// The solver's input box, `|u_x|, |u_y| <= max_step` (m; `SolverSettings::max_step`).
@@ -164,6 +168,7 @@ impl ProblemDump {
             sensed,
             obstacles,
             params,
+            c1: params.c1_in_force(),
             update,
             max_step,
             input: [d.input.x, d.input.y],

@@ -16,6 +16,7 @@
 //! - [`state`]: what a follower carries between steps, whatever its controller;
 //! - [`follower`]: [`Follower`], the [`tether_common::Controller`] that ties them together;
 //! - [`build`]: the follower controller a run plan asks for (the MPC's or \[2\]'s);
+//! - [`cli`]: the `tether-agent` command line;
 //! - [`dump`] and [`resolve`]: `--dump-problems` lines written, and read back to solve again.
 //!
 //! The MPC's numerical settings, [`SolverSettings`], live in `tether_common::plan` with the
@@ -28,6 +29,7 @@
 #![warn(missing_docs)]
 
 mod build;
+pub mod cli;
 pub mod dump;
 pub mod follower;
 pub mod gradient;

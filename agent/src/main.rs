@@ -1,36 +1,7 @@
-//! `tether-agent`: one follower as its own process, as on an onboard computer. The world
-//! starts it (or a person does, against `tether-world run --attach`); it takes its
-//! controller from the run's briefing, then answers each view until told to stop.
+//! `tether-agent`: see [`tether_agent::cli`].
 
-use clap::Parser;
-use std::process::ExitCode;
-use tether_common::ipc;
-
-/// A tether follower process.
-#[derive(Debug, Parser)]
-#[command(name = "tether-agent", version, about)]
-struct Args {
-    #[command(flatten)]
-    join: ipc::JoinArgs,
-    /// This follower's id, 1..N-1.
-    #[arg(long)]
-    id: u32,
-}
-
-fn main() -> ExitCode {
-    ipc::init_logging();
-    let Args { join, id } = Args::parse();
-    let ended = ipc::run_agent(
-        &join.run,
-        id,
-        join.timeout(),
-        join.zenoh().as_ref(),
-        |config| {
-            tether_agent::build(id, &config.briefing)
-                .map_err(|e| format!("run {:?}: {e}", join.run))
-        },
-    );
-    ipc::exit_code(&format!("tether-agent {id}"), ended)
+fn main() -> std::process::ExitCode {
+    tether_agent::cli::main()
 }
 
 /// mimalloc: a step allocates many small vectors (the solver's subproblems, the views).

@@ -3,8 +3,8 @@
 
 use std::time::Duration;
 use std::time::Instant;
-use tether_common::ipc::channel::{self, Channel};
-use tether_common::ipc::{self, AgentLink, Awaited, RunConfig, WorldEnd, WorldLink};
+use tether_common::ipc::iceoryx2::channel::{self, Channel};
+use tether_common::ipc::{self, Awaited, Iceoryx2Agent, Iceoryx2World, RunConfig, WorldEnd};
 use tether_common::plan::Detection;
 use tether_common::wire::InputKind;
 use tether_common::{Briefing, Params, RunPlan};
@@ -44,14 +44,14 @@ enum Send {
 #[test]
 fn inputs_for_another_step_or_from_another_id_are_never_taken_and_a_second_publisher_is_refused() {
     let run = format!("link{}", std::process::id());
-    let world = WorldLink::create(&config(&run)).expect("services");
+    let world = Iceoryx2World::create(&config(&run)).expect("services");
     let (to_agent, orders) = std::sync::mpsc::channel::<Send>();
     let (sent, done) = std::sync::mpsc::channel::<()>();
     let agent_run = run.clone();
     // The agent lives in its own thread (iceoryx2 ports stay on the thread that made them).
     let agent = std::thread::spawn(move || {
-        let (agent, got) =
-            AgentLink::connect(&agent_run, 1, Duration::from_secs(5)).expect("agent 1 connects");
+        let (agent, got) = Iceoryx2Agent::connect(&agent_run, 1, Duration::from_secs(5))
+            .expect("agent 1 connects");
         assert_eq!(got.briefing.agents, 2);
         for order in orders {
             match order {
@@ -73,7 +73,7 @@ fn inputs_for_another_step_or_from_another_id_are_never_taken_and_a_second_publi
                     .unwrap(),
                 Send::Claim => {
                     // while this link holds agent 1's input service, a second one is refused
-                    let e = AgentLink::connect(&agent_run, 1, Duration::from_secs(3))
+                    let e = Iceoryx2Agent::connect(&agent_run, 1, Duration::from_secs(3))
                         .err()
                         .expect("refused");
                     assert!(e.to_string().contains("already running"), "{e}");
@@ -213,7 +213,7 @@ fn inputs_for_another_step_or_from_another_id_are_never_taken_and_a_second_publi
         .unwrap_err();
     assert!(e.to_string().contains("ids are 1..=2"), "{e}");
     // A second world cannot take the run's name while this one lives.
-    let e = WorldLink::create(&config(&run)).err().expect("refused");
+    let e = Iceoryx2World::create(&config(&run)).err().expect("refused");
     assert!(e.to_string().contains("already in use"), "{e}");
     drop(world);
     ipc::remove_run_files(&run).unwrap();

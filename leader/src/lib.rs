@@ -6,6 +6,7 @@
 #![warn(missing_docs)]
 
 mod bounded;
+pub mod cli;
 
 pub use bounded::BoundedLeader;
 

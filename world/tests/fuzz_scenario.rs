@@ -95,7 +95,7 @@ fn random_overrides_load_or_fail_with_one_line() {
         for value in values {
             let arg = format!("{key}={value}");
             match parse_override(&arg) {
-                Err(e) => assert!(!e.contains('\n'), "{arg}: one line: {e}"),
+                Err(e) => assert!(!e.to_string().contains('\n'), "{arg}: one line: {e}"),
                 Ok(o) => {
                     if let Err(e) = tether_world::scenario::load(&Source::from_arg("fig3-13"), &[o])
                     {

@@ -5,7 +5,7 @@
 //! with `cargo test --release -p tether-world --test limits -- --nocapture`.
 
 use std::time::{Duration, Instant};
-use tether_world::scenario::{load, parse_override, Source, MAX_AGENTS};
+use tether_world::scenario::{load, parse_override, Source, MAX_SCENARIO_AGENTS};
 
 fn build(
     preset: &str,
@@ -35,10 +35,13 @@ fn ten_thousand_agents_build() {
 #[test]
 fn sizes_above_the_caps_are_refused_at_once_naming_the_cap() {
     for (set, cap) in [
-        ("params.agents=1000000".to_string(), MAX_AGENTS.to_string()),
         (
-            format!("params.agents={}", MAX_AGENTS + 1),
-            MAX_AGENTS.to_string(),
+            "params.agents=1000000".to_string(),
+            MAX_SCENARIO_AGENTS.to_string(),
+        ),
+        (
+            format!("params.agents={}", MAX_SCENARIO_AGENTS + 1),
+            MAX_SCENARIO_AGENTS.to_string(),
         ),
         (
             "run.max_steps=1000000000".to_string(),

@@ -165,3 +165,62 @@ fn an_unwritable_run_folder_fails_cleanly() {
     assert_eq!(std::fs::read(&blocker).unwrap(), b"a regular file\n");
     assert_eq!(snapshot(t.dir()).len(), 1);
 }
+
+#[test]
+fn a_preset_name_wins_over_a_folder_of_that_name_and_dot_slash_picks_the_folder() {
+    let t = TempRun::new("shadow");
+    std::fs::create_dir_all(t.join("fig3-14")).unwrap();
+    let o = WorldCmd::validate(["fig3-14"]).cwd(t.dir()).succeeds();
+    assert!(
+        stdout(&o).starts_with("ok fig3-14: 5 agents"),
+        "the preset, not the folder: {}",
+        describe(&o)
+    );
+    let o = WorldCmd::validate(["./fig3-14"]).cwd(t.dir()).output();
+    assert_eq!(o.status.code(), Some(1), "{}", describe(&o));
+    assert!(
+        stdout(&o).starts_with("error ./fig3-14: cannot read"),
+        "the folder, named as given: {}",
+        describe(&o)
+    );
+}
+
+#[test]
+fn world_json_and_problems_jsonl_hold_the_c1_in_force_and_its_rule() {
+    let t = TempRun::new("c1");
+    let out = t.join("r");
+    WorldCmd::run("fig3-12")
+        .inprocess()
+        .set("preset=\"chapter3-balanced\"")
+        .set("run.max_steps=2")
+        .arg("--dump-problems")
+        .out(&out)
+        .quiet()
+        .succeeds();
+    let world = tether_tests::json(&out.join("world.json"));
+    assert_eq!(
+        world["params"]["c1"], "rule",
+        "the scenario's own word stays"
+    );
+    let value = world["c1"]["value"].as_f64().unwrap();
+    assert!((value - 156.25).abs() < 1e-9, "{}", world["c1"]);
+    assert_eq!(
+        world["c1"]["rule"],
+        "1/((N-1)(D_r - D_c)^n) = 1/((5-1)(0.5-0.3)^4)"
+    );
+    let problems = std::fs::read_to_string(out.join("problems.jsonl")).unwrap();
+    let lines: Vec<serde_json::Value> = problems
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert!(!lines.is_empty());
+    for l in &lines {
+        assert_eq!(l["c1"], world["c1"], "every problem states the same gain");
+    }
+    // a number is stated as it is, with no rule
+    let out = t.join("n");
+    short_run(&t, &out).succeeds();
+    let world = tether_tests::json(&out.join("world.json"));
+    assert_eq!(world["c1"]["value"], world["params"]["c1"]);
+    assert!(world["c1"].get("rule").is_none());
+}

@@ -111,77 +111,66 @@ impl Mpc {
     /// instead (fewer iterations; the result depends only on the follower's own state, so
     /// runs stay deterministic).
     pub fn solve(&mut self, problem: &Problem) -> Solution {
-        let s = self.settings.clone();
-        let h = problem.stages.len();
-        let limits = Limits::new(problem, &s);
-        let zero = vec![Vec2::zeros(); h];
-        let soft = limits.violation(&Problem::positions(&zero)) > 0.0;
-        let layout = Layout::new(problem, &s, soft);
-        // the merit the SCP decreases: J, plus the penalties of the soft solve and of the
-        // predicted stages; with J and its terms for the result
-        let merit = |inputs: &[Vec2]| -> (f64, f64, Terms) {
-            let (cost, terms) = problem.cost(inputs);
-            let ys = Problem::positions(inputs);
-            let mut m = cost;
-            if soft {
-                m += s.soft_penalty * limits.violation(&ys).max(0.0);
-            }
-            if h > 1 {
-                m += s.soft_penalty * limits.predicted_violation(&ys).max(0.0);
-            }
-            (m, cost, terms)
+        let settings = self.settings.clone();
+        let step = Step::new(problem, &settings);
+        let mut best = step.start(self.previous.as_deref());
+        let ended = self.descend(&step, &mut best);
+        let status = if step.soft {
+            SolveStatus::Fallback
+        } else {
+            ended.status
         };
-        // the safe set of the iterate: re-linearised at it (not in the soft solve, whose
-        // iterates may be unsafe), else the one fixed at y = 0
-        let relinearise = s.relinearise && !soft;
-        let safe_set = |inputs: &[Vec2]| {
-            relinearise.then(|| Limits::at(problem, &s, &Problem::positions(inputs)))
-        };
-        let accept_tol = (0.5 * s.constraint_backoff).max(1e-9);
-        let mut current = zero;
-        let (mut best, mut cost, mut terms) = merit(&current);
-        if let (false, Some(previous)) = (soft, &self.previous) {
-            let mut shifted: Vec<Vec2> = previous.iter().skip(1).copied().collect();
-            shifted.resize(h, *previous.last().unwrap_or(&Vec2::zeros()));
-            let inside = shifted.iter().all(|u| u.amax() <= s.max_step);
-            // (the safe set re-linearised there only when the plan is inside the box)
-            if inside
-                && safe_set(&shifted)
-                    .as_ref()
-                    .unwrap_or(&limits)
-                    .violation(&Problem::positions(&shifted))
-                    <= 0.0
-            {
-                let (m, c, tt) = merit(&shifted);
-                if m < best {
-                    current = shifted;
-                    (best, cost, terms) = (m, c, tt);
-                }
-            }
+        let violation = ended
+            .accepted_in
+            .as_ref()
+            .unwrap_or(&step.limits)
+            .violation(&Problem::positions(&best.inputs));
+        self.previous = Some(best.inputs.clone());
+        Solution {
+            inputs: best.inputs,
+            status,
+            scp_iterations: ended.scp,
+            solver_iterations: ended.ipm,
+            cost: best.cost,
+            terms: best.terms,
+            violation,
         }
+    }
+
+    /// The SCP loop from `best`: each convex subproblem within the trust radius, its
+    /// solution accepted (into `best`) only when it is safe and lowers the merit; the
+    /// radius grows on acceptance and shrinks otherwise.
+    fn descend(&mut self, step: &Step, best: &mut Iterate) -> Ended {
+        let s = step.s;
+        let h = step.problem.stages.len();
+        let accept_tol = (0.5 * s.constraint_backoff).max(1e-9);
         let mut rho = s.trust_radius;
-        let mut status = SolveStatus::IterationLimit;
-        let (mut scp, mut ipm) = (0u32, 0u32);
-        let mut at_current = safe_set(&current);
+        let mut ended = Ended {
+            status: SolveStatus::IterationLimit,
+            scp: 0,
+            ipm: 0,
+            accepted_in: None,
+        };
+        let mut at_current = step.safe_set(&best.inputs);
         // the safe set the iterate was accepted in (its own for the start)
-        let mut accepted_in = at_current.clone();
-        while scp < s.max_iterations {
-            scp += 1;
-            let here = at_current.as_ref().unwrap_or(&limits);
-            let qp = build(problem, here, &layout, &current, rho, &s);
+        ended.accepted_in = at_current.clone();
+        while ended.scp < s.max_iterations {
+            ended.scp += 1;
+            let here = at_current.as_ref().unwrap_or(&step.limits);
+            let qp = build(step.problem, here, &step.layout, &best.inputs, rho, s);
             let result = match self.qp.solve(&qp) {
                 Ok(r) => r,
                 Err(e) => {
                     tracing::warn!(error = %e, "MPC subproblem not solved");
-                    status = SolveStatus::IterationLimit;
+                    ended.status = SolveStatus::IterationLimit;
                     break;
                 }
             };
-            ipm += result.iterations;
+            ended.ipm += result.iterations;
             if !result.solved {
                 rho *= 0.5;
                 if rho < s.min_trust_radius {
-                    status = SolveStatus::Solved;
+                    ended.status = SolveStatus::Solved;
                     break;
                 }
                 continue;
@@ -189,52 +178,155 @@ impl Mpc {
             let candidate: Vec<Vec2> = (0..h)
                 .map(|t| Vector2::new(result.z[2 * t], result.z[2 * t + 1]))
                 .collect();
-            let step = candidate
-                .iter()
-                .zip(&current)
-                .map(|(a, b)| (a - b).amax())
-                .fold(0.0, f64::max);
-            if step < s.step_tolerance {
-                status = SolveStatus::Solved;
+            let moved = largest_move(&candidate, &best.inputs);
+            if moved < s.step_tolerance {
+                ended.status = SolveStatus::Solved;
                 break;
             }
-            let (m, c, tt) = merit(&candidate);
-            let safe = soft || here.violation(&Problem::positions(&candidate)) <= accept_tol;
-            if safe && m < best {
-                let decrease = (best - m) / best.abs().max(1e-12);
-                current = candidate;
-                accepted_in = std::mem::replace(&mut at_current, safe_set(&current));
-                (best, cost, terms) = (m, c, tt);
+            let (m, c, tt) = step.merit(&candidate);
+            let safe = step.soft || here.violation(&Problem::positions(&candidate)) <= accept_tol;
+            if safe && m < best.merit {
+                let decrease = (best.merit - m) / best.merit.abs().max(1e-12);
+                *best = Iterate {
+                    inputs: candidate,
+                    merit: m,
+                    cost: c,
+                    terms: tt,
+                };
+                ended.accepted_in = std::mem::replace(&mut at_current, step.safe_set(&best.inputs));
                 rho = (2.0 * rho).min(2.0 * s.max_step);
                 if decrease < s.decrease_tolerance {
-                    status = SolveStatus::Solved;
+                    ended.status = SolveStatus::Solved;
                     break;
                 }
             } else {
-                rho = 0.5 * rho.min(step);
+                rho = 0.5 * rho.min(moved);
                 if rho < s.min_trust_radius {
-                    status = SolveStatus::Solved;
+                    ended.status = SolveStatus::Solved;
                     break;
                 }
             }
         }
-        if soft {
-            status = SolveStatus::Fallback;
+        ended
+    }
+}
+
+/// The largest change of one input's axis between two plans (m).
+fn largest_move(a: &[Vec2], b: &[Vec2]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(a, b)| (a - b).amax())
+        .fold(0.0, f64::max)
+}
+
+/// One MPC step's fixed data: the problem, the settings, the safe set fixed at `y = 0`,
+/// whether it is the soft solve, and the subproblem's layout.
+struct Step<'p, 'a> {
+    problem: &'p Problem<'a>,
+    s: &'p SolverSettings,
+    limits: Limits,
+    /// Staying put already violates a limit: the least-violating input is sought.
+    soft: bool,
+    /// Re-linearise the safe set at each iterate (not in the soft solve, whose iterates may
+    /// be unsafe).
+    relinearise: bool,
+    layout: Layout,
+}
+
+/// An iterate of the SCP loop: its inputs, its merit, and `J` with its terms.
+struct Iterate {
+    inputs: Vec<Vec2>,
+    merit: f64,
+    cost: f64,
+    terms: Terms,
+}
+
+/// How the SCP loop ended, what it counted, and the safe set its last accepted iterate was
+/// accepted in.
+struct Ended {
+    status: SolveStatus,
+    scp: u32,
+    ipm: u32,
+    accepted_in: Option<Limits>,
+}
+
+impl<'p, 'a> Step<'p, 'a> {
+    fn new(problem: &'p Problem<'a>, s: &'p SolverSettings) -> Self {
+        let h = problem.stages.len();
+        let limits = Limits::new(problem, s);
+        let zero = vec![Vec2::zeros(); h];
+        let soft = limits.violation(&Problem::positions(&zero)) > 0.0;
+        let layout = Layout::new(problem, s, soft);
+        Self {
+            problem,
+            s,
+            limits,
+            soft,
+            relinearise: s.relinearise && !soft,
+            layout,
         }
-        let violation = accepted_in
-            .as_ref()
-            .unwrap_or(&limits)
-            .violation(&Problem::positions(&current));
-        self.previous = Some(current.clone());
-        Solution {
-            inputs: current,
-            status,
-            scp_iterations: scp,
-            solver_iterations: ipm,
+    }
+
+    /// The merit the SCP decreases: J, plus the penalties of the soft solve and of the
+    /// predicted stages; with J and its terms for the result.
+    fn merit(&self, inputs: &[Vec2]) -> (f64, f64, Terms) {
+        let (cost, terms) = self.problem.cost(inputs);
+        let ys = Problem::positions(inputs);
+        let mut m = cost;
+        if self.soft {
+            m += self.s.soft_penalty * self.limits.violation(&ys).max(0.0);
+        }
+        if self.problem.stages.len() > 1 {
+            m += self.s.soft_penalty * self.limits.predicted_violation(&ys).max(0.0);
+        }
+        (m, cost, terms)
+    }
+
+    /// The safe set of an iterate: re-linearised at it, or `None` for the one fixed at
+    /// `y = 0`.
+    fn safe_set(&self, inputs: &[Vec2]) -> Option<Limits> {
+        self.relinearise
+            .then(|| Limits::at(self.problem, self.s, &Problem::positions(inputs)))
+    }
+
+    /// Where the loop starts: staying put, or the last plan shifted by one stage when it
+    /// is inside the input box, safe, and of lower merit (never in the soft solve).
+    fn start(&self, previous: Option<&[Vec2]>) -> Iterate {
+        let h = self.problem.stages.len();
+        let zero = vec![Vec2::zeros(); h];
+        let (merit, cost, terms) = self.merit(&zero);
+        let stay = Iterate {
+            inputs: zero,
+            merit,
             cost,
             terms,
-            violation,
+        };
+        let (false, Some(previous)) = (self.soft, previous) else {
+            return stay;
+        };
+        let mut shifted: Vec<Vec2> = previous.iter().skip(1).copied().collect();
+        shifted.resize(h, *previous.last().unwrap_or(&Vec2::zeros()));
+        let inside = shifted.iter().all(|u| u.amax() <= self.s.max_step);
+        // (the safe set re-linearised there only when the plan is inside the box)
+        if inside
+            && self
+                .safe_set(&shifted)
+                .as_ref()
+                .unwrap_or(&self.limits)
+                .violation(&Problem::positions(&shifted))
+                <= 0.0
+        {
+            let (m, c, tt) = self.merit(&shifted);
+            if m < stay.merit {
+                return Iterate {
+                    inputs: shifted,
+                    merit: m,
+                    cost: c,
+                    terms: tt,
+                };
+            }
         }
+        stay
     }
 }
 

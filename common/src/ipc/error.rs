@@ -4,7 +4,7 @@
 //! A transport's own failure is a variant of its own (today iceoryx2's, through
 //! [`ChannelError`], whose source is iceoryx2's typed error).
 
-use super::channel::ChannelError;
+use super::iceoryx2::channel::ChannelError;
 use super::zenoh::config::ConfigError;
 use super::zenoh::envelope::EnvelopeError;
 use super::zenoh::ZenohError;
@@ -24,8 +24,8 @@ pub enum CreateError {
     #[error("run {0:?} is already in use by a live world; pick another --run name")]
     RunInUse(String),
     /// A system limit too low for this flock (open files, shared memory).
-    #[error("{0}")]
-    Limit(String),
+    #[error(transparent)]
+    Capacity(#[from] super::iceoryx2::capacity::CapacityError),
     /// The run configuration does not serialise.
     #[error("run configuration: {0}")]
     Encode(#[source] serde_json::Error),

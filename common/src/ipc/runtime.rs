@@ -2,9 +2,9 @@
 //! the run configuration, wrap it with the run's planned faults ([`FaultInjector`]), and
 //! serve views until the world says stop.
 
-use super::agent_link::{read_config, AgentLink};
 use super::error::{AgentError, ServeError};
-use super::faults::FaultInjector;
+use super::iceoryx2::agent_end::{read_config, Iceoryx2Agent};
+use super::inject::FaultInjector;
 use super::run_config::RunConfig;
 use super::transport::{monotonic_ns, AgentEnd, Order, Stamps};
 use super::zenoh::{agent_end, ZenohAgent, ZenohSettings};
@@ -96,7 +96,7 @@ pub fn run_agent(
 ) -> Result<(), AgentError> {
     match zenoh {
         None => {
-            let (mut link, config) = AgentLink::join(run, id, timeout)?;
+            let (mut link, config) = Iceoryx2Agent::join(run, id, timeout)?;
             let controller = make(&config).map_err(AgentError::Controller)?;
             link.hello().map_err(super::error::ConnectError::from)?;
             live(run, &mut link, &config, controller)

@@ -1,6 +1,6 @@
 //! The seam between the lockstep protocol and what carries it. The world's engine talks to
 //! a [`WorldEnd`], the agent runtime to an [`AgentEnd`]; iceoryx2 (one host, shared memory)
-//! is one implementation of each ([`super::WorldLink`], [`super::AgentLink`]), and another
+//! is one implementation of each ([`super::Iceoryx2World`], [`super::Iceoryx2Agent`]), and another
 //! transport is another implementation, with nothing above the seam changed.
 //!
 //! Liveness is part of the seam: the world asks its end whether an agent it did not start

@@ -36,6 +36,30 @@ impl C1 {
     }
 }
 
+/// `c1` as a record states it: the number in force and, when the rule produced it, the
+/// rule with the values it was computed from, so a reader need not derive it again.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct C1InForce {
+    /// The gain the controller used.
+    pub value: f64,
+    /// `1/((N-1)(D_r - D_c)^n) = 1/((5-1)(0.5-0.3)^4)` when the scenario wrote `"rule"`;
+    /// absent for a number.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rule: Option<String>,
+}
+
+impl C1InForce {
+    /// `c1` for a flock of `agents` with these `D_r`, `D_c` and `f1_power`.
+    pub fn of(c1: C1, agents: usize, d_r: f64, d_c: f64, f1_power: u32) -> Self {
+        Self {
+            value: c1.value(agents, d_r, d_c, f1_power),
+            rule: (c1 == C1::Rule).then(|| {
+                format!("1/((N-1)(D_r - D_c)^n) = 1/(({agents}-1)({d_r}-{d_c})^{f1_power})")
+            }),
+        }
+    }
+}
+
 impl Serialize for C1 {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         match self {
@@ -87,6 +111,19 @@ mod tests {
         assert!((C1::Rule.value(11, 0.7, 0.3, 4) - 9.765625 * 0.4).abs() < 1e-9);
         assert!((C1::Rule.value(5, 0.7, 0.3, 2) - 1.5625).abs() < 1e-9);
         assert_eq!(C1::Value(2.5).value(5, 0.7, 0.3, 4), 2.5);
+        let ruled = C1InForce::of(C1::Rule, 5, 0.5, 0.3, 4);
+        assert!((ruled.value - 156.25).abs() < 1e-9);
+        assert_eq!(
+            ruled.rule.as_deref(),
+            Some("1/((N-1)(D_r - D_c)^n) = 1/((5-1)(0.5-0.3)^4)")
+        );
+        assert_eq!(
+            C1InForce::of(C1::Value(9.77), 5, 0.7, 0.3, 4),
+            C1InForce {
+                value: 9.77,
+                rule: None
+            }
+        );
     }
 
     #[test]

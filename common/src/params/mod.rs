@@ -12,7 +12,7 @@ use thiserror::Error;
 
 mod c1;
 
-pub use c1::C1;
+pub use c1::{C1InForce, C1};
 
 /// How the soft line-of-sight margin `f3` (3.21) combines the active links
 /// (decision 10 in docs/decisions.md).
@@ -171,9 +171,9 @@ pub enum ParamsError {
     /// `f1_power` is not an even number of at least 2.
     #[error("params.f1_power = {0} must be an even number of at least 2")]
     F1Power(u32),
-    /// The horizon is zero.
-    #[error("params.horizon = 0 must be at least 1")]
-    Horizon,
+    /// The horizon is zero or longer than [`MAX_HORIZON`].
+    #[error("params.horizon = {0} must be from 1 to {MAX_HORIZON} stages")]
+    Horizon(usize),
     /// Fewer than two agents.
     #[error("params.agents = {0} must be at least 2 (one follower and the leader)")]
     TooFewAgents(usize),
@@ -248,15 +248,44 @@ impl Params {
             .value(self.agents, self.d_r, self.d_c, self.f1_power)
     }
 
+    /// `c1` as a record states it: the value in force, and the rule that gave it.
+    pub fn c1_in_force(&self) -> C1InForce {
+        C1InForce::of(self.c1, self.agents, self.d_r, self.d_c, self.f1_power)
+    }
+
     /// The id of the leader: N.
     pub fn leader_id(&self) -> u32 {
         self.agents as u32
     }
 
     /// Checks every assumption the thesis makes of its parameters; the first broken one is
-    /// returned.
+    /// returned: every number finite, then their signs, their order, and the shape of the
+    /// rest (the sensing range, `R`, `f1`'s power, the horizon, N).
     pub fn validate(&self) -> Result<(), ParamsError> {
-        let scalars: [(&'static str, f64); 17] = [
+        let scalars = self.scalars();
+        for (field, value) in scalars {
+            if !value.is_finite() {
+                return Err(ParamsError::NotFinite { field, value });
+            }
+        }
+        for value in self.r.iter().flatten() {
+            if !value.is_finite() {
+                return Err(ParamsError::NotFinite {
+                    field: "r",
+                    value: *value,
+                });
+            }
+        }
+        self.check_signs(&scalars)?;
+        self.check_order()?;
+        self.check_shape()
+    }
+
+    /// Every scalar parameter by name: the ten distances and tolerances first (which must
+    /// be positive), then the gains, the leader's speed, `R`'s first entry and the wait
+    /// margin.
+    fn scalars(&self) -> [(&'static str, f64); 17] {
+        [
             ("d_s", self.d_s),
             ("d_c", self.d_c),
             ("d_o", self.d_o),
@@ -281,20 +310,12 @@ impl Params {
             ("leader_speed", self.leader_speed),
             ("r", self.r[0][0]),
             ("leader_wait_margin", self.leader_wait_margin),
-        ];
-        for (field, value) in scalars {
-            if !value.is_finite() {
-                return Err(ParamsError::NotFinite { field, value });
-            }
-        }
-        for value in self.r.iter().flatten() {
-            if !value.is_finite() {
-                return Err(ParamsError::NotFinite {
-                    field: "r",
-                    value: *value,
-                });
-            }
-        }
+        ]
+    }
+
+    /// Distances, tolerances, `c1` and `u_N` positive; the other gains and the wait margin
+    /// not negative.
+    fn check_signs(&self, scalars: &[(&'static str, f64)]) -> Result<(), ParamsError> {
         for (field, value) in &scalars[..10] {
             if *value <= 0.0 {
                 return Err(ParamsError::NotPositive {
@@ -325,6 +346,12 @@ impl Params {
                 value: self.leader_speed,
             });
         }
+        Ok(())
+    }
+
+    /// `D_c < D_r < D_n <= D_s`, `D_o < D_or`, `D_l < D_lr`, and the wait margin below
+    /// `D_n`.
+    fn check_order(&self) -> Result<(), ParamsError> {
         let order = |lower: &'static str, lv: f64, strict: bool, upper: &'static str, uv: f64| {
             let ok = if strict { lv < uv } else { lv <= uv };
             if ok {
@@ -350,7 +377,13 @@ impl Params {
             true,
             "d_n",
             self.d_n,
-        )?;
+        )
+    }
+
+    /// The sensing range covers a link's reach past an obstacle, `R` is symmetric positive
+    /// definite, `f1`'s power even and at least 2, the horizon within 1 to
+    /// [`MAX_HORIZON`], and N at least 2.
+    fn check_shape(&self) -> Result<(), ParamsError> {
         let reach = (self.d_o * self.d_o + self.d_n * self.d_n).sqrt();
         if reach > self.d_s {
             return Err(ParamsError::SensingRange {
@@ -365,8 +398,8 @@ impl Params {
         if self.f1_power < 2 || !self.f1_power.is_multiple_of(2) {
             return Err(ParamsError::F1Power(self.f1_power));
         }
-        if self.horizon == 0 {
-            return Err(ParamsError::Horizon);
+        if self.horizon == 0 || self.horizon > MAX_HORIZON {
+            return Err(ParamsError::Horizon(self.horizon));
         }
         if self.agents < 2 {
             return Err(ParamsError::TooFewAgents(self.agents));
@@ -374,6 +407,10 @@ impl Params {
         Ok(())
     }
 }
+
+/// The longest MPC horizon a scenario may ask for (stages): each stage adds its own limits
+/// and cones to every subproblem, and the thesis's horizon is 1.
+pub const MAX_HORIZON: usize = 20;
 
 #[cfg(test)]
 mod tests {
@@ -527,7 +564,21 @@ mod tests {
         assert!(matches!(e, ParamsError::RNotPositiveDefinite { .. }), "{e}");
         assert_eq!(broken(|p| p.f1_power = 3), ParamsError::F1Power(3));
         assert_eq!(broken(|p| p.f1_power = 0), ParamsError::F1Power(0));
-        assert_eq!(broken(|p| p.horizon = 0), ParamsError::Horizon);
+        assert_eq!(broken(|p| p.horizon = 0), ParamsError::Horizon(0));
+        assert_eq!(
+            broken(|p| p.horizon = 4_294_967_297),
+            ParamsError::Horizon(4_294_967_297)
+        );
+        assert_eq!(
+            broken(|p| p.horizon = MAX_HORIZON + 1),
+            ParamsError::Horizon(MAX_HORIZON + 1)
+        );
+        assert!(Params {
+            horizon: MAX_HORIZON,
+            ..Params::default()
+        }
+        .validate()
+        .is_ok());
         assert_eq!(broken(|p| p.agents = 1), ParamsError::TooFewAgents(1));
     }
 

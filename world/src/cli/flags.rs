@@ -78,12 +78,24 @@ pub(super) fn parse_threads(arg: &str) -> Result<usize, String> {
 
 /// A flock size of `bench --scaling`: 2 to the scenario cap (10,000).
 pub(super) fn parse_scaling_size(arg: &str) -> Result<usize, String> {
-    args::count(arg, "agents", 2, crate::scenario::MAX_AGENTS as u64).map(|n| n as usize)
+    args::count(
+        arg,
+        "agents",
+        2,
+        crate::scenario::MAX_SCENARIO_AGENTS as u64,
+    )
+    .map(|n| n as usize)
 }
 
 /// A flock size of `bench --agents`: 2 to the processes mode's cap.
 pub(super) fn parse_flock_size(arg: &str) -> Result<usize, String> {
-    args::count(arg, "agents", 2, tether_common::ipc::MAX_AGENTS as u64).map(|n| n as usize)
+    args::count(
+        arg,
+        "agents",
+        2,
+        tether_common::ipc::MAX_PROCESS_AGENTS as u64,
+    )
+    .map(|n| n as usize)
 }
 
 /// The steps per run of `bench --steps`: 1 to [`args::MAX_STEPS`].

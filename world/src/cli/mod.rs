@@ -302,22 +302,7 @@ pub fn main() -> i32 {
 fn dispatch(command: Command) -> Result<i32, String> {
     match command {
         Command::Validate { files } => Ok(validate(&files)),
-        Command::Run(args) => {
-            let (summary, dir) = run::run(&args)?;
-            match args.expect {
-                Some(want) if want != summary.outcome => {
-                    eprintln!(
-                        "tether-world: expected outcome {}, the run ended {} at step {} ({})",
-                        want.as_str(),
-                        summary.outcome.as_str(),
-                        summary.steps,
-                        dir.display()
-                    );
-                    Ok(3)
-                }
-                _ => Ok(0),
-            }
-        }
+        Command::Run(args) => run_expecting(&args),
         Command::Draw {
             scenario,
             out,
@@ -341,19 +326,7 @@ fn dispatch(command: Command) -> Result<i32, String> {
             out,
             quiet,
             keep_runs,
-        } => {
-            let d = crate::study::sweep::sweep(&file, &out, !quiet, keep_runs)?;
-            if !quiet {
-                println!(
-                    "{} cases: {} run now, {} already in {}",
-                    d.cases,
-                    d.ran,
-                    d.skipped,
-                    out.join("results.csv").display()
-                );
-            }
-            Ok(0)
-        }
+        } => sweep(&file, &out, quiet, keep_runs),
         Command::PlotSweep { dir, x, group } => {
             let choice = crate::plot::SweepAxes { x, group };
             for f in crate::plot::plot_sweep(&dir, &choice)? {
@@ -372,19 +345,60 @@ fn dispatch(command: Command) -> Result<i32, String> {
             settings,
             baseline,
             json,
-        } => {
-            use crate::study::resolve;
-            let c = resolve::compare(&file, &settings.unwrap_or_default(), baseline.as_ref())
-                .map_err(|e| e.to_string())?;
-            let text = if json {
-                pretty(&c)?
-            } else {
-                resolve::markdown(&file, &c)
-            };
-            print!("{text}");
-            Ok(0)
-        }
+        } => resolve(&file, settings, baseline, json),
     }
+}
+
+/// `tether-world run`: 0, or 3 when the run ended other than `--expect` said.
+fn run_expecting(args: &RunArgs) -> Result<i32, String> {
+    let (summary, dir) = run::run(args)?;
+    match args.expect {
+        Some(want) if want != summary.outcome => {
+            eprintln!(
+                "tether-world: expected outcome {}, the run ended {} at step {} ({})",
+                want.as_str(),
+                summary.outcome.as_str(),
+                summary.steps,
+                dir.display()
+            );
+            Ok(3)
+        }
+        _ => Ok(0),
+    }
+}
+
+/// `tether-world sweep`: runs the cases not yet in `out`, then says how many ran.
+fn sweep(file: &Path, out: &Path, quiet: bool, keep_runs: bool) -> Result<i32, String> {
+    let d = crate::study::sweep::sweep(file, out, !quiet, keep_runs)?;
+    if !quiet {
+        println!(
+            "{} cases: {} run now, {} already in {}",
+            d.cases,
+            d.ran,
+            d.skipped,
+            out.join("results.csv").display()
+        );
+    }
+    Ok(0)
+}
+
+/// `tether-world resolve`: a dump's problems solved again, compared as markdown or JSON.
+fn resolve(
+    file: &Path,
+    settings: Option<SolverSettings>,
+    baseline: Option<SolverSettings>,
+    json: bool,
+) -> Result<i32, String> {
+    use crate::study::resolve;
+    let c = resolve::compare(file, &settings.unwrap_or_default(), baseline.as_ref())
+        .map_err(|e| e.to_string())?;
+    let text = if json {
+        pretty(&c)?
+    } else {
+        resolve::markdown(file, &c)
+    };
+    print!("{text}");
+    Ok(0)
 }
 
 /// `tether-world check`: 0 when every recomputed fact agrees with `summary.json`, else 1.

@@ -11,7 +11,8 @@ use crate::run::{execute, Output};
 use crate::scenario::Scenario;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
-use tether_common::ipc::zenoh::{Remote, ZenohSettings};
+use tether_common::ipc::zenoh::ZenohSettings;
+use tether_common::ipc::Remote;
 use tether_common::{Mode, RunPlan, SolverSettings};
 
 /// Runs `args`, writes the run folder and returns the summary and the folder. Without

@@ -28,9 +28,9 @@ use children::Children;
 use std::collections::BTreeSet;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
-use tether_common::ipc::zenoh::Remote;
+use tether_common::ipc::Remote;
 use tether_common::ipc::{
-    self, Awaited, CreateError, Liveness, Received, RunConfig, StepError, WorldEnd,
+    self, Awaited, CreateError, Inbox, Liveness, Received, RunConfig, StepError, WorldEnd,
 };
 use tether_common::plan::{Detection, FaultKind, FaultPolicy, Injection};
 use tether_common::{AgentId, Briefing, View};
@@ -79,7 +79,7 @@ pub enum StartError {
     #[error(transparent)]
     Step(#[from] StepError),
     /// More agents than the services are sized for.
-    #[error("{0} agents: processes mode supports at most {max}", max = ipc::MAX_AGENTS)]
+    #[error("{0} agents: processes mode supports at most {max}", max = ipc::MAX_PROCESS_AGENTS)]
     TooManyAgents(usize),
     /// An agent binary is missing or would not start.
     #[error(
@@ -143,7 +143,7 @@ impl Processes {
     /// mode, awaits) them.
     pub fn start(briefing: &Briefing, launch: &Launch) -> Result<Self, StartError> {
         let n = briefing.agents;
-        if n > ipc::MAX_AGENTS {
+        if n > ipc::MAX_PROCESS_AGENTS {
             return Err(StartError::TooManyAgents(n));
         }
         let config = RunConfig {
@@ -161,7 +161,7 @@ impl Processes {
             }
         }
         // cleans dead runs and checks the machine's limits first
-        let link = ipc::zenoh::open_world(&config, launch.remote.as_ref())?;
+        let link = ipc::open_world(&config, launch.remote.as_ref())?;
         // (the children learn the CPUs to go round before the world takes its own)
         let children = Children::new(launch, n);
         let cpus = affinity::allowed();
@@ -491,45 +491,7 @@ impl Pipelined for Processes {
         };
         let mut answers = std::collections::BTreeMap::new();
         for (&(id, sent), inbox) in asked.iter().zip(got) {
-            self.note_rejected(step, id, inbox.rejected);
-            let reply = match inbox.input {
-                Some(Received {
-                    decision: Ok(d),
-                    agent_ns,
-                    received_ns,
-                }) => {
-                    self.hops.push(hops(id, step, sent, agent_ns, received_ns));
-                    if self.rejoining.remove(&id) {
-                        self.events.push(Event::Rejoined { step, agent: id });
-                    }
-                    Ok(d)
-                }
-                Some(Received {
-                    decision: Err(e), ..
-                }) => Err(AgentFault::new(
-                    FaultKind::InvalidInput,
-                    e.to_string(),
-                    Detection::InputCheck,
-                    FaultAction::Skip,
-                )),
-                None => match self.liveness(id) {
-                    Liveness {
-                        alive: false,
-                        detected_by,
-                        ..
-                    } => self.bury(id, step, detected_by),
-                    Liveness { alive: true, .. } => Err(AgentFault::new(
-                        FaultKind::MissedDeadline,
-                        format!(
-                            "no input within {} ms",
-                            self.briefing.plan.deadline().as_millis()
-                        ),
-                        Detection::Deadline,
-                        FaultAction::Skip,
-                    )),
-                },
-            };
-            answers.insert(id, reply);
+            answers.insert(id, self.reply(id, step, sent, inbox));
         }
         let replies = ids
             .iter()
@@ -543,5 +505,51 @@ impl Pipelined for Processes {
         self.asked = asked;
         self.ids = ids;
         replies
+    }
+}
+
+impl Processes {
+    /// Agent `id`'s reply at step `step` from what came for it (`inbox`; its view sent at
+    /// `sent`): its decision, or the fault of an invalid input, a dead process or a missed
+    /// deadline.
+    fn reply(&mut self, id: AgentId, step: u64, sent: Option<u64>, inbox: Inbox) -> Reply {
+        self.note_rejected(step, id, inbox.rejected);
+        match inbox.input {
+            Some(Received {
+                decision: Ok(d),
+                agent_ns,
+                received_ns,
+            }) => {
+                self.hops.push(hops(id, step, sent, agent_ns, received_ns));
+                if self.rejoining.remove(&id) {
+                    self.events.push(Event::Rejoined { step, agent: id });
+                }
+                Ok(d)
+            }
+            Some(Received {
+                decision: Err(e), ..
+            }) => Err(AgentFault::new(
+                FaultKind::InvalidInput,
+                e.to_string(),
+                Detection::InputCheck,
+                FaultAction::Skip,
+            )),
+            None => match self.liveness(id) {
+                Liveness {
+                    alive: false,
+                    detected_by,
+                    ..
+                } => self.bury(id, step, detected_by),
+                Liveness { alive: true, .. } => Err(AgentFault::new(
+                    FaultKind::MissedDeadline,
+                    format!(
+                        "no input within {} ms",
+                        self.briefing.plan.deadline().as_millis()
+                    ),
+                    Detection::Deadline,
+                    FaultAction::Skip,
+                )),
+            },
+        }
     }
 }

@@ -209,85 +209,104 @@ pub fn recompute(dir: &Path) -> Result<Recomputed, ReadError> {
 pub fn check(dir: &Path) -> Result<Report, ReadError> {
     let r = recompute(dir)?;
     let summary = super::read::json(&dir.join("summary.json"))?;
-    let (last, collisions, min_pair, min_fiedler) =
-        (r.last, r.collisions, r.min_agent_distance, r.min_fiedler);
-    let ended = r.ended.map(|(_, step)| step);
-    let outcome = r.ended.map(|(o, _)| o);
-    let outcome = match (outcome, summary["outcome"].as_str()) {
+    let mut facts = Facts::default();
+    let outcome = outcome_named(&r, &summary);
+    facts.add(
+        "outcome",
+        outcome.clone(),
+        summary["outcome"].to_string(),
+        summary["outcome"].as_str() == Some(outcome.as_str()),
+    );
+    let last = r.last;
+    let end = r.ended.map(|(_, step)| step).unwrap_or(last);
+    facts.add(
+        "steps",
+        end.to_string(),
+        summary["steps"].to_string(),
+        summary["steps"].as_u64() == Some(end),
+    );
+    facts.add("last state", last.to_string(), end.to_string(), last == end);
+    facts.add(
+        "collisions",
+        r.collisions.to_string(),
+        summary["collisions"].to_string(),
+        summary["collisions"].as_u64() == Some(r.collisions),
+    );
+    facts.margins(&r, &summary);
+    Ok(Report {
+        states: r.states,
+        facts: facts.facts,
+        disagreements: facts.disagreements,
+    })
+}
+
+/// The outcome the records give: the rules' own, or, for a run that did not end by them,
+/// the summary's `interrupted` or `crashed`.
+fn outcome_named(r: &Recomputed, summary: &serde_json::Value) -> String {
+    match (r.ended.map(|(o, _)| o), summary["outcome"].as_str()) {
         (Some(o), _) => o.as_str().to_string(),
         // a run stopped from outside ends at a state its rules did not end
         (None, Some("interrupted")) => Outcome::Interrupted.as_str().to_string(),
         // a run whose engine died ends at the last state it recorded whole
         (None, Some("crashed")) => Outcome::Crashed.as_str().to_string(),
         (None, _) => "(none: the run did not end by its rules)".to_string(),
-    };
-    let number = |key: &str| summary[key].as_f64();
-    let close =
-        |a: f64, b: Option<f64>| b.is_some_and(|b| (a - b).abs() <= 1e-12 * (1.0 + a.abs()));
-    let mut facts = Vec::new();
-    let mut disagreements = Vec::new();
-    let mut fact = |name: &str, mine: String, theirs: String, agree: bool| {
+    }
+}
+
+/// The facts of a check as they are compared, and the disagreements among them.
+#[derive(Default)]
+struct Facts {
+    facts: Vec<(String, String, String)>,
+    disagreements: Vec<String>,
+}
+
+impl Facts {
+    /// One fact: its name, the recomputed value, the summary's, and whether they agree.
+    fn add(&mut self, name: &str, mine: String, theirs: String, agree: bool) {
         if !agree {
-            disagreements.push(format!(
+            self.disagreements.push(format!(
                 "{name}: recomputed {mine}, summary.json says {theirs}"
             ));
         }
-        facts.push((name.to_string(), mine, theirs));
-    };
-    fact(
-        "outcome",
-        outcome.clone(),
-        summary["outcome"].to_string(),
-        summary["outcome"].as_str() == Some(outcome.as_str()),
-    );
-    let end = ended.unwrap_or(last);
-    fact(
-        "steps",
-        end.to_string(),
-        summary["steps"].to_string(),
-        summary["steps"].as_u64() == Some(end),
-    );
-    fact("last state", last.to_string(), end.to_string(), last == end);
-    fact(
-        "collisions",
-        collisions.to_string(),
-        summary["collisions"].to_string(),
-        summary["collisions"].as_u64() == Some(collisions),
-    );
-    fact(
-        "min_agent_distance",
-        min_pair.to_string(),
-        summary["min_agent_distance"].to_string(),
-        close(min_pair, number("min_agent_distance")),
-    );
-    let obstacle_ok = match r.min_obstacle_distance {
-        None => summary["min_obstacle_distance"].is_null(),
-        Some(d) => close(d, number("min_obstacle_distance")),
-    };
-    // a run without obstacles has no obstacle distance: `none` on both sides, not `inf`
-    // recomputed beside `null` in the summary
-    let recomputed_obstacle = r
-        .min_obstacle_distance
-        .map_or_else(|| "none".to_string(), |d| d.to_string());
-    let summary_obstacle = match &summary["min_obstacle_distance"] {
-        serde_json::Value::Null => "none".to_string(),
-        v => v.to_string(),
-    };
-    fact(
-        "min_obstacle_distance",
-        recomputed_obstacle,
-        summary_obstacle,
-        obstacle_ok,
-    );
-    fact(
-        "min_fiedler",
-        min_fiedler.to_string(),
-        summary["min_fiedler"].to_string(),
-        close(min_fiedler, number("min_fiedler")),
-    );
-    Ok(Report {
-        states: r.states,
-        facts,
-        disagreements,
-    })
+        self.facts.push((name.to_string(), mine, theirs));
+    }
+
+    /// The safety margins: the closest pair, the closest obstacle, the smallest Fiedler
+    /// value, each equal to the summary's within round-off.
+    fn margins(&mut self, r: &Recomputed, summary: &serde_json::Value) {
+        let number = |key: &str| summary[key].as_f64();
+        let close =
+            |a: f64, b: Option<f64>| b.is_some_and(|b| (a - b).abs() <= 1e-12 * (1.0 + a.abs()));
+        self.add(
+            "min_agent_distance",
+            r.min_agent_distance.to_string(),
+            summary["min_agent_distance"].to_string(),
+            close(r.min_agent_distance, number("min_agent_distance")),
+        );
+        let obstacle_ok = match r.min_obstacle_distance {
+            None => summary["min_obstacle_distance"].is_null(),
+            Some(d) => close(d, number("min_obstacle_distance")),
+        };
+        // a run without obstacles has no obstacle distance: `none` on both sides, not `inf`
+        // recomputed beside `null` in the summary
+        let recomputed_obstacle = r
+            .min_obstacle_distance
+            .map_or_else(|| "none".to_string(), |d| d.to_string());
+        let summary_obstacle = match &summary["min_obstacle_distance"] {
+            serde_json::Value::Null => "none".to_string(),
+            v => v.to_string(),
+        };
+        self.add(
+            "min_obstacle_distance",
+            recomputed_obstacle,
+            summary_obstacle,
+            obstacle_ok,
+        );
+        self.add(
+            "min_fiedler",
+            r.min_fiedler.to_string(),
+            summary["min_fiedler"].to_string(),
+            close(r.min_fiedler, number("min_fiedler")),
+        );
+    }
 }

@@ -5,6 +5,7 @@
 use crate::scenario::{ExitLine, Scenario};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+use tether_common::params::C1InForce;
 use tether_common::{Circle, Params, ParamsError, RunPlan, Vec2};
 use thiserror::Error;
 
@@ -59,6 +60,10 @@ pub struct WorldFile {
     pub source: String,
     /// Every parameter, under its scenario-file name.
     pub params: Params,
+    /// `c1` in force: its number, and the rule that gave it when `params.c1` is `"rule"`
+    /// (absent from folders written before it was recorded).
+    #[serde(default)]
+    pub c1: Option<C1InForce>,
     /// Every obstacle circle.
     pub obstacles: Vec<Obstacle>,
     /// The corridor's centre line.
@@ -112,6 +117,7 @@ impl WorldFile {
             name: scenario.name.clone(),
             source: scenario.source.clone(),
             params: scenario.params.clone(),
+            c1: Some(scenario.params.c1_in_force()),
             obstacles: scenario
                 .obstacles
                 .iter()

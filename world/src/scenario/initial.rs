@@ -73,22 +73,7 @@ pub(crate) fn check(
     obstacles: &[Circle],
     positions: &[Vec2],
 ) -> Result<(), InitialFault> {
-    let n = positions.len();
-    // every pair closer than D_n (>= D_c) is found through the grid of agents
-    let mut agents = Grid::new(params.d_n);
-    for (i, &p) in positions.iter().enumerate() {
-        agents.insert(i, p);
-    }
-    let mut pairs: Vec<(usize, usize, f64)> = Vec::new();
-    for (i, &p) in positions.iter().enumerate() {
-        for j in agents.around(p).filter(|&j| j > i) {
-            let d = (p - positions[j]).norm();
-            if d <= params.d_n {
-                pairs.push((i, j, d));
-            }
-        }
-    }
-    pairs.sort_by_key(|&(i, j, _)| (i, j));
+    let pairs = close_pairs(params, positions);
     let collision = pairs.iter().filter(|p| p.2 < params.d_c).fold(
         None,
         |best: Option<(usize, usize, f64)>, &p| match best {
@@ -99,25 +84,7 @@ pub(crate) fn check(
     if let Some((i, j, d)) = collision {
         return Err(InitialFault::Collision(i, j, d));
     }
-    // obstacles within reach: D_o for the collision check, and for a line of sight of at
-    // most D_n the circles within D_n + D_l (no farther circle comes within D_l of it)
-    let widest = obstacles.iter().map(|c| c.radius).fold(0.0, f64::max);
-    let reach = params.d_s.min(params.d_n + params.d_l).max(params.d_o);
-    let mut circles = Grid::new(reach + widest);
-    for (k, c) in obstacles.iter().enumerate() {
-        circles.insert(k, c.center);
-    }
-    let near: Vec<Vec<usize>> = positions
-        .iter()
-        .map(|&p| {
-            let mut ks: Vec<usize> = circles
-                .around(p)
-                .filter(|&k| surface_distance(p, &obstacles[k]) <= reach)
-                .collect();
-            ks.sort_unstable();
-            ks
-        })
-        .collect();
+    let near = near_circles(params, obstacles, positions);
     let closest = near
         .iter()
         .enumerate()
@@ -133,8 +100,65 @@ pub(crate) fn check(
     if let Some((i, d)) = closest {
         return Err(InitialFault::Obstacle(i, d));
     }
-    // G_n's components, by union-find over the links that are sensed and within D_n; the
-    // sensors look at the circles within D_s, as they do in a run
+    if components(params, obstacles, positions, &pairs, near) > 1 {
+        return Err(InitialFault::Disconnected);
+    }
+    Ok(())
+}
+
+/// Every pair `i < j` of agents at most `D_n` (>= `D_c`) apart, with its distance, in
+/// `(i, j)` order: found through a grid of cells `D_n` wide.
+fn close_pairs(params: &Params, positions: &[Vec2]) -> Vec<(usize, usize, f64)> {
+    let mut agents = Grid::new(params.d_n);
+    for (i, &p) in positions.iter().enumerate() {
+        agents.insert(i, p);
+    }
+    let mut pairs: Vec<(usize, usize, f64)> = Vec::new();
+    for (i, &p) in positions.iter().enumerate() {
+        for j in agents.around(p).filter(|&j| j > i) {
+            let d = (p - positions[j]).norm();
+            if d <= params.d_n {
+                pairs.push((i, j, d));
+            }
+        }
+    }
+    pairs.sort_by_key(|&(i, j, _)| (i, j));
+    pairs
+}
+
+/// Per agent, the obstacles within reach, by index: `D_o` for the collision check, and
+/// for a line of sight of at most `D_n` the circles within `D_n + D_l` (no farther circle
+/// comes within `D_l` of it).
+fn near_circles(params: &Params, obstacles: &[Circle], positions: &[Vec2]) -> Vec<Vec<usize>> {
+    let widest = obstacles.iter().map(|c| c.radius).fold(0.0, f64::max);
+    let reach = params.d_s.min(params.d_n + params.d_l).max(params.d_o);
+    let mut circles = Grid::new(reach + widest);
+    for (k, c) in obstacles.iter().enumerate() {
+        circles.insert(k, c.center);
+    }
+    positions
+        .iter()
+        .map(|&p| {
+            let mut ks: Vec<usize> = circles
+                .around(p)
+                .filter(|&k| surface_distance(p, &obstacles[k]) <= reach)
+                .collect();
+            ks.sort_unstable();
+            ks
+        })
+        .collect()
+}
+
+/// The number of `G_n`'s components, by union-find over the `pairs` that are sensed (the
+/// sensors looking at the circles within `D_s`, as they do in a run).
+fn components(
+    params: &Params,
+    obstacles: &[Circle],
+    positions: &[Vec2],
+    pairs: &[(usize, usize, f64)],
+    near: Vec<Vec<usize>>,
+) -> usize {
+    let n = positions.len();
     let near: Vec<Vec<usize>> = near
         .into_iter()
         .zip(positions)
@@ -154,7 +178,7 @@ pub(crate) fn check(
         i
     }
     let mut components = n;
-    for &(i, j, _) in &pairs {
+    for &(i, j, _) in pairs {
         if sensors.sees_agent_among(positions[i], positions[j], &near[i]) {
             let (a, b) = (find(&mut root, i), find(&mut root, j));
             if a != b {
@@ -163,10 +187,7 @@ pub(crate) fn check(
             }
         }
     }
-    if components > 1 {
-        return Err(InitialFault::Disconnected);
-    }
-    Ok(())
+    components
 }
 
 #[cfg(test)]

@@ -1,14 +1,13 @@
-//! Reading, overriding, resolving and validating scenario files.
+//! Reading and overriding scenario files: the text, the presets' parameters, the `--set`
+//! overrides, and errors with the line of the field at fault; the scenario itself is built
+//! and checked by [`super::build`].
 
-use super::corridor;
 use super::error::ScenarioError;
 use super::file::{Preset, ScenarioFile};
-use super::formation::{self, FormationError};
-use super::initial::{self, InitialFault};
 use super::lines::field_line;
-use super::{walls, ExitLine, Scenario};
+use super::Scenario;
 use std::path::{Path, PathBuf};
-use tether_common::{Params, Vec2};
+use tether_common::Params;
 
 /// The scenarios shipped in `world/scenarios/`, by name.
 pub fn presets() -> &'static [(&'static str, &'static str)] {
@@ -32,9 +31,14 @@ pub enum Source {
 }
 
 impl Source {
-    /// A file if `arg` names an existing path or ends in `.toml`, else a preset name.
+    /// A preset when `arg` is a preset's name, even beside a file or folder of that name
+    /// (write `./NAME` for the file); a file when `arg` is a path (it holds a `/` or ends in
+    /// `.toml`) or names an existing file; else a preset name (unknown, refused by
+    /// [`load`]).
     pub fn from_arg(arg: &str) -> Self {
-        if arg.ends_with(".toml") || Path::new(arg).exists() {
+        let path_like = arg.contains('/') || arg.ends_with(".toml");
+        let preset = presets().iter().any(|p| p.0 == arg);
+        if path_like || (!preset && Path::new(arg).exists()) {
             Self::File(PathBuf::from(arg))
         } else {
             Self::Preset(arg.to_string())
@@ -59,15 +63,13 @@ pub struct Override {
 }
 
 /// Parses `KEY=VALUE` of `--set`.
-pub fn parse_override(arg: &str) -> Result<Override, String> {
+pub fn parse_override(arg: &str) -> Result<Override, OverrideError> {
     let (key, raw) = arg
         .split_once('=')
-        .ok_or_else(|| format!("--set {arg:?}: expected KEY=VALUE"))?;
+        .ok_or_else(|| OverrideError::NoEquals(arg.to_string()))?;
     let key = key.trim();
     if key.is_empty() || key.split('.').any(|part| part.is_empty()) {
-        return Err(format!(
-            "--set {arg:?}: the key must be a dotted path such as corridor.half_width"
-        ));
+        return Err(OverrideError::BadKey(arg.to_string()));
     }
     let raw = raw.trim();
     let value = match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
@@ -80,7 +82,12 @@ pub fn parse_override(arg: &str) -> Result<Override, String> {
         {
             toml::Value::String(raw.into())
         }
-        Err(_) => return Err(format!("--set {key}: {raw:?} is not a TOML value")),
+        Err(_) => {
+            return Err(OverrideError::NotToml {
+                key: key.to_string(),
+                raw: raw.to_string(),
+            })
+        }
     };
     Ok(Override {
         key: key.to_string(),
@@ -88,7 +95,26 @@ pub fn parse_override(arg: &str) -> Result<Override, String> {
     })
 }
 
-/// Reads, overrides, resolves and validates a scenario.
+/// A `--set` that does not parse.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum OverrideError {
+    /// No `=`.
+    #[error("--set {0:?}: expected KEY=VALUE")]
+    NoEquals(String),
+    /// A key that is not a dotted path.
+    #[error("--set {0:?}: the key must be a dotted path such as corridor.half_width")]
+    BadKey(String),
+    /// A value that is not TOML (nor a bare word).
+    #[error("--set {key}: {raw:?} is not a TOML value")]
+    NotToml {
+        /// The key.
+        key: String,
+        /// The value as given.
+        raw: String,
+    },
+}
+
+/// Reads, overrides, builds and validates a scenario.
 pub fn load(source: &Source, overrides: &[Override]) -> Result<Scenario, ScenarioError> {
     let label = source.label();
     let (text, stem) = match source {
@@ -126,10 +152,10 @@ pub fn load_str(
     // Second pass on the table: presets and overrides, then the same typed read.
     let mut table: toml::Table = text.parse().map_err(|e| parse_error(label, text, &e))?;
     for o in overrides {
-        set(&mut table, &o.key, o.value.clone()).map_err(|message| ScenarioError::Override {
+        set(&mut table, &o.key, o.value.clone()).map_err(|part| ScenarioError::Override {
             file: label.into(),
             key: o.key.clone(),
-            message,
+            message: format!("{part} is not a table"),
         })?;
     }
     let preset: Preset = match table.get("preset") {
@@ -184,7 +210,8 @@ pub fn load_str(
                     message: one_line(e.message()),
                 }
             })?;
-    let mut scenario = resolve(file, label, stem).map_err(|e| with_line(e, text, overrides))?;
+    let mut scenario =
+        super::build::build(file, label, stem).map_err(|e| with_line(e, text, overrides))?;
     let shown = |o: &Override| match o.value.as_str() {
         Some(v) => format!("{}={v}", o.key),
         None => format!("{}={}", o.key, o.value),
@@ -274,8 +301,9 @@ fn parse_error(label: &str, text: &str, e: &toml::de::Error) -> ScenarioError {
     }
 }
 
-/// Sets a dotted key in a table, creating tables on the way.
-fn set(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {
+/// Sets a dotted key in a table, creating tables on the way; the error is the part of the
+/// key that names something other than a table.
+fn set<'k>(table: &mut toml::Table, key: &'k str, value: toml::Value) -> Result<(), &'k str> {
     let mut parts: Vec<&str> = key.split('.').collect();
     let last = parts.pop().expect("non-empty key");
     let mut here = table;
@@ -283,266 +311,8 @@ fn set(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), Str
         let entry = here
             .entry(part.to_string())
             .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        here = entry
-            .as_table_mut()
-            .ok_or_else(|| format!("{part} is not a table"))?;
+        here = entry.as_table_mut().ok_or(part)?;
     }
     here.insert(last.to_string(), value);
     Ok(())
-}
-
-pub(super) fn invalid(file: &str, field: &str, message: impl Into<String>) -> ScenarioError {
-    ScenarioError::Invalid {
-        file: file.into(),
-        line: None,
-        field: field.into(),
-        message: message.into(),
-    }
-}
-
-pub(super) fn positive(file: &str, field: &str, value: f64) -> Result<(), ScenarioError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(invalid(
-            file,
-            field,
-            format!("{value} must be a positive finite number"),
-        ))
-    }
-}
-
-/// Most circles a corridor's walls may have (the obstacles' cap).
-pub const MAX_WALL_CIRCLES: f64 = 200_000.0;
-/// Most agents a scenario may have (processes mode has its own, lower cap).
-pub const MAX_AGENTS: usize = 10_000;
-/// Most turns a corridor may have.
-pub const MAX_TURNS: usize = 10_000;
-/// Most steps a run may last (`run.max_steps`, or the default from the path's length).
-pub const MAX_STEPS: u64 = 100_000_000;
-/// Longest leader path a scenario may have (m).
-const MAX_PATH: f64 = 100_000.0;
-
-fn resolve(file: ScenarioFile, label: &str, stem: &str) -> Result<Scenario, ScenarioError> {
-    // the sizes first, before anything is built from them
-    if file.params.agents > MAX_AGENTS {
-        return Err(invalid(
-            label,
-            "params.agents",
-            format!(
-                "{} is more than the cap of {MAX_AGENTS} agents",
-                file.params.agents
-            ),
-        ));
-    }
-    if file.corridor.turns.len() > MAX_TURNS {
-        return Err(invalid(
-            label,
-            "corridor.turns",
-            format!(
-                "{} turns is more than the cap of {MAX_TURNS}",
-                file.corridor.turns.len()
-            ),
-        ));
-    }
-    if let Some(m) = file.run.max_steps.filter(|&m| m > MAX_STEPS) {
-        return Err(invalid(
-            label,
-            "run.max_steps",
-            format!("{m} is more than the cap of {MAX_STEPS} steps"),
-        ));
-    }
-    let params = file.params.clone();
-    params.validate().map_err(|e| {
-        let text = e.to_string();
-        let field = text
-            .split_whitespace()
-            .next()
-            .unwrap_or("params")
-            .trim_end_matches(':')
-            .to_string();
-        invalid(label, &field, text)
-    })?;
-    let c = &file.corridor;
-    if !(c.first_length.is_finite() && c.first_length >= 0.0) {
-        return Err(invalid(
-            label,
-            "corridor.first_length",
-            format!("{} must be a non-negative finite number", c.first_length),
-        ));
-    }
-    for (k, t) in c.turns.iter().enumerate() {
-        if !(t.angle.is_finite() && t.angle.abs() < 180.0) {
-            return Err(invalid(
-                label,
-                &format!("corridor.turns[{k}].angle"),
-                format!("{} must lie strictly between -180 and 180 degrees", t.angle),
-            ));
-        }
-        positive(label, &format!("corridor.turns[{k}].length"), t.length)?;
-    }
-    let turns: Vec<(f64, f64)> = c.turns.iter().map(|t| (t.angle, t.length)).collect();
-    if c.first_length == 0.0 && turns.is_empty() {
-        return Err(invalid(
-            label,
-            "corridor.first_length",
-            "0 with no turns leaves no centre line",
-        ));
-    }
-    let centre = corridor::centre_line(c.first_length.max(1e-9), &turns);
-    let obstacles = if c.walls {
-        walls::walls(c, &centre, &turns, &params, label)?
-    } else {
-        Vec::new()
-    };
-    let l = &file.leader;
-    for (field, v) in [
-        ("leader.start_before", l.start_before),
-        ("leader.target_beyond", l.target_beyond),
-    ] {
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(invalid(
-                label,
-                field,
-                format!("{v} must be a non-negative finite number"),
-            ));
-        }
-    }
-    let heading0 = (centre[1] - centre[0]).normalize();
-    let n = centre.len();
-    let heading_end = (centre[n - 1] - centre[n - 2]).normalize();
-    let start = centre[0] - heading0 * l.start_before;
-    let target = centre[n - 1] + heading_end * l.target_beyond;
-    let mut path: Vec<Vec2> = centre.clone();
-    if l.target_beyond > 0.0 {
-        path.push(target);
-    }
-    if l.start_before == 0.0 {
-        path.remove(0);
-    }
-    let initial = formation::positions(&file.formation, &params, start, heading0, file.seed)
-        .map_err(|e| match e {
-            FormationError::Count { given, expected } => invalid(
-                label,
-                "formation.positions",
-                format!("{given} positions given for params.agents = {expected} agents"),
-            ),
-            FormationError::Value {
-                field,
-                value,
-                reason,
-            } => invalid(label, field, format!("{value}: {reason}")),
-            FormationError::NoRoom { id } => invalid(
-                label,
-                "formation",
-                format!("seed {}: found no free place for agent {id}", file.seed),
-            ),
-        })?;
-    for (k, p) in initial.iter().enumerate() {
-        if !(p.x.is_finite() && p.y.is_finite()) {
-            return Err(invalid(
-                label,
-                &format!("formation.positions[{k}]"),
-                "is not finite",
-            ));
-        }
-    }
-    let goal_radius = file
-        .goal
-        .radius
-        .unwrap_or((params.agents - 1) as f64 * params.d_n);
-    positive(label, "goal.radius", goal_radius)?;
-    let r = &file.run;
-    if !(r.stall_fraction.is_finite() && r.stall_fraction >= 0.0) {
-        return Err(invalid(
-            label,
-            "run.stall_fraction",
-            format!("{} must be a non-negative finite number", r.stall_fraction),
-        ));
-    }
-    for (field, v) in [
-        ("run.deadlock_steps", r.deadlock_steps),
-        ("run.stall_steps", r.stall_steps),
-    ] {
-        if v == 0 {
-            return Err(invalid(label, field, "0 must be at least 1"));
-        }
-    }
-    let mut scenario = Scenario {
-        name: file.name.clone().unwrap_or_else(|| stem.to_string()),
-        source: label.to_string(),
-        seed: file.seed,
-        params,
-        obstacles,
-        centre_line: centre.clone(),
-        path,
-        target,
-        exit: c.walls.then_some(ExitLine {
-            point: centre[n - 1],
-            direction: heading_end,
-        }),
-        goal_radius,
-        initial,
-        max_steps: 0,
-        deadlock_steps: r.deadlock_steps,
-        stall_steps: r.stall_steps,
-        stall_fraction: r.stall_fraction,
-        overrides: Vec::new(),
-    };
-    let length = scenario.path_length();
-    if length.is_nan() || length > MAX_PATH {
-        return Err(invalid(
-            label,
-            "corridor",
-            format!("the leader's path is {length:.3e} m long, at most {MAX_PATH:.0} m"),
-        ));
-    }
-    scenario.max_steps = match r.max_steps {
-        Some(0) => return Err(invalid(label, "run.max_steps", "0 must be at least 1")),
-        Some(m) => m,
-        None => {
-            (1.3 * length / scenario.params.leader_speed)
-                .ceil()
-                .min(1e12) as u64
-                + 200
-        }
-    };
-    if scenario.max_steps > MAX_STEPS {
-        return Err(invalid(
-            label,
-            "params.leader_speed",
-            format!(
-                "{}: the path of {length:.3e} m takes {} steps, more than the cap of {MAX_STEPS} steps",
-                scenario.params.leader_speed, scenario.max_steps
-            ),
-        ));
-    }
-    check_initial_state(&scenario, label)?;
-    Ok(scenario)
-}
-
-/// Assumption 3.1 (G_n connected) and no collision at k = 0, checked in O(N) expected time
-/// ([`initial::check`]).
-fn check_initial_state(s: &Scenario, label: &str) -> Result<(), ScenarioError> {
-    let fault = match initial::check(&s.params, &s.obstacles, &s.initial) {
-        Ok(()) => return Ok(()),
-        Err(f) => f,
-    };
-    let message = match fault {
-        InitialFault::Collision(i, j, d) => format!(
-            "agents {} and {} start {d:.3} m apart, closer than d_c = {}",
-            i + 1,
-            j + 1,
-            s.params.d_c
-        ),
-        InitialFault::Obstacle(i, d) => format!(
-            "agent {} starts {d:.3} m from an obstacle, closer than d_o = {}",
-            i + 1,
-            s.params.d_o
-        ),
-        InitialFault::Disconnected => {
-            "the initial neighbour graph G_n is not connected (Assumption 3.1)".into()
-        }
-    };
-    Err(invalid(label, "formation", message))
 }

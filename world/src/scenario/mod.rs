@@ -3,6 +3,7 @@
 //! after presets, defaults and `--set` overrides, validated with errors that name the file,
 //! the line and the field.
 
+mod build;
 pub mod corridor;
 mod error;
 pub mod file;
@@ -12,11 +13,9 @@ mod lines;
 mod load;
 mod walls;
 
+pub use build::{MAX_SCENARIO_AGENTS, MAX_STEPS, MAX_TURNS, MAX_WALL_CIRCLES};
 pub use error::ScenarioError;
-pub use load::{
-    load, load_str, parse_override, presets, Override, Source, MAX_AGENTS, MAX_STEPS, MAX_TURNS,
-    MAX_WALL_CIRCLES,
-};
+pub use load::{load, load_str, parse_override, presets, Override, OverrideError, Source};
 
 use serde::Serialize;
 use std::path::PathBuf;

@@ -2,10 +2,10 @@
 //! convention (`corridor.half_width_to`), the circles' size and count, and the turns'
 //! room (decision 8 in docs/decisions.md).
 
+use super::build::{invalid, positive, MAX_WALL_CIRCLES};
 use super::corridor;
 use super::error::ScenarioError;
 use super::file::CorridorSpec;
-use super::load::{invalid, positive, MAX_WALL_CIRCLES};
 use tether_common::{Circle, Params, Vec2};
 
 /// The circles lining both walls of `c` round the centre line `centre` (with its `turns` as

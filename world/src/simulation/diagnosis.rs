@@ -215,8 +215,38 @@ pub fn diagnose(
         return Some(out);
     };
     let (x_before, present_before) = configuration(n, before);
+    let best = broken_link(ctx, &before.truth.neighbours, after, &x_after, &part);
+    // no edge of x(k-1) separates the components (an agent between them was removed):
+    // the record stands without a link
+    let Some((_, link)) = best else {
+        return Some(out);
+    };
+    let moved = Moved {
+        before: &x_before,
+        present: &present_before,
+        after: &x_after,
+    };
+    out.agents = link
+        .agents
+        .iter()
+        .map(|&id| link_agent(ctx, leader, before, &moved, id))
+        .collect();
+    out.link = Some(link);
+    Some(out)
+}
+
+/// Of the links of `x(k-1)` (`neighbours`) that `after` lost between two of its
+/// components (`part` of an agent index), the one past its limit by most at `x(k)`: `D_n`
+/// or the line of sight, whichever it crossed further.
+fn broken_link(
+    ctx: &Context,
+    neighbours: &[Edge],
+    after: &StepRecord,
+    x_after: &[Vec2],
+    part: &dyn Fn(usize) -> Option<usize>,
+) -> Option<(f64, BrokenLink)> {
     let mut best: Option<(f64, BrokenLink)> = None;
-    for &(i, j) in &before.truth.neighbours {
+    for &(i, j) in neighbours {
         let separated = part(i).is_some() && part(j).is_some() && part(i) != part(j);
         if !separated || after.truth.neighbours.contains(&(i, j)) {
             continue;
@@ -241,36 +271,28 @@ pub fn diagnose(
             best = Some((excess, link));
         }
     }
-    // no edge of x(k-1) separates the components (an agent between them was removed):
-    // the record stands without a link
-    let Some((_, link)) = best else {
-        return Some(out);
+    best
+}
+
+/// Agent `id` at one end of the broken link: how its step ended and which hard limit
+/// bound its decision (none for the leader, or for an agent that made none).
+fn link_agent(
+    ctx: &Context,
+    leader: AgentId,
+    before: &StepRecord,
+    moved: &Moved,
+    id: AgentId,
+) -> LinkAgent {
+    let step = before.agents.iter().find(|a| a.id == id);
+    let binding = match step.and_then(|a| a.decision.as_ref()) {
+        Some(d) if id != leader => binding(ctx, moved, id, d),
+        _ => Binding::None,
     };
-    out.agents = link
-        .agents
-        .iter()
-        .map(|&id| {
-            let step = before.agents.iter().find(|a| a.id == id);
-            let binding = match step.and_then(|a| a.decision.as_ref()) {
-                Some(d) if id != leader => {
-                    let moved = Moved {
-                        before: &x_before,
-                        present: &present_before,
-                        after: &x_after,
-                    };
-                    binding(ctx, &moved, id, d)
-                }
-                _ => Binding::None,
-            };
-            LinkAgent {
-                id,
-                status: step.map_or(SolveStatus::Frozen, |a| a.status),
-                binding,
-            }
-        })
-        .collect();
-    out.link = Some(link);
-    Some(out)
+    LinkAgent {
+        id,
+        status: step.map_or(SolveStatus::Frozen, |a| a.status),
+        binding,
+    }
 }
 
 /// One step's configurations: `x(k-1)` with the agents then in the world, and `x(k)`.

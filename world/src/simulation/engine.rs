@@ -166,70 +166,87 @@ impl<'s> World<'s> {
             );
             let verdict = verdict.or_else(|| stop().then_some(Outcome::Interrupted));
             if let Some(outcome) = verdict {
-                let agents = self
-                    .ids()
-                    .map(|id| self.idle(id, SolveStatus::Frozen))
-                    .collect();
-                sink.step(&StepRecord {
-                    step: self.step,
-                    agents,
-                    truth,
-                    last: true,
-                    timing: None,
-                });
-                sink.event(&Event::End {
-                    step: self.step,
-                    outcome,
-                });
-                return RunEnd {
-                    outcome,
-                    steps: self.step,
-                };
+                return self.end(outcome, truth, sink);
             }
-            let mut timed = Timed { flock, ns: 0 };
-            let agents = match self.update {
-                UpdateMode::Simultaneous => self.step_simultaneous(&mut timed),
-                UpdateMode::Sequential => self.step_sequential(&mut timed),
-            };
-            let timing = StepTiming {
-                started_ns,
-                applied_ns: monotonic_ns(),
-                flock_ns: timed.ns,
-                hops: timed.flock.take_hops(),
-            };
-            // Causal order within the step: what the flock saw happen (an injected kill, a
-            // rejected message, a rejoin) comes before the faults and links it led to.
-            for e in timed.flock.take_events() {
-                sink.event(&e);
-            }
-            self.note(&agents, sink);
-            // by id, in one pass (a search per id was O(N^2): 0.3 s a step at 10,000)
-            let mut inputs: Vec<Option<(Vec2, SolveStatus)>> = vec![None; self.scenario.agents()];
-            for a in &agents {
-                inputs[a.id as usize - 1] = Some((a.input, a.status));
-            }
-            self.referee.observe(self.scenario, &inputs);
-            let removed: Vec<AgentId> = agents
-                .iter()
-                .filter(|a| {
-                    a.fault
-                        .as_ref()
-                        .is_some_and(|f| f.action == FaultAction::Remove)
-                })
-                .map(|a| a.id)
-                .collect();
-            sink.step(&StepRecord {
-                step: self.step,
-                agents,
-                truth,
-                last: false,
-                timing: Some(timing),
-            });
-            for id in removed {
-                self.present[id as usize - 1] = false;
-            }
-            self.step += 1;
+            self.advance(flock, sink, truth, started_ns);
         }
+    }
+
+    /// Records the final state, whose ground truth is `truth`, and the end of the run.
+    fn end(&self, outcome: Outcome, truth: GroundTruth, sink: &mut dyn Sink) -> RunEnd {
+        let agents = self
+            .ids()
+            .map(|id| self.idle(id, SolveStatus::Frozen))
+            .collect();
+        sink.step(&StepRecord {
+            step: self.step,
+            agents,
+            truth,
+            last: true,
+            timing: None,
+        });
+        sink.event(&Event::End {
+            step: self.step,
+            outcome,
+        });
+        RunEnd {
+            outcome,
+            steps: self.step,
+        }
+    }
+
+    /// One step from the state whose ground truth is `truth`: the flock decides, the inputs
+    /// are applied (3.1), and the step is recorded with what happened in it.
+    fn advance(
+        &mut self,
+        flock: &mut dyn Flock,
+        sink: &mut dyn Sink,
+        truth: GroundTruth,
+        started_ns: u64,
+    ) {
+        let mut timed = Timed { flock, ns: 0 };
+        let agents = match self.update {
+            UpdateMode::Simultaneous => self.step_simultaneous(&mut timed),
+            UpdateMode::Sequential => self.step_sequential(&mut timed),
+        };
+        let timing = StepTiming {
+            started_ns,
+            applied_ns: monotonic_ns(),
+            flock_ns: timed.ns,
+            hops: timed.flock.take_hops(),
+        };
+        // Causal order within the step: what the flock saw happen (an injected kill, a
+        // rejected message, a rejoin) comes before the faults and links it led to.
+        for e in timed.flock.take_events() {
+            sink.event(&e);
+        }
+        self.note(&agents, sink);
+        // by id, in one pass (a search per id was O(N^2): 0.3 s a step at 10,000)
+        let mut inputs: Vec<Option<(Vec2, SolveStatus)>> = vec![None; self.scenario.agents()];
+        for a in &agents {
+            inputs[a.id as usize - 1] = Some((a.input, a.status));
+        }
+        self.referee.observe(self.scenario, &inputs);
+        let removed: Vec<AgentId> = agents
+            .iter()
+            .filter(|a| {
+                a.fault
+                    .as_ref()
+                    .is_some_and(|f| f.action == FaultAction::Remove)
+            })
+            .map(|a| a.id)
+            .collect();
+        sink.step(&StepRecord {
+            step: self.step,
+            agents,
+            truth,
+            last: false,
+            timing: Some(timing),
+        });
+        for id in removed {
+            self.present[id as usize - 1] = false;
+        }
+        self.step += 1;
     }
 
     fn ids(&self) -> impl Iterator<Item = AgentId> + '_ {

@@ -6,7 +6,7 @@
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 use tether_common::ipc as run_ipc;
-use tether_common::ipc::channel::{self, Channel, ChannelError, Ipc, Receiver, Sender};
+use tether_common::ipc::iceoryx2::channel::{self, Channel, ChannelError, Ipc, Receiver, Sender};
 
 /// The end of the exchange.
 const STOP: u64 = u64::MAX;

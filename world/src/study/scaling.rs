@@ -40,7 +40,7 @@ pub fn scaling(
     settings: &SolverSettings,
     quiet: bool,
 ) -> Result<Vec<ScalingRow>, String> {
-    let cap = tether_common::ipc::MAX_AGENTS;
+    let cap = tether_common::ipc::MAX_PROCESS_AGENTS;
     let cases = sizes.iter().map(|&n| if n <= cap { 2 } else { 1 }).sum();
     let progress = Progress::new("case", cases, quiet);
     let mut rows = Vec::new();

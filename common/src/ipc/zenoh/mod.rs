@@ -6,9 +6,7 @@
 //!   short lease), over an optional `--zenoh-config` file;
 //! - [`envelope`]: the protocol version and kind in front of every message, whose body is
 //!   the iceoryx2 wire message ([`crate::wire`]);
-//! - [`world_end`] ([`ZenohWorld`]) and [`agent_end`] ([`ZenohAgent`]): the two ends;
-//! - [`mixed`]: the world's end of a run whose agents come some over iceoryx2, some over
-//!   Zenoh ([`Mixed`]).
+//! - [`world_end`] ([`ZenohWorld`]) and [`agent_end`] ([`ZenohAgent`]): the two ends.
 //!
 //! An agent joins by a query on `tether/<run>/config` that carries its id and its session
 //! ([`Join`]); the world answers with the run configuration, or refuses (another protocol
@@ -19,12 +17,10 @@ pub mod agent_end;
 pub mod config;
 pub mod envelope;
 pub mod keys;
-pub mod mixed;
 pub mod world_end;
 
 pub use agent_end::ZenohAgent;
 pub use config::{ZenohSettings, LEASE_MS};
-pub use mixed::{open_world, Remote};
 pub use world_end::ZenohWorld;
 
 use crate::view::AgentId;

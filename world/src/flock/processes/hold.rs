@@ -22,7 +22,8 @@ use super::{hops, liveness, Processes};
 use crate::report::Event;
 use crate::report::{AgentFault, Reply};
 use std::time::Instant;
-use tether_common::ipc::{Awaited, Inbox, Received};
+use tether_common::ipc::{Awaited, Inbox, Received, StepError};
+use tether_common::wire::WireError;
 use tether_common::{Decision, View};
 
 impl Processes {
@@ -62,7 +63,7 @@ impl Processes {
 
     /// Brings the new process of `view`'s agent up to date, then sends it `view` again, and
     /// waits until `until` in all for its answer; or why there is none.
-    fn ask_again(&mut self, view: &View, until: Instant) -> Result<Decision, String> {
+    fn ask_again(&mut self, view: &View, until: Instant) -> Result<Decision, HoldError> {
         let (id, step) = (view.agent, view.step);
         let ms = self.briefing.plan.restart_hold_ms.unwrap_or(0);
         let past: Vec<View> = self
@@ -74,11 +75,7 @@ impl Processes {
             // the predecessor's answers are in the records already: these are thrown away
             let (_, inbox) = self.ask(old, until)?;
             if inbox.input.is_none() {
-                return Err(format!(
-                    "no answer to the view of step {} within the restart hold of {ms} ms, \
-                     while the new process caught up",
-                    old.step
-                ));
+                return Err(HoldError::NoCatchUp { step: old.step, ms });
             }
         }
         let (sent, inbox) = self.ask(view, until)?;
@@ -95,26 +92,27 @@ impl Processes {
             }
             Some(Received {
                 decision: Err(e), ..
-            }) => Err(format!("its answer failed the input check ({e})")),
-            None if !self.liveness(id).alive => {
-                Err("the new process died during the restart hold".into())
-            }
-            None => Err(format!("no answer within the restart hold of {ms} ms")),
+            }) => Err(HoldError::Invalid(e)),
+            None if !self.liveness(id).alive => Err(HoldError::Died),
+            None => Err(HoldError::NoAnswer { ms }),
         }
     }
 
     /// Sends `view` to its agent and waits until `until` for its input of that step: when
     /// the view was sent, and what came.
-    fn ask(&mut self, view: &View, until: Instant) -> Result<(u64, Inbox), String> {
+    fn ask(&mut self, view: &View, until: Instant) -> Result<(u64, Inbox), HoldError> {
         let ms = self.briefing.plan.restart_hold_ms.unwrap_or(0);
         let within = until.saturating_duration_since(Instant::now());
         if within.is_zero() {
-            return Err(format!("the restart hold of {ms} ms ran out"));
+            return Err(HoldError::RanOut { ms });
         }
         let sent = self
             .link()
             .send_view(view)
-            .map_err(|e| format!("the view of step {} could not be sent ({e})", view.step))?;
+            .map_err(|source| HoldError::Send {
+                step: view.step,
+                source,
+            })?;
         let (link, children) = (
             self.link.as_deref().expect("the link lives until shutdown"),
             &mut self.children,
@@ -122,7 +120,50 @@ impl Processes {
         let mut alive = |i| liveness(children, link, i).alive;
         let got = link
             .collect(&[view.agent], Awaited::Input(view.step), within, &mut alive)
-            .map_err(|e| format!("waiting for its answer failed ({e})"))?;
+            .map_err(HoldError::Wait)?;
         Ok((sent, got.into_iter().next().unwrap_or_default()))
     }
+}
+
+/// Why a restarted agent gave no answer within its restart hold (said in its fault's
+/// detail).
+#[derive(Debug, thiserror::Error)]
+enum HoldError {
+    /// The new process did not answer one of its predecessor's views.
+    #[error("no answer to the view of step {step} within the restart hold of {ms} ms, while the new process caught up")]
+    NoCatchUp {
+        /// The step of the view.
+        step: u64,
+        /// The hold.
+        ms: u64,
+    },
+    /// Its answer was not a valid input.
+    #[error("its answer failed the input check ({0})")]
+    Invalid(WireError),
+    /// It died.
+    #[error("the new process died during the restart hold")]
+    Died,
+    /// It did not answer this step's view.
+    #[error("no answer within the restart hold of {ms} ms")]
+    NoAnswer {
+        /// The hold.
+        ms: u64,
+    },
+    /// The hold ran out before a view could be sent.
+    #[error("the restart hold of {ms} ms ran out")]
+    RanOut {
+        /// The hold.
+        ms: u64,
+    },
+    /// A view could not be sent.
+    #[error("the view of step {step} could not be sent ({source})")]
+    Send {
+        /// The step of the view.
+        step: u64,
+        /// Why.
+        source: StepError,
+    },
+    /// Waiting for the answer failed.
+    #[error("waiting for its answer failed ({0})")]
+    Wait(StepError),
 }

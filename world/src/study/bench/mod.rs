@@ -75,8 +75,8 @@ impl StepTimes {
 /// The obstacle-free `open-wide` preset with `n` agents and a step limit of `steps`.
 pub(crate) fn open_wide(n: usize, steps: u64) -> Result<scenario::Scenario, String> {
     let overrides = [
-        scenario::parse_override(&format!("params.agents={n}"))?,
-        scenario::parse_override(&format!("run.max_steps={steps}"))?,
+        scenario::parse_override(&format!("params.agents={n}")).map_err(|e| e.to_string())?,
+        scenario::parse_override(&format!("run.max_steps={steps}")).map_err(|e| e.to_string())?,
     ];
     scenario::load(&Source::from_arg("open-wide"), &overrides).map_err(|e| e.to_string())
 }

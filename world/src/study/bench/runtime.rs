@@ -10,7 +10,8 @@ use crate::simulation::World;
 use crate::study::zenoh_floor::free_port;
 use serde::Serialize;
 use std::time::Instant;
-use tether_common::ipc::zenoh::{Remote, ZenohSettings};
+use tether_common::ipc::zenoh::ZenohSettings;
+use tether_common::ipc::Remote;
 use tether_common::{RunPlan, SolverSettings, UpdateMode};
 
 /// One scenario (`open-wide` with a flock size, or a `--scenario`) in one update mode,
@@ -185,7 +186,8 @@ pub fn runtime(o: &RuntimeOptions) -> Result<RuntimeBench, String> {
     }
     for (i, name) in o.scenarios.iter().enumerate() {
         let overrides = match o.steps {
-            Some(k) => vec![scenario::parse_override(&format!("run.max_steps={k}"))?],
+            Some(k) => vec![scenario::parse_override(&format!("run.max_steps={k}"))
+                .map_err(|e| e.to_string())?],
             None => Vec::new(),
         };
         let s = scenario::load(&Source::from_arg(name), &overrides).map_err(|e| e.to_string())?;

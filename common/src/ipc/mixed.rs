@@ -8,8 +8,9 @@
 //! lost and the wait ends when the last input of either side is in: each wait sleeps
 //! ([`WorldEnd::collect`] of each end), and one run never spins.
 
-use super::world_end::ZenohWorld;
-use super::ZenohSettings;
+use super::iceoryx2::Iceoryx2World;
+use super::zenoh::world_end::ZenohWorld;
+use super::zenoh::ZenohSettings;
 use crate::ipc::error::{CreateError, StepError};
 use crate::ipc::run_config::RunConfig;
 use crate::ipc::transport::{Awaited, Inbox, Liveness, WorldEnd};
@@ -40,12 +41,12 @@ impl Remote {
 }
 
 /// Prepares the machine for run `run_config` and creates its world's end: over iceoryx2
-/// only ([`crate::ipc::world_link::open_world`]) without `remote`, else [`Mixed`].
+/// only ([`Iceoryx2World::open`]) without `remote`, else [`Mixed`].
 pub fn open_world(
     run_config: &RunConfig,
     remote: Option<&Remote>,
 ) -> Result<Box<dyn WorldEnd>, CreateError> {
-    let local = crate::ipc::world_link::open_world(run_config)?;
+    let local = Iceoryx2World::open(run_config)?;
     let Some(remote) = remote else {
         return Ok(local);
     };

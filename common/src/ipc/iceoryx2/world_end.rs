@@ -1,4 +1,4 @@
-//! The world's end of a run over iceoryx2 ([`WorldLink`], a [`WorldEnd`]).
+//! The world's end of a run over iceoryx2 ([`Iceoryx2World`], a [`WorldEnd`]).
 //!
 //! Per agent `i` the world creates a view channel `tether/agent/<i>/view` (publish-subscribe
 //! world to agent, and the event service of the same name that wakes the agent) and an input
@@ -8,15 +8,15 @@
 //! published once on `tether/config` with a history of one, so an agent started late
 //! (attach mode) still gets it.
 
+use super::capacity::{check_capacity, raise_fd_limit, shm_free};
 use super::channel::{
     node, Channel, Event, Iceoryx2Error, Inlet, Ipc, Outlet, Sender, Sleeper, Topic,
 };
 use super::cleanup::{clean_dead_runs, remove_run_files};
-use super::error::{CreateError, StepError};
-use super::limits::{check_limits, raise_fd_limit, shm_free};
 use super::names::{self, input_service, view_service, CONFIG, INBOX, WORLD_NODE};
-use super::run_config::RunConfig;
-use super::transport::{monotonic_ns, Awaited, Inbox, Liveness, WorldEnd};
+use crate::ipc::error::{CreateError, StepError};
+use crate::ipc::run_config::RunConfig;
+use crate::ipc::transport::{monotonic_ns, Awaited, Inbox, Liveness, WorldEnd};
 use crate::plan::Detection;
 use crate::view::{AgentId, View};
 use crate::wire::{ConfigMsg, InputMsg, ViewKind, ViewMsg};
@@ -24,17 +24,6 @@ use iceoryx2::node::NodeView;
 use iceoryx2::prelude::*;
 use iceoryx2::service::builder::publish_subscribe::PublishSubscribeCreateError;
 use std::time::{Duration, Instant};
-
-/// Prepares the machine for run `run_config` and creates its world's end: removes the
-/// files of dead runs, checks that the limits fit N agents, then [`WorldLink::create`].
-pub fn open_world(run_config: &RunConfig) -> Result<Box<dyn WorldEnd>, CreateError> {
-    for dead in clean_dead_runs() {
-        tracing::info!(run = %dead, "removed the iceoryx2 files of a dead run");
-    }
-    check_limits(run_config.briefing.agents, raise_fd_limit(), shm_free())
-        .map_err(CreateError::Limit)?;
-    Ok(Box::new(WorldLink::create(run_config)?))
-}
 
 /// How often a waiting world hands the configuration's history to subscribers that came
 /// since (the agents of a run, a restarted agent, an intruder to be refused).
@@ -48,7 +37,7 @@ struct AgentPorts {
 }
 
 /// The world's end of the run over iceoryx2.
-pub struct WorldLink {
+pub struct Iceoryx2World {
     run: String,
     agents: Vec<AgentPorts>,
     inbox: Sleeper,
@@ -57,7 +46,18 @@ pub struct WorldLink {
     node: Node<Ipc>,
 }
 
-impl WorldLink {
+impl Iceoryx2World {
+    /// Prepares the machine for run `run_config` and creates its world's end: removes the
+    /// files of dead runs, checks that the machine's capacity fits N agents, then
+    /// [`Iceoryx2World::create`].
+    pub fn open(run_config: &RunConfig) -> Result<Box<dyn WorldEnd>, CreateError> {
+        for dead in clean_dead_runs() {
+            tracing::info!(run = %dead, "removed the iceoryx2 files of a dead run");
+        }
+        check_capacity(run_config.briefing.agents, raise_fd_limit(), shm_free())?;
+        Ok(Box::new(Self::create(run_config)?))
+    }
+
     /// Creates every service of the run and publishes its configuration. Fails with
     /// [`CreateError::RunInUse`] if a live world already holds the run's name; after any
     /// other failure, removes the files it made.
@@ -178,7 +178,7 @@ impl WorldLink {
     }
 }
 
-impl WorldEnd for WorldLink {
+impl WorldEnd for Iceoryx2World {
     fn agents(&self) -> usize {
         self.agents.len()
     }

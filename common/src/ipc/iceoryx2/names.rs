@@ -59,7 +59,7 @@ mod tests {
 
     #[test]
     fn run_names_are_checked_and_prefixed() {
-        let uid = crate::ipc::private::uid();
+        let uid = crate::ipc::iceoryx2::private::uid();
         assert_eq!(prefix("r1"), format!("tether_{uid}_r1_"));
         let c = config("r1").unwrap();
         assert_eq!(

@@ -1,6 +1,6 @@
-//! An agent's end of a run over iceoryx2 ([`AgentLink`], an [`AgentEnd`]): it opens the
-//! services the world made and reads the run configuration ([`AgentLink::join`]), says hello
-//! once its controller is built ([`AgentLink::hello`]), then takes views from its view
+//! An agent's end of a run over iceoryx2 ([`Iceoryx2Agent`], an [`AgentEnd`]): it opens the
+//! services the world made and reads the run configuration ([`Iceoryx2Agent::join`]), says hello
+//! once its controller is built ([`Iceoryx2Agent::hello`]), then takes views from its view
 //! channel and answers on its input topic, ringing the world's inbox. The world counts an
 //! agent only by its hello, so an agent whose controller was refused is never counted.
 //!
@@ -11,10 +11,10 @@ use super::channel::{
     node, Channel, ChannelError, Event, Iceoryx2Error, Ipc, Receiver, Sender, Topic,
 };
 use super::cleanup::tidy_if_unused;
-use super::error::{ConnectError, ServeError};
 use super::names::{self, input_service, view_service, CONFIG, INBOX, PROBE_NODE};
-use super::run_config::RunConfig;
-use super::transport::{monotonic_ns, AgentEnd, Order, Stamps};
+use crate::ipc::error::{ConnectError, ServeError};
+use crate::ipc::run_config::RunConfig;
+use crate::ipc::transport::{monotonic_ns, AgentEnd, Order, Stamps};
 use crate::view::{AgentId, Decision};
 use crate::wire::{ConfigMsg, InputKind, InputMsg, ViewKind, ViewMsg};
 use iceoryx2::prelude::*;
@@ -24,7 +24,7 @@ use std::time::{Duration, Instant};
 pub const WORLD_CHECK: Duration = Duration::from_millis(250);
 
 /// An agent's end of the run over iceoryx2.
-pub struct AgentLink {
+pub struct Iceoryx2Agent {
     id: AgentId,
     world_pid: u32,
     view: Receiver<ViewMsg>,
@@ -33,7 +33,7 @@ pub struct AgentLink {
     _node: Node<Ipc>,
 }
 
-impl AgentLink {
+impl Iceoryx2Agent {
     /// Connects agent `id` to run `run` and says hello at once ([`Self::join`] then
     /// [`Self::hello`]): for tools and tests that need no controller.
     pub fn connect(
@@ -116,7 +116,7 @@ impl AgentLink {
     }
 }
 
-impl AgentEnd for AgentLink {
+impl AgentEnd for Iceoryx2Agent {
     fn id(&self) -> AgentId {
         self.id
     }
