@@ -26,6 +26,18 @@ fn plain_progress(o: &Output) -> Vec<String> {
     shown.into_iter().map(str::to_string).collect()
 }
 
+/// Whether `text` has a markdown table row whose first cells are `first` (the cells
+/// trimmed: the table pads them to their column's width).
+fn has_row_starting(text: &str, first: &[&str]) -> bool {
+    text.lines().any(|l| {
+        let Some(inner) = l.strip_prefix('|').and_then(|l| l.strip_suffix('|')) else {
+            return false;
+        };
+        let cells: Vec<&str> = inner.split('|').map(str::trim).collect();
+        cells.starts_with(first)
+    })
+}
+
 /// `UNIT DONE/TOTAL (P%)` or `UNIT DONE (past the expected TOTAL)` at the start of a line's
 /// status, then the rate: the count done, the total, and whether it was past it.
 fn parse_count(status: &str, unit: &str) -> (u64, u64, bool) {
@@ -198,11 +210,15 @@ fn a_piped_bench_counts_its_cases_and_quiet_silences_it() {
         shown[2].starts_with("finished: case 2/2 (100%), ") && shown[2].ends_with("; done"),
         "{err}"
     );
-    assert!(stdout(&o).contains("| ch2-open | sequential | reached |"));
+    assert!(
+        has_row_starting(&stdout(&o), &["ch2-open", "sequential", "reached"]),
+        "{}",
+        stdout(&o)
+    );
     let o = bench().quiet().succeeds();
     assert_eq!(stderr(&o), "", "{}", describe(&o));
     assert!(
-        stdout(&o).contains("| ch2-open | simultaneous |"),
+        has_row_starting(&stdout(&o), &["ch2-open", "simultaneous"]),
         "the table stays"
     );
 }

@@ -66,7 +66,8 @@ pub(super) fn bench(args: &BenchArgs) -> Result<(), String> {
     let settings = args.settings.clone().unwrap_or_default();
     let text = if args.solver {
         let updates = [UpdateMode::Simultaneous, UpdateMode::Sequential];
-        let b = bench::solver(&args.presets, &updates, &settings, args.quiet)?;
+        let b = bench::solver(&args.presets, &updates, &settings, args.quiet)
+            .map_err(|e| e.to_string())?;
         if args.json {
             pretty(&b)?
         } else {
@@ -77,7 +78,8 @@ pub(super) fn bench(args: &BenchArgs) -> Result<(), String> {
             std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
         });
         let steps = args.steps.unwrap_or(bench::RUNTIME_STEPS);
-        let rows = scaling::scaling(&args.scaling, steps, threads, &settings, args.quiet)?;
+        let rows = scaling::scaling(&args.scaling, steps, threads, &settings, args.quiet)
+            .map_err(|e| e.to_string())?;
         if args.json {
             pretty(&rows)?
         } else {
@@ -93,7 +95,8 @@ pub(super) fn bench(args: &BenchArgs) -> Result<(), String> {
             zenoh_sizes: &args.zenoh_agents,
             repeat: args.repeat,
             quiet: args.quiet,
-        })?;
+        })
+        .map_err(|e| e.to_string())?;
         if args.json {
             pretty(&b)?
         } else {

@@ -342,7 +342,8 @@ fn dispatch(command: Command) -> Result<i32, String> {
             quiet,
             keep_runs,
         } => {
-            let d = crate::study::sweep::sweep(&file, &out, !quiet, keep_runs)?;
+            let d = crate::study::sweep::sweep(&file, &out, !quiet, keep_runs)
+                .map_err(|e| e.to_string())?;
             if !quiet {
                 println!(
                     "{} cases: {} run now, {} already in {}",
@@ -356,16 +357,12 @@ fn dispatch(command: Command) -> Result<i32, String> {
         }
         Command::PlotSweep { dir, x, group } => {
             let choice = crate::plot::SweepAxes { x, group };
-            for f in crate::plot::plot_sweep(&dir, &choice)? {
+            for f in crate::plot::plot_sweep(&dir, &choice).map_err(|e| e.to_string())? {
                 println!("{}", f.display());
             }
             Ok(0)
         }
-        Command::Pong { run, zenoh: None } => crate::study::floor::pong(&run).map(|()| 0),
-        Command::Pong {
-            run,
-            zenoh: Some(endpoint),
-        } => crate::study::zenoh_floor::pong(&run, &endpoint).map(|()| 0),
+        Command::Pong { run, zenoh } => pong(&run, zenoh.as_deref()).map(|()| 0),
         Command::Bench(args) => bench::bench(&args).map(|()| 0),
         Command::Resolve {
             file,
@@ -384,6 +381,15 @@ fn dispatch(command: Command) -> Result<i32, String> {
             print!("{text}");
             Ok(0)
         }
+    }
+}
+
+/// `tether-world pong`: the far end of the bench's ping-pong, over iceoryx2, or over Zenoh
+/// at `zenoh`.
+fn pong(run: &str, zenoh: Option<&str>) -> Result<(), String> {
+    match zenoh {
+        None => crate::study::floor::pong(run).map_err(|e| e.to_string()),
+        Some(endpoint) => crate::study::zenoh_floor::pong(run, endpoint).map_err(|e| e.to_string()),
     }
 }
 

@@ -4,14 +4,14 @@
 //! at 0, 1, 2, ... in the order its values first appear, and the x description says which is
 //! which.
 
-use super::sweep::{num, reached, steps, Case, Results, SweepAxes};
+use super::sweep::{num, reached, steps, Case, PlotSweepError, Results, SweepAxes};
 use super::{panels, Line, Panel};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// The x axis: the one asked for, else the first axis outside `group` with more than one
 /// value, else the first axis outside `group`.
-fn x_axis(r: &Results, asked: Option<&String>, group: &[String]) -> Result<String, String> {
+fn x_axis(r: &Results, asked: Option<&String>, group: &[String]) -> Result<String, PlotSweepError> {
     if let Some(x) = asked {
         return Ok(x.clone());
     }
@@ -26,24 +26,22 @@ fn x_axis(r: &Results, asked: Option<&String>, group: &[String]) -> Result<Strin
         .find(|a| values(a) > 1)
         .or(free().next())
         .cloned()
-        .ok_or_else(|| {
-            format!(
-                "{}: the sweep has no axis to plot against",
-                r.path.display()
-            )
+        .ok_or_else(|| PlotSweepError::NoAxis {
+            path: r.path.clone(),
         })
 }
 
 /// Refuses an axis the sweep does not have, listing the ones it has.
-fn known(r: &Results, name: &str, flag: &str) -> Result<(), String> {
+fn known(r: &Results, name: &str, flag: &'static str) -> Result<(), PlotSweepError> {
     if r.axes.iter().any(|a| a == name) {
         Ok(())
     } else {
-        Err(format!(
-            "{}: {flag} {name:?}: the sweep has no such axis (its axes: {})",
-            r.path.display(),
-            r.axes.join(", ")
-        ))
+        Err(PlotSweepError::NoSuchAxis {
+            path: r.path.clone(),
+            flag,
+            name: name.to_string(),
+            axes: r.axes.clone(),
+        })
     }
 }
 
@@ -72,29 +70,30 @@ fn positions(r: &Results, x: &str) -> (BTreeMap<String, f64>, String) {
     (at, format!("{x} ({})", key.join(", ")))
 }
 
-/// Writes `reached.svg` and `steps.svg` of `r` into `dir` as `choice` says.
-pub(super) fn plot(dir: &Path, r: &Results, choice: &SweepAxes) -> Result<Vec<PathBuf>, String> {
+/// The x axis and the `--group` axes of `choice`, each an axis of `r`, none both.
+fn axes(r: &Results, choice: &SweepAxes) -> Result<(String, Vec<String>), PlotSweepError> {
     let group = choice.group.clone().unwrap_or_default();
     let x = x_axis(r, choice.x.as_ref(), &group)?;
     known(r, &x, "--x")?;
     for g in &group {
         known(r, g, "--group")?;
         if *g == x {
-            return Err(format!(
-                "{}: --group {g:?} is also the x axis",
-                r.path.display()
-            ));
+            return Err(PlotSweepError::GroupIsX {
+                path: r.path.clone(),
+                name: g.clone(),
+            });
         }
     }
-    let pooled: Vec<&str> = r
-        .axes
-        .iter()
-        .filter(|a| **a != x && !group.contains(a))
-        .map(String::as_str)
-        .collect();
-    let (at, x_desc) = positions(r, &x);
-    // curve label -> x label -> cases
-    let mut curves: BTreeMap<String, BTreeMap<String, Vec<&Case>>> = BTreeMap::new();
+    Ok((x, group))
+}
+
+/// A curve's cases by its label (its `group` labels, or `all cases`), then by their label of
+/// axis `x`.
+type Curves<'a> = BTreeMap<String, BTreeMap<String, Vec<&'a Case>>>;
+
+/// The cases of `r` as one curve per combination of the `group` axes' labels.
+fn curves<'a>(r: &'a Results, x: &str, group: &[String]) -> Curves<'a> {
+    let mut curves: Curves = BTreeMap::new();
     for c in &r.cases {
         let label: Vec<String> = group.iter().map(|g| format!("{g}={}", c.axes[g])).collect();
         let label = if label.is_empty() {
@@ -105,10 +104,28 @@ pub(super) fn plot(dir: &Path, r: &Results, choice: &SweepAxes) -> Result<Vec<Pa
         curves
             .entry(label)
             .or_default()
-            .entry(c.axes[&x].clone())
+            .entry(c.axes[x].clone())
             .or_default()
             .push(c);
     }
+    curves
+}
+
+/// Writes `reached.svg` and `steps.svg` of `r` into `dir` as `choice` says.
+pub(super) fn plot(
+    dir: &Path,
+    r: &Results,
+    choice: &SweepAxes,
+) -> Result<Vec<PathBuf>, PlotSweepError> {
+    let (x, group) = axes(r, choice)?;
+    let pooled: Vec<&str> = r
+        .axes
+        .iter()
+        .filter(|a| **a != x && !group.contains(a))
+        .map(String::as_str)
+        .collect();
+    let (at, x_desc) = positions(r, &x);
+    let curves = curves(r, &x, &group);
     let title = if pooled.is_empty() {
         format!("against {x}")
     } else {
@@ -139,8 +156,7 @@ pub(super) fn plot(dir: &Path, r: &Results, choice: &SweepAxes) -> Result<Vec<Pa
         "reached (%)",
         Some((0.0, 100.0)),
         &figure(&reached),
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     let b = dir.join("steps.svg");
     panels(
         &b,
@@ -149,7 +165,6 @@ pub(super) fn plot(dir: &Path, r: &Results, choice: &SweepAxes) -> Result<Vec<Pa
         "steps (mean over reached cases)",
         None,
         &figure(&steps),
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     Ok(vec![a, b])
 }

@@ -110,18 +110,23 @@ impl Legend {
                     + PathElement::new(vec![(0, -7), (0, 7)], style)
             })?;
         }
-        let any = self.leader
+        if self.any() {
+            legend_box(chart, position, BLACK, 15)?;
+        }
+        Ok(())
+    }
+
+    /// Whether the legend has an entry, and so a box (the per-id entries come with
+    /// `followers`).
+    fn any(&self) -> bool {
+        self.leader
             || self.followers
             || self.broken
             || self.links
             || self.sensing
             || self.centre_line
             || self.obstacles
-            || self.target;
-        if any {
-            legend_box(chart, position, BLACK, 15)?;
-        }
-        Ok(())
+            || self.target
     }
 }
 

@@ -41,4 +41,4 @@ pub use initial::initial_state;
 pub use inputs::inputs;
 pub use panels::{panels, Line, Panel};
 pub use snapshots::snapshots;
-pub use sweep::{plot_sweep, SweepAxes};
+pub use sweep::{plot_sweep, PlotSweepError, SweepAxes};

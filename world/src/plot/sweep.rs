@@ -12,9 +12,10 @@
 //! Every sweep also gets `failures.svg` ([`failures`](super::failures)): its failed cases
 //! per path width, stacked by failure class.
 
-use super::{panels, Line, Panel};
+use super::{panels, Line, Panel, PlotError};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use thiserror::Error;
 
 /// The axes that make a sweep thesis-shaped.
 const THESIS: [&str; 4] = ["angle", "width", "speed", "controller"];
@@ -28,6 +29,68 @@ pub struct SweepAxes {
     /// The axes whose combinations get a curve each; `None`: the thesis figures for a
     /// thesis-shaped sweep, else one curve.
     pub group: Option<Vec<String>>,
+}
+
+/// Why a sweep's figures could not be made ([`plot_sweep`]).
+#[derive(Debug, Error)]
+pub enum PlotSweepError {
+    /// `results.csv` cannot be read or parsed.
+    #[error("{}: {source}", path.display())]
+    Csv {
+        /// The `results.csv`.
+        path: PathBuf,
+        /// Why.
+        source: csv::Error,
+    },
+    /// `results.csv` lacks a column every sweep writes.
+    #[error("{}: no column {name:?}", path.display())]
+    NoColumn {
+        /// The `results.csv`.
+        path: PathBuf,
+        /// The column.
+        name: &'static str,
+    },
+    /// The sweep has no axis (outside `--group`) to plot against.
+    #[error("{}: the sweep has no axis to plot against", path.display())]
+    NoAxis {
+        /// The `results.csv`.
+        path: PathBuf,
+    },
+    /// `--x` or `--group` names an axis the sweep does not have.
+    #[error(
+        "{}: {flag} {name:?}: the sweep has no such axis (its axes: {})",
+        path.display(),
+        axes.join(", ")
+    )]
+    NoSuchAxis {
+        /// The `results.csv`.
+        path: PathBuf,
+        /// `--x` or `--group`.
+        flag: &'static str,
+        /// The axis asked for.
+        name: String,
+        /// The sweep's axes.
+        axes: Vec<String>,
+    },
+    /// An axis both in `--group` and the x axis.
+    #[error("{}: --group {name:?} is also the x axis", path.display())]
+    GroupIsX {
+        /// The `results.csv`.
+        path: PathBuf,
+        /// The axis.
+        name: String,
+    },
+    /// A figure could not be drawn or written.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+    /// `table31.md` could not be written.
+    #[error("{}: {source}", path.display())]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
 }
 
 /// One row of `results.csv`.
@@ -59,16 +122,21 @@ pub(super) fn num(s: &str) -> f64 {
 }
 
 /// Reads `dir/results.csv`: the axes are the columns between `case` and `outcome`.
-fn read(dir: &Path) -> Result<Results, String> {
+fn read(dir: &Path) -> Result<Results, PlotSweepError> {
     let path = dir.join("results.csv");
-    let mut rdr = csv::Reader::from_path(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let headers = rdr
-        .headers()
-        .map_err(|e| format!("{}: {e}", path.display()))?
-        .clone();
+    let unreadable = |source| PlotSweepError::Csv {
+        path: path.clone(),
+        source,
+    };
+    let mut rdr = csv::Reader::from_path(&path).map_err(unreadable)?;
+    let headers = rdr.headers().map_err(unreadable)?.clone();
     let col = |name: &str| headers.iter().position(|h| h == name);
-    let need =
-        |name: &str| col(name).ok_or_else(|| format!("{}: no column {name:?}", path.display()));
+    let need = |name: &'static str| {
+        col(name).ok_or_else(|| PlotSweepError::NoColumn {
+            path: path.clone(),
+            name,
+        })
+    };
     let (outcome, steps) = (need("outcome")?, need("steps")?);
     let inputs: Vec<usize> = (1..)
         .map_while(|i| col(&format!("mean_input_{i}")))
@@ -84,7 +152,7 @@ fn read(dir: &Path) -> Result<Results, String> {
         .collect();
     let mut cases = Vec::new();
     for rec in rdr.records() {
-        let rec = rec.map_err(|e| format!("{}: {e}", path.display()))?;
+        let rec = rec.map_err(unreadable)?;
         let means = match joined {
             // a results.csv of before the per-agent columns
             Some(j) => rec[j].split(';').map(num).collect(),
@@ -136,7 +204,7 @@ pub(super) fn steps(cs: &[&Case]) -> f64 {
 /// Writes the figures (and for the thesis's figures the table) into `dir`; returns their
 /// paths. `choice` names the axes; an axis the sweep does not have is an error that lists
 /// the ones it has.
-pub fn plot_sweep(dir: &Path, choice: &SweepAxes) -> Result<Vec<PathBuf>, String> {
+pub fn plot_sweep(dir: &Path, choice: &SweepAxes) -> Result<Vec<PathBuf>, PlotSweepError> {
     let results = read(dir)?;
     let thesis = THESIS.iter().all(|a| results.axes.iter().any(|h| h == a));
     let mut written = if thesis && choice.x.is_none() && choice.group.is_none() {
@@ -145,7 +213,7 @@ pub fn plot_sweep(dir: &Path, choice: &SweepAxes) -> Result<Vec<PathBuf>, String
         super::any_sweep::plot(dir, &results, choice)?
     };
     let path = dir.join("failures.svg");
-    super::failures::failures(&path, &results.cases).map_err(|e| e.to_string())?;
+    super::failures::failures(&path, &results.cases)?;
     written.push(path);
     Ok(written)
 }
@@ -201,7 +269,7 @@ fn figure(g: &Groups, value: impl Fn(&[&Case]) -> f64) -> Vec<Panel> {
 }
 
 /// The thesis's two figures and Table 3.1 into `dir`.
-fn thesis_figures(dir: &Path, cases: &[Case]) -> Result<Vec<PathBuf>, String> {
+fn thesis_figures(dir: &Path, cases: &[Case]) -> Result<Vec<PathBuf>, PlotSweepError> {
     let g = groups(cases);
     let a = dir.join("reached.svg");
     panels(
@@ -211,8 +279,7 @@ fn thesis_figures(dir: &Path, cases: &[Case]) -> Result<Vec<PathBuf>, String> {
         "reached (%)",
         Some((0.0, 100.0)),
         &figure(&g, reached),
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     let b = dir.join("steps.svg");
     panels(
         &b,
@@ -221,10 +288,12 @@ fn thesis_figures(dir: &Path, cases: &[Case]) -> Result<Vec<PathBuf>, String> {
         "steps (mean over reached cases)",
         None,
         &figure(&g, steps),
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     let c = dir.join("table31.md");
-    std::fs::write(&c, table31(cases)).map_err(|e| format!("{}: {e}", c.display()))?;
+    std::fs::write(&c, table31(cases)).map_err(|source| PlotSweepError::Write {
+        path: c.clone(),
+        source,
+    })?;
     Ok(vec![a, b, c])
 }
 

@@ -1,14 +1,34 @@
 //! `tether-world bench --scaling`: the whole step against N on `open-wide`, in-process on K
 //! threads and as processes up to 256 agents, with steps/s and t(N)/N.
 
-use crate::flock::processes::{Launch, Processes};
+use crate::flock::in_process::ThreadsError;
+use crate::flock::processes::{Launch, Processes, StartError};
 use crate::flock::InProcess;
 use crate::progress::Progress;
 use crate::simulation::World;
-use crate::study::bench::{open_wide, StepTimes};
+use crate::study::bench::{open_wide, BenchScenarioError, StepTimes};
 use serde::Serialize;
 use std::time::Instant;
+use tether_agent::BuildError;
 use tether_common::{RunPlan, SolverSettings, UpdateMode};
+use thiserror::Error;
+
+/// Why the scaling bench could not run.
+#[derive(Debug, Error)]
+pub enum ScalingError {
+    /// `open-wide` does not load with a size asked for.
+    #[error(transparent)]
+    Scenario(#[from] BenchScenarioError),
+    /// The in-process flock's controllers could not be built.
+    #[error(transparent)]
+    Build(#[from] BuildError),
+    /// The in-process engine's threads could not be made.
+    #[error(transparent)]
+    Threads(#[from] ThreadsError),
+    /// The agent processes could not be started.
+    #[error(transparent)]
+    Start(#[from] StartError),
+}
 
 /// One flock size in one mode of the scaling bench (`bench --scaling`).
 #[derive(Debug, Clone, Serialize)]
@@ -39,7 +59,7 @@ pub fn scaling(
     threads: usize,
     settings: &SolverSettings,
     quiet: bool,
-) -> Result<Vec<ScalingRow>, String> {
+) -> Result<Vec<ScalingRow>, ScalingError> {
     let cap = tether_common::ipc::MAX_AGENTS;
     let cases = sizes.iter().map(|&n| if n <= cap { 2 } else { 1 }).sum();
     let progress = Progress::new("case", cases, quiet);
@@ -71,12 +91,11 @@ pub fn scaling(
             });
             progress.inc(format_args!("last N={n} {mode}"));
         };
-        let engine = InProcess::new(&briefing).map_err(|e| e.to_string())?;
-        let mut engine = engine.with_threads(threads).map_err(|e| e.to_string())?;
+        let mut engine = InProcess::new(&briefing)?.with_threads(threads)?;
         row("inprocess", engine.threads(), &mut engine);
         if n <= cap {
             let launch = Launch::new(format!("b{}n{n}x", std::process::id()));
-            let mut processes = Processes::start(&briefing, &launch).map_err(|e| e.to_string())?;
+            let mut processes = Processes::start(&briefing, &launch)?;
             row("processes", 1, &mut processes);
         }
     }

@@ -19,10 +19,13 @@
 //! and the cost is strictly convex, so the optimum is unique and strictly complementary.
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use clarabel::solver::{
+    DefaultSettings, DefaultSolver, IPSolver, SolverError, SolverStatus, SupportedConeT,
+};
 use serde::Serialize;
 use std::time::Instant;
 use tether_common::SolverSettings;
+use thiserror::Error;
 
 /// The known optimum of the floor's problem.
 pub const OPTIMUM: [f64; 4] = [0.3, 0.4, 0.2, 0.0];
@@ -44,6 +47,20 @@ pub struct SolverFloor {
     pub p99_us: f64,
     /// Clarabel's interior-point iterations per solve (the same every time).
     pub iterations: u32,
+}
+
+/// Why the floor's problem could not be solved.
+#[derive(Debug, Error)]
+pub enum SolverFloorError {
+    /// Clarabel refused the problem or the settings.
+    #[error("solver floor: clarabel setup failed: {0}")]
+    Setup(#[from] SolverError),
+    /// Clarabel ended without a solution.
+    #[error("solver floor: clarabel ended {status:?}")]
+    Unsolved {
+        /// How it ended.
+        status: SolverStatus,
+    },
 }
 
 /// The floor's problem in Clarabel's form: `P`, `q`, `A`, `b` and the cones
@@ -95,25 +112,27 @@ fn data() -> Data {
 
 /// One solve of the floor's problem, setup included: the solution, its cost and Clarabel's
 /// iterations, or why Clarabel refused or failed it.
-pub fn solve(settings: DefaultSettings<f64>) -> Result<(Vec<f64>, f64, u32), String> {
+pub fn solve(settings: DefaultSettings<f64>) -> Result<(Vec<f64>, f64, u32), SolverFloorError> {
     let d = data();
     solve_data(&d, settings)
 }
 
-fn solve_data(d: &Data, settings: DefaultSettings<f64>) -> Result<(Vec<f64>, f64, u32), String> {
-    let mut solver = DefaultSolver::new(&d.p, &d.q, &d.a, &d.b, &d.cones, settings)
-        .map_err(|e| format!("solver floor: clarabel setup failed: {e}"))?;
+fn solve_data(
+    d: &Data,
+    settings: DefaultSettings<f64>,
+) -> Result<(Vec<f64>, f64, u32), SolverFloorError> {
+    let mut solver = DefaultSolver::new(&d.p, &d.q, &d.a, &d.b, &d.cones, settings)?;
     solver.solve();
     let s = &solver.solution;
     if !matches!(s.status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
-        return Err(format!("solver floor: clarabel ended {:?}", s.status));
+        return Err(SolverFloorError::Unsolved { status: s.status });
     }
     Ok((s.x.clone(), s.obj_val, s.iterations))
 }
 
 /// Times `repeats` (at least 1) solves of the floor's problem with the follower's Clarabel
 /// settings ([`tether_agent::qp::clarabel_settings`]), each with its own setup.
-pub fn measure(settings: &SolverSettings, repeats: usize) -> Result<SolverFloor, String> {
+pub fn measure(settings: &SolverSettings, repeats: usize) -> Result<SolverFloor, SolverFloorError> {
     let clarabel = tether_agent::qp::clarabel_settings(settings);
     let d = data();
     let mut h = crate::record::latency::histogram();

@@ -5,9 +5,14 @@
 //! `validate`'s dry run alike.
 
 mod cases;
+mod error;
 mod results;
 
 pub use cases::{cases, Case};
+pub use error::{
+    CaseError, CaseScenarioError, ColumnsError, PlanError, ReadSweepError, RunCaseError,
+    SweepError, ValueError,
+};
 pub use results::Columns;
 
 use crate::flock::InProcess;
@@ -92,9 +97,13 @@ pub fn overrides_of(case: &Case, file: &SweepFile) -> Vec<Override> {
 pub const FIRST_LENGTH: &str = "corridor.first_length";
 
 /// The scenario of a case (with its drawn `l_o`).
-pub fn scenario_of(case: &Case, file: &SweepFile) -> Result<Scenario, String> {
-    scenario::load(&Source::from_arg(&case.base), &overrides_of(case, file))
-        .map_err(|e| format!("case {}: {e}", case.id))
+pub fn scenario_of(case: &Case, file: &SweepFile) -> Result<Scenario, CaseScenarioError> {
+    scenario::load(&Source::from_arg(&case.base), &overrides_of(case, file)).map_err(|source| {
+        CaseScenarioError {
+            case: case.id.clone(),
+            source,
+        }
+    })
 }
 
 /// A sweep ready to run: its file, its cases in order, each case's scenario (built as the
@@ -113,13 +122,18 @@ pub struct Plan {
 
 /// Reads the sweep file at `path` and builds every case's scenario; the first error names
 /// the file, the case and the field.
-pub fn plan(path: &Path) -> Result<Plan, String> {
+pub fn plan(path: &Path) -> Result<Plan, PlanError> {
     let file = read(path)?;
     let shown = path.display().to_string();
     let cases = cases(&file, &shown)?;
     let scenarios = cases
         .iter()
-        .map(|c| scenario_of(c, &file).map_err(|e| format!("{shown}: {e}")))
+        .map(|c| {
+            scenario_of(c, &file).map_err(|source| PlanError::Scenario {
+                path: shown.clone(),
+                source,
+            })
+        })
         .collect::<Result<Vec<_>, _>>()?;
     let columns = Columns::new(&file, &cases, &scenarios, &shown)?;
     Ok(Plan {
@@ -165,10 +179,15 @@ pub struct Row {
 /// Runs case `k` (from 0) of `plan` in-process. With `keep`, the run is written into that
 /// folder by the run-folder writer, as `tether-world run` writes one; the results are the
 /// same.
-pub fn run_case(plan: &Plan, k: usize, keep: Option<&Path>) -> Result<Row, String> {
+pub fn run_case(plan: &Plan, k: usize, keep: Option<&Path>) -> Result<Row, RunCaseError> {
     let (case, scenario) = match (plan.cases.get(k), plan.scenarios.get(k)) {
         (Some(c), Some(s)) => (c, s),
-        _ => return Err(format!("no case {k}: the sweep has {}", plan.cases.len())),
+        _ => {
+            return Err(RunCaseError::NoCase {
+                k,
+                cases: plan.cases.len(),
+            })
+        }
     };
     let run = RunPlan {
         update: case.update,
@@ -176,8 +195,10 @@ pub fn run_case(plan: &Plan, k: usize, keep: Option<&Path>) -> Result<Row, Strin
         controller: case.controller,
         ..RunPlan::default()
     };
-    let failed = |e: &dyn std::fmt::Display| format!("case {}: {e}", case.id);
-    let mut flock = InProcess::new(&scenario.briefing(&run, None)).map_err(|e| failed(&e))?;
+    let id = || case.id.clone();
+    let folder = |source| RunCaseError::RunFolder { case: id(), source };
+    let mut flock = InProcess::new(&scenario.briefing(&run, None))
+        .map_err(|source| RunCaseError::Build { case: id(), source })?;
     let mut world = World::new(scenario, case.update);
     let s: Summary = match keep {
         None => {
@@ -187,15 +208,16 @@ pub fn run_case(plan: &Plan, k: usize, keep: Option<&Path>) -> Result<Row, Strin
         }
         Some(dir) => {
             // A folder left by an interrupted sweep holds no row yet: it is rerun.
-            record::prepare(dir, true).map_err(|e| failed(&e))?;
-            let mut folder = RunFolder::create(dir, scenario, case.update, Mode::Inprocess)
-                .map_err(|e| failed(&e))?;
-            folder
+            record::prepare(dir, true).map_err(folder)?;
+            let mut record =
+                RunFolder::create(dir, scenario, case.update, Mode::Inprocess).map_err(folder)?;
+            record
                 .write_world(&WorldFile::new(scenario, run.clone()))
-                .map_err(|e| failed(&e))?;
-            let end = world.run(&mut flock, &mut folder, &|| false);
-            let finished = folder.finish(scenario, &end).map_err(|e| failed(&e))?;
-            crate::run::draw(dir, scenario, &finished).map_err(|e| failed(&e))?;
+                .map_err(folder)?;
+            let end = world.run(&mut flock, &mut record, &|| false);
+            let finished = record.finish(scenario, &end).map_err(folder)?;
+            crate::run::draw(dir, scenario, &finished)
+                .map_err(|source| RunCaseError::Draw { case: id(), source })?;
             finished.summary
         }
     };
@@ -215,9 +237,15 @@ pub fn run_case(plan: &Plan, k: usize, keep: Option<&Path>) -> Result<Row, Strin
 }
 
 /// Reads a sweep file.
-pub fn read(path: &Path) -> Result<SweepFile, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    toml::from_str(&text).map_err(|e| format!("{}: {}", path.display(), e.message()))
+pub fn read(path: &Path) -> Result<SweepFile, ReadSweepError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ReadSweepError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    toml::from_str(&text).map_err(|source| ReadSweepError::Toml {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 /// What a sweep did.
@@ -231,6 +259,33 @@ pub struct Done {
     pub ran: usize,
 }
 
+/// The ids of the cases already in `results` (a `results.csv` of this sweep, whose header
+/// must be `plan`'s), or, when there is none yet, none: the file is made with its header.
+fn cases_done(plan: &Plan, results: &Path) -> Result<BTreeSet<String>, SweepError> {
+    let header = plan.columns.header();
+    let mut done = BTreeSet::new();
+    if !results.exists() {
+        std::fs::write(results, format!("{header}\n")).map_err(SweepError::io(results))?;
+        return Ok(done);
+    }
+    let text = std::fs::read_to_string(results).map_err(SweepError::io(results))?;
+    let mut lines = text.lines();
+    if lines.next() != Some(header.as_str()) {
+        return Err(SweepError::OtherSweep {
+            path: results.to_path_buf(),
+        });
+    }
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .from_reader(text.as_bytes());
+    for rec in rdr.records().skip(1).flatten() {
+        if rec.len() == plan.columns.count() {
+            done.insert(rec[0].to_string());
+        }
+    }
+    Ok(done)
+}
+
 /// Runs every case of `sweep` not yet in `out/results.csv`, in parallel. With `keep_runs`,
 /// each case's run folder is kept as `out/runs/<case number>/` and its `run` column points
 /// at it.
@@ -239,38 +294,15 @@ pub fn sweep(
     out: &Path,
     progress: bool,
     keep_runs: bool,
-) -> Result<Done, String> {
+) -> Result<Done, SweepError> {
     // Every case must load before anything runs: a bad value is an error up front.
     let plan = plan(sweep_path)?;
     let all = &plan.cases;
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    std::fs::create_dir_all(out).map_err(SweepError::io(out))?;
     let results = out.join("results.csv");
-    let header = plan.columns.header();
-    let mut done = BTreeSet::new();
-    if results.exists() {
-        let text =
-            std::fs::read_to_string(&results).map_err(|e| format!("{}: {e}", results.display()))?;
-        let mut lines = text.lines();
-        if lines.next() != Some(header.as_str()) {
-            return Err(format!(
-                "{}: made by another sweep (its header differs); use another --out",
-                results.display()
-            ));
-        }
-        let mut rdr = csv::ReaderBuilder::new()
-            .has_headers(false)
-            .from_reader(text.as_bytes());
-        for rec in rdr.records().skip(1).flatten() {
-            if rec.len() == plan.columns.count() {
-                done.insert(rec[0].to_string());
-            }
-        }
-    } else {
-        std::fs::write(&results, format!("{header}\n"))
-            .map_err(|e| format!("{}: {e}", results.display()))?;
-    }
-    std::fs::copy(sweep_path, out.join("sweep.toml"))
-        .map_err(|e| format!("{}: {e}", out.join("sweep.toml").display()))?;
+    let done = cases_done(&plan, &results)?;
+    let copy = out.join("sweep.toml");
+    std::fs::copy(sweep_path, &copy).map_err(SweepError::io(&copy))?;
     let todo: Vec<&Case> = all.iter().filter(|c| !done.contains(&c.id)).collect();
     let keep = |case: &Case| keep_runs.then(|| out.join(plan.columns.run_of(case)));
     let bar = crate::progress::Progress::new("case", todo.len() as u64, !progress);
@@ -278,9 +310,9 @@ pub fn sweep(
         std::fs::OpenOptions::new()
             .append(true)
             .open(&results)
-            .map_err(|e| format!("{}: {e}", results.display()))?,
+            .map_err(SweepError::io(&results))?,
     );
-    let failure: Mutex<Option<String>> = Mutex::new(None);
+    let failure: Mutex<Option<SweepError>> = Mutex::new(None);
     todo.par_iter().for_each(|case| {
         let last = match run_case(&plan, case.number - 1, keep(case).as_deref()) {
             Ok(row) => {
@@ -290,12 +322,12 @@ pub fn sweep(
                     failure
                         .lock()
                         .expect("lock")
-                        .get_or_insert(format!("{}: {e}", results.display()));
+                        .get_or_insert(SweepError::io(&results)(e));
                 }
                 format!("{} ({})", row.outcome, case.id)
             }
             Err(e) => {
-                failure.lock().expect("lock").get_or_insert(e);
+                failure.lock().expect("lock").get_or_insert(e.into());
                 format!("failed ({})", case.id)
             }
         };

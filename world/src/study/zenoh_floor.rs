@@ -7,7 +7,9 @@
 use std::net::{Ipv4Addr, TcpListener};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
+use tether_common::ipc::zenoh::config::ConfigError;
 use tether_common::ipc::zenoh::{config, ZenohSettings};
+use thiserror::Error;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::sample::Sample;
 use zenoh::{handlers::FifoChannelHandler, Session, Wait};
@@ -17,14 +19,58 @@ const STOP: u64 = u64::MAX;
 /// How often the bench repeats its first ping until the child's answer shows the routes up.
 const HELLO_EVERY: Duration = Duration::from_millis(50);
 
-fn err(e: impl std::fmt::Display) -> String {
-    format!("zenoh ping-pong: {e}")
+/// Why the Zenoh ping-pong (either side of it) could not be measured.
+#[derive(Debug, Error)]
+pub enum ZenohPingPongError {
+    /// The session's configuration could not be built.
+    #[error("zenoh ping-pong: {0}")]
+    Config(#[from] ConfigError),
+    /// The session could not be opened (nothing listens at the endpoint, say).
+    #[error("zenoh ping-pong: {source}")]
+    Session {
+        /// The endpoint listened on or connected to.
+        endpoint: String,
+        /// Zenoh's error.
+        source: zenoh::Error,
+    },
+    /// A publisher or subscriber could not be declared.
+    #[error("zenoh ping-pong: {source}")]
+    Declare {
+        /// Its key expression.
+        key: String,
+        /// Zenoh's error.
+        source: zenoh::Error,
+    },
+    /// A value could not be sent or received.
+    #[error("zenoh ping-pong: {0}")]
+    Exchange(#[source] zenoh::Error),
+    /// A value that is not a `u64`.
+    #[error("zenoh ping-pong: a payload of {bytes} bytes, not 8")]
+    Payload {
+        /// The payload's size.
+        bytes: usize,
+    },
+    /// No free TCP port on 127.0.0.1.
+    #[error("zenoh ping-pong: {0}")]
+    Port(#[source] std::io::Error),
+    /// The pong process could not be started.
+    #[error("zenoh ping-pong: {0}")]
+    Spawn(#[source] std::io::Error),
+    /// The pong process did not answer the hello within 10 s.
+    #[error("zenoh ping-pong: the pong process never answered")]
+    NoPong,
+    /// A round trip had no answer within 5 s.
+    #[error("zenoh ping-pong: no answer")]
+    NoAnswer {
+        /// The round (from 1) that had none.
+        round: u64,
+    },
 }
 
 /// The session of one side, configured as the transport's are ([`config`]): explicit
 /// endpoints, peer mode, multicast scouting off, the run's lease. The bench listens as the
 /// world does; the child connects as an agent does.
-fn session(endpoint: &str, listen: bool) -> Result<Session, String> {
+fn session(endpoint: &str, listen: bool) -> Result<Session, ZenohPingPongError> {
     let settings = ZenohSettings {
         endpoint: endpoint.to_string(),
         file: None,
@@ -33,9 +79,13 @@ fn session(endpoint: &str, listen: bool) -> Result<Session, String> {
         config::world(&settings)
     } else {
         config::agent(&settings, Duration::from_secs(2))
-    }
-    .map_err(err)?;
-    zenoh::open(c).wait().map_err(err)
+    }?;
+    zenoh::open(c)
+        .wait()
+        .map_err(|source| ZenohPingPongError::Session {
+            endpoint: endpoint.to_string(),
+            source,
+        })
 }
 
 /// One side of the exchange: publishes on `tether/<run>/bench/<out>`, subscribes to
@@ -47,31 +97,41 @@ struct End {
 }
 
 impl End {
-    fn new(session: Session, run: &str, out: &str, inp: &str) -> Result<Self, String> {
+    fn new(session: Session, run: &str, out: &str, inp: &str) -> Result<Self, ZenohPingPongError> {
+        let declared = |key: String| move |source| ZenohPingPongError::Declare { key, source };
+        let key = format!("tether/{run}/bench/{inp}");
         let inp = session
-            .declare_subscriber(format!("tether/{run}/bench/{inp}"))
+            .declare_subscriber(key.clone())
             .wait()
-            .map_err(err)?;
+            .map_err(declared(key))?;
+        let key = format!("tether/{run}/bench/{out}");
         let out = session
-            .declare_publisher(format!("tether/{run}/bench/{out}"))
+            .declare_publisher(key.clone())
             .wait()
-            .map_err(err)?;
+            .map_err(declared(key))?;
         Ok(Self { out, inp, session })
     }
 
-    fn send(&self, v: u64) -> Result<(), String> {
-        self.out.put(v.to_le_bytes().to_vec()).wait().map_err(err)
+    fn send(&self, v: u64) -> Result<(), ZenohPingPongError> {
+        self.out
+            .put(v.to_le_bytes().to_vec())
+            .wait()
+            .map_err(ZenohPingPongError::Exchange)
     }
 
     /// Sleeps in the subscriber until a value arrives (or `timeout`).
-    fn receive(&self, timeout: Duration) -> Result<Option<u64>, String> {
-        let Some(s) = self.inp.recv_timeout(timeout).map_err(err)? else {
+    fn receive(&self, timeout: Duration) -> Result<Option<u64>, ZenohPingPongError> {
+        let Some(s) = self
+            .inp
+            .recv_timeout(timeout)
+            .map_err(ZenohPingPongError::Exchange)?
+        else {
             return Ok(None);
         };
         let bytes = s.payload().to_bytes();
         let v: [u8; 8] = bytes[..]
             .try_into()
-            .map_err(|_| err(format!("a payload of {} bytes, not 8", bytes.len())))?;
+            .map_err(|_| ZenohPingPongError::Payload { bytes: bytes.len() })?;
         Ok(Some(u64::from_le_bytes(v)))
     }
 
@@ -84,7 +144,7 @@ impl End {
 
 /// The child side: connects to `endpoint` and echoes every ping until told to stop (or 10 s
 /// of silence).
-pub fn pong(run: &str, endpoint: &str) -> Result<(), String> {
+pub fn pong(run: &str, endpoint: &str) -> Result<(), ZenohPingPongError> {
     let me = End::new(session(endpoint, false)?, run, "pong", "ping")?;
     let r = (|| loop {
         match me.receive(Duration::from_secs(10))? {
@@ -97,22 +157,22 @@ pub fn pong(run: &str, endpoint: &str) -> Result<(), String> {
 }
 
 /// A free TCP port on 127.0.0.1 (bound, then released for the session to take).
-pub fn free_port() -> Result<u16, String> {
-    let l = TcpListener::bind((Ipv4Addr::LOCALHOST, 0)).map_err(err)?;
-    Ok(l.local_addr().map_err(err)?.port())
+pub fn free_port() -> Result<u16, ZenohPingPongError> {
+    let l = TcpListener::bind((Ipv4Addr::LOCALHOST, 0)).map_err(ZenohPingPongError::Port)?;
+    Ok(l.local_addr().map_err(ZenohPingPongError::Port)?.port())
 }
 
 /// Round-trip times (ns) of `rounds` ping-pongs over loopback TCP with a child process.
-pub fn ping(rounds: usize) -> Result<Vec<u64>, String> {
+pub fn ping(rounds: usize) -> Result<Vec<u64>, ZenohPingPongError> {
     let run = format!("z{}", std::process::id());
     let endpoint = format!("tcp/127.0.0.1:{}", free_port()?);
     let me = End::new(session(&endpoint, true)?, &run, "ping", "pong")?;
-    let exe = std::env::current_exe().map_err(err)?;
+    let exe = std::env::current_exe().map_err(ZenohPingPongError::Spawn)?;
     let mut child = Command::new(exe)
         .args(["pong", "--run", &run, "--zenoh", &endpoint])
         .stdin(Stdio::null())
         .spawn()
-        .map_err(err)?;
+        .map_err(ZenohPingPongError::Spawn)?;
     let result = (|| {
         // A put before the child's subscription has reached this session is lost: repeat
         // the hello until it is echoed.
@@ -123,14 +183,14 @@ pub fn ping(rounds: usize) -> Result<Vec<u64>, String> {
                 break;
             }
             if Instant::now() >= until {
-                return Err(err("the pong process never answered"));
+                return Err(ZenohPingPongError::NoPong);
             }
         }
         crate::study::floor::round_trips(
             rounds,
             |v| me.send(v),
             |within| me.receive(within),
-            "zenoh ping-pong",
+            |round| ZenohPingPongError::NoAnswer { round },
         )
     })();
     let _ = me.send(STOP);

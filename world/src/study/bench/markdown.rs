@@ -1,10 +1,16 @@
-//! The benches as markdown tables (what the README shows).
+//! The benches as markdown tables (what the README shows), written by `tabled` in its
+//! markdown style: cells padded to their column's width, numbers right-aligned.
 
-use super::runtime::RuntimeBench;
+use super::runtime::{RuntimeBench, RuntimeRow};
 use super::solver::SolverBench;
+use tabled::builder::Builder;
+use tabled::grid::config::Offset;
+use tabled::settings::object::{Cell, Columns};
+use tabled::settings::style::{LineChar, Style};
+use tabled::settings::Alignment;
 
 /// How a column of a markdown table aligns its cells.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Align {
     /// Text.
     Left,
@@ -12,34 +18,30 @@ pub(crate) enum Align {
     Right,
 }
 
-/// A markdown table: the header of `columns`, their alignment row, then one line per row
-/// of `rows` (as many cells as columns).
+/// A markdown table: the header of `columns`, their alignment row (`---:` for a column
+/// aligned right), then one line per row of `rows` (as many cells as columns).
 pub(crate) fn table(
     columns: &[(&str, Align)],
     rows: impl IntoIterator<Item = Vec<String>>,
 ) -> String {
-    let line = |cells: &mut dyn Iterator<Item = String>| {
-        let mut out = String::from("|");
-        for cell in cells {
-            out.push_str(&format!(" {cell} |"));
-        }
-        out.push('\n');
-        out
-    };
-    let mut out = line(&mut columns.iter().map(|(name, _)| name.to_string()));
-    out.push('|');
-    for (_, align) in columns {
-        out.push_str(match align {
-            Align::Left => "---|",
-            Align::Right => "---:|",
-        });
-    }
-    out.push('\n');
+    let mut builder = Builder::default();
+    builder.push_record(columns.iter().map(|(name, _)| *name));
     for row in rows {
         debug_assert_eq!(row.len(), columns.len(), "{row:?}");
-        out.push_str(&line(&mut row.into_iter()));
+        builder.push_record(row);
     }
-    out
+    let mut t = builder.build();
+    t.with(Style::markdown());
+    for (i, _) in columns
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.1 == Align::Right)
+    {
+        t.modify(Columns::one(i), Alignment::right());
+        // the alignment row is the line above row 1
+        t.modify(Cell::new(1, i), LineChar::horizontal(':', Offset::End(0)));
+    }
+    format!("{t}\n")
 }
 
 /// A p50 / p99 pair (µs) as one cell, rounded to the µs.
@@ -93,10 +95,19 @@ pub fn solver_markdown(b: &SolverBench) -> String {
     out
 }
 
-/// The runtime bench as a markdown table.
+/// The runtime bench as markdown: what was measured and how, the table of its rows, the
+/// processes flock against the in-process sequential engine, and the rows over Zenoh.
 pub fn runtime_markdown(b: &RuntimeBench) -> String {
-    use Align::{Left as L, Right as R};
-    let mut out = format!(
+    let mut out = runtime_preamble(b);
+    out.push_str(&runtime_table(&b.rows));
+    out.push_str(&versus_sequential(b));
+    out.push_str(&zenoh_table(&b.rows));
+    out
+}
+
+/// The paragraph before the runtime table: the floors and what each column measures.
+fn runtime_preamble(b: &RuntimeBench) -> String {
+    format!(
         "Floor (bare iceoryx2 ping-pong between two processes, pub-sub + event), before the rows: round trip p50 {:.1} µs, p99 {:.1} µs. Zenoh floor (the same over loopback TCP, sync API): p50 {:.1} µs, p99 {:.1} µs ({:.1}x iceoryx2's p50). Each turn of a row measures the floor again right before its processes run, and holds its ratios against that floor (`floor p50`: the turns' median). {} steps per `open-wide` run; a named scenario runs to its end unless `--steps` caps it. The IPC overhead is the step less the agents' own work (the slowest agent's receive-to-publish, or their sum in sequence); `in-process, the same` takes the in-process engine's step the same way, where no message passes: the world's own work, and the agents' wait for a core when they outnumber the cores. {}\n\n",
         b.floor_rtt_us[0],
         b.floor_rtt_us[1],
@@ -112,7 +123,12 @@ pub fn runtime_markdown(b: &RuntimeBench) -> String {
         } else {
             String::new()
         }
-    );
+    )
+}
+
+/// The runtime rows: in-process against processes over iceoryx2.
+fn runtime_table(rows: &[RuntimeRow]) -> String {
+    use Align::{Left as L, Right as R};
     let columns = [
         ("scenario", L),
         ("N", R),
@@ -131,9 +147,9 @@ pub fn runtime_markdown(b: &RuntimeBench) -> String {
         ("in-process, the same / floor", R),
         ("(processes - in-process) / floor", R),
     ];
-    out.push_str(&table(
+    table(
         &columns,
-        b.rows.iter().map(|r| {
+        rows.iter().map(|r| {
             vec![
                 r.scenario.clone(),
                 r.agents.to_string(),
@@ -153,56 +169,68 @@ pub fn runtime_markdown(b: &RuntimeBench) -> String {
                 format!("{:.1}", r.extra_floor_ratio),
             ]
         }),
-    ));
-    if !b.versus_sequential.is_empty() {
-        out.push_str(
-            "\nThe processes flock (simultaneous) against the in-process sequential engine, steps/s:",
-        );
-        for v in &b.versus_sequential {
-            out.push_str(&format!(
-                " {} N = {}: {:.0} / {:.0} = {:.2}x;",
-                v.scenario,
-                v.agents,
-                v.processes_simultaneous_steps_per_s,
-                v.inprocess_sequential_steps_per_s,
-                v.ratio
-            ));
-        }
-        out.pop();
-        out.push_str(".\n");
+    )
+}
+
+/// The line of the processes flock (simultaneous) against the in-process sequential
+/// engine, per scenario; empty when there is none.
+fn versus_sequential(b: &RuntimeBench) -> String {
+    if b.versus_sequential.is_empty() {
+        return String::new();
     }
-    if b.rows.iter().any(|r| r.zenoh.is_some()) {
-        out.push_str("\nOver Zenoh (processes, every agent over loopback TCP):\n\n");
-        let columns = [
-            ("scenario", L),
-            ("N", R),
-            ("update", L),
-            ("steps/s over Zenoh", R),
-            ("step p50/p99 over Zenoh (µs)", R),
-            ("IPC overhead p50/p99 (µs)", R),
-            ("Zenoh / iceoryx2 step p50", R),
-            ("Zenoh floor p50 (µs)", R),
-            ("overhead / Zenoh floor", R),
-        ];
-        out.push_str(&table(
-            &columns,
-            b.rows.iter().filter_map(|r| {
-                let z = r.zenoh.as_ref()?;
-                Some(vec![
-                    r.scenario.clone(),
-                    r.agents.to_string(),
-                    r.update.to_string(),
-                    format!("{:.0}", z.steps_per_s),
-                    pair(z.step_us),
-                    pair(z.overhead_us),
-                    format!("{:.2}", z.step_ratio),
-                    format!("{:.1}", z.floor_rtt_p50_us),
-                    format!("{:.1}", z.floor_ratio),
-                ])
-            }),
+    let mut out = String::from(
+        "\nThe processes flock (simultaneous) against the in-process sequential engine, steps/s:",
+    );
+    for v in &b.versus_sequential {
+        out.push_str(&format!(
+            " {} N = {}: {:.0} / {:.0} = {:.2}x;",
+            v.scenario,
+            v.agents,
+            v.processes_simultaneous_steps_per_s,
+            v.inprocess_sequential_steps_per_s,
+            v.ratio
         ));
     }
+    out.pop();
+    out.push_str(".\n");
     out
+}
+
+/// The rows that also ran over Zenoh, after a line saying so; empty when none did.
+fn zenoh_table(rows: &[RuntimeRow]) -> String {
+    use Align::{Left as L, Right as R};
+    if rows.iter().all(|r| r.zenoh.is_none()) {
+        return String::new();
+    }
+    let columns = [
+        ("scenario", L),
+        ("N", R),
+        ("update", L),
+        ("steps/s over Zenoh", R),
+        ("step p50/p99 over Zenoh (µs)", R),
+        ("IPC overhead p50/p99 (µs)", R),
+        ("Zenoh / iceoryx2 step p50", R),
+        ("Zenoh floor p50 (µs)", R),
+        ("overhead / Zenoh floor", R),
+    ];
+    let table = table(
+        &columns,
+        rows.iter().filter_map(|r| {
+            let z = r.zenoh.as_ref()?;
+            Some(vec![
+                r.scenario.clone(),
+                r.agents.to_string(),
+                r.update.to_string(),
+                format!("{:.0}", z.steps_per_s),
+                pair(z.step_us),
+                pair(z.overhead_us),
+                format!("{:.2}", z.step_ratio),
+                format!("{:.1}", z.floor_rtt_p50_us),
+                format!("{:.1}", z.floor_ratio),
+            ])
+        }),
+    );
+    format!("\nOver Zenoh (processes, every agent over loopback TCP):\n\n{table}")
 }
 
 #[cfg(test)]
@@ -244,19 +272,56 @@ mod tests {
         }
     }
 
+    /// The cells of a markdown table's line, trimmed (`None` for a line outside a table).
+    fn cells(line: &str) -> Option<Vec<&str>> {
+        let inner = line.strip_prefix('|')?.strip_suffix('|')?;
+        Some(inner.split('|').map(str::trim).collect())
+    }
+
     /// Every table the benches print: the header, the alignment row and each row have
-    /// the same number of cells.
+    /// the same number of cells, and the alignment row is dashes with a colon at the end
+    /// of a right-aligned column.
     fn assert_tables_whole(text: &str) {
         let mut width = None;
+        let mut row = 0;
         for line in text.lines() {
-            if !line.starts_with('|') {
-                width = None;
+            let Some(cells) = cells(line) else {
+                (width, row) = (None, 0);
                 continue;
+            };
+            assert_eq!(
+                *width.get_or_insert(cells.len()),
+                cells.len(),
+                "{line}\n{text}"
+            );
+            if row == 1 {
+                for c in &cells {
+                    let dashes = c.strip_suffix(':').unwrap_or(c);
+                    assert!(
+                        !dashes.is_empty() && dashes.chars().all(|d| d == '-'),
+                        "{line}"
+                    );
+                }
             }
-            assert!(line.ends_with('|'), "{line}");
-            let cells = line.matches('|').count() - 1;
-            assert_eq!(*width.get_or_insert(cells), cells, "{line}\n{text}");
+            row += 1;
         }
+    }
+
+    /// Whether `text` has a table line of exactly these cells.
+    fn has_row(text: &str, want: &[&str]) -> bool {
+        text.lines().filter_map(cells).any(|c| c == want)
+    }
+
+    /// The alignment row of the table whose header starts with `first`: `true` for each
+    /// right-aligned column.
+    fn right_aligned(text: &str, first: &str) -> Vec<bool> {
+        let lines: Vec<&str> = text.lines().collect();
+        let header = lines
+            .iter()
+            .position(|l| cells(l).is_some_and(|c| c[0] == first))
+            .unwrap_or_else(|| panic!("a table of {first:?}\n{text}"));
+        let align = cells(lines[header + 1]).expect("the alignment row");
+        align.iter().map(|c| c.ends_with(':')).collect()
     }
 
     #[test]
@@ -319,25 +384,107 @@ mod tests {
         .join("\n");
         assert_tables_whole(&text);
         // the cells as the README's tables show them
-        for line in [
-            "| open-wide | 5 | simultaneous | 100 | timeout | 3429 | 1950 | 231 / 993 | 446 / 1226 | 316 / 675 | 29 / 51 | 1.91 | 39.1 | 7.1 | 4.9 | 4.8 |",
-            "| open-wide | 5 | simultaneous | 349 | 1986 / 7457 | 1839 / 7305 | 4.38 | 246.5 | 8.3 |",
-            "| fig3-13 | simultaneous | reached | 182 | 728 | 383 | 5.2 | 610 | 902 | 1500 | 2 | 11 | 499 |",
-            "| 1000 | inprocess | 2 | 5 | 12.94 | 77413 | 77.4 | 3912 |",
+        for row in [
+            &[
+                "open-wide",
+                "5",
+                "simultaneous",
+                "100",
+                "timeout",
+                "3429",
+                "1950",
+                "231 / 993",
+                "446 / 1226",
+                "316 / 675",
+                "29 / 51",
+                "1.91",
+                "39.1",
+                "7.1",
+                "4.9",
+                "4.8",
+            ][..],
+            &[
+                "open-wide",
+                "5",
+                "simultaneous",
+                "349",
+                "1986 / 7457",
+                "1839 / 7305",
+                "4.38",
+                "246.5",
+                "8.3",
+            ],
+            &[
+                "fig3-13",
+                "simultaneous",
+                "reached",
+                "182",
+                "728",
+                "383",
+                "5.2",
+                "610",
+                "902",
+                "1500",
+                "2",
+                "11",
+                "499",
+            ],
+            &[
+                "1000",
+                "inprocess",
+                "2",
+                "5",
+                "12.94",
+                "77413",
+                "77.4",
+                "3912",
+            ],
         ] {
-            assert!(text.lines().any(|l| l == line), "{line}\n{text}");
+            assert!(has_row(&text, row), "{row:?}\n{text}");
         }
+        // text left, numbers right
+        let (l, r) = (false, true);
+        assert_eq!(
+            right_aligned(&text, "scenario"),
+            [l, r, l, r, l, r, r, r, r, r, r, r, r, r, r, r]
+        );
+        assert_eq!(
+            right_aligned(&text, "preset"),
+            [l, l, l, r, r, r, r, r, r, r, r, r, r]
+        );
+        assert_eq!(right_aligned(&text, "N"), [r, l, r, r, r, r, r, r]);
+        let zenoh = text.split("Over Zenoh").nth(1).expect("the Zenoh table");
+        assert_eq!(
+            right_aligned(zenoh, "scenario"),
+            [l, r, l, r, r, r, r, r, r]
+        );
     }
 
     #[test]
     fn a_table_is_its_header_its_alignment_and_a_line_per_row() {
-        let t = table(
-            &[("name", Align::Left), ("n", Align::Right)],
-            [
-                vec!["a".to_string(), "1".to_string()],
-                vec!["b".into(), "22".into()],
-            ],
-        );
-        assert_eq!(t, "| name | n |\n|---|---:|\n| a | 1 |\n| b | 22 |\n");
+        let columns = [("name", Align::Left), ("n", Align::Right)];
+        let rows = [
+            vec!["a".to_string(), "1".to_string()],
+            vec!["b".into(), "22".into()],
+        ];
+        // without rows too: the header and the alignment row
+        for n in [0, 2] {
+            let t = table(&columns, rows[..n].to_vec());
+            let lines: Vec<Vec<&str>> = t.lines().map(|l| cells(l).expect(l)).collect();
+            assert_eq!(lines.len(), 2 + n, "{t}");
+            assert_eq!(lines[0], ["name", "n"]);
+            assert!(
+                !lines[1][0].contains(':') && lines[1][1].ends_with(':'),
+                "{t}"
+            );
+            for (line, row) in lines[2..].iter().zip(&rows) {
+                assert_eq!(line, row, "{t}");
+            }
+            assert!(t.ends_with("|\n"), "{t:?}");
+        }
+        // the numbers right-aligned in their column, the text left
+        let t = table(&columns, rows);
+        assert!(t.contains("| a    |  1 |"), "{t}");
+        assert!(t.contains("| b    | 22 |"), "{t}");
     }
 }

@@ -14,11 +14,12 @@ pub mod runtime;
 pub mod solver;
 
 pub use markdown::{runtime_markdown, solver_markdown};
-pub use runtime::{runtime, RuntimeBench, RuntimeOptions, RuntimeRow};
-pub use solver::{solver, SolverBench, SolverRow};
+pub use runtime::{runtime, RuntimeBench, RuntimeBenchError, RuntimeOptions, RuntimeRow};
+pub use solver::{solver, SolverBench, SolverBenchError, SolverRow};
 
 use crate::report::{Event, Sink, StepRecord};
-use crate::scenario::{self, Source};
+use crate::scenario::{self, ScenarioError, Source};
+use thiserror::Error;
 
 /// A run's step times, as the runtime and scaling benches take them.
 #[derive(Default)]
@@ -72,13 +73,47 @@ impl StepTimes {
     }
 }
 
+/// Why a bench's scenario could not be built.
+#[derive(Debug, Error)]
+pub enum BenchScenarioError {
+    /// An override the bench makes does not parse.
+    #[error("{message}")]
+    Override {
+        /// The override, as `--set` takes it.
+        set: String,
+        /// Why it does not parse.
+        message: String,
+    },
+    /// The scenario does not load with the bench's overrides.
+    #[error(transparent)]
+    Load(#[from] ScenarioError),
+}
+
+/// The scenario `name` (a preset or a file) with the overrides `sets` (as `--set` takes
+/// them).
+pub(crate) fn bench_scenario(
+    name: &str,
+    sets: &[String],
+) -> Result<scenario::Scenario, BenchScenarioError> {
+    let overrides = sets
+        .iter()
+        .map(|set| {
+            scenario::parse_override(set).map_err(|message| BenchScenarioError::Override {
+                set: set.clone(),
+                message,
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(scenario::load(&Source::from_arg(name), &overrides)?)
+}
+
 /// The obstacle-free `open-wide` preset with `n` agents and a step limit of `steps`.
-pub(crate) fn open_wide(n: usize, steps: u64) -> Result<scenario::Scenario, String> {
-    let overrides = [
-        scenario::parse_override(&format!("params.agents={n}"))?,
-        scenario::parse_override(&format!("run.max_steps={steps}"))?,
+pub(crate) fn open_wide(n: usize, steps: u64) -> Result<scenario::Scenario, BenchScenarioError> {
+    let sets = [
+        format!("params.agents={n}"),
+        format!("run.max_steps={steps}"),
     ];
-    scenario::load(&Source::from_arg("open-wide"), &overrides).map_err(|e| e.to_string())
+    bench_scenario("open-wide", &sets)
 }
 
 /// The p50 and the p99 of `v` (ns), in µs.

@@ -1,17 +1,62 @@
 //! The runtime bench: the flock in-process against the flock as processes (and over Zenoh),
 //! in turns, beside the ping-pong floors.
 
-use super::{open_wide, p50_p99_us, Percentiles, StepTimes, RUNTIME_STEPS, TURN_FLOOR_ROUNDS};
-use crate::flock::processes::{Launch, Processes};
-use crate::flock::InProcess;
+use super::{
+    bench_scenario, open_wide, p50_p99_us, BenchScenarioError, Percentiles, StepTimes,
+    RUNTIME_STEPS, TURN_FLOOR_ROUNDS,
+};
+use crate::flock::processes::{Launch, Processes, StartError};
+use crate::flock::{Flock, InProcess};
 use crate::progress::Progress;
-use crate::scenario::{self, Source};
+use crate::scenario;
 use crate::simulation::World;
-use crate::study::zenoh_floor::free_port;
+use crate::study::floor::PingPongError;
+use crate::study::zenoh_floor::{free_port, ZenohPingPongError};
 use serde::Serialize;
 use std::time::Instant;
+use tether_agent::BuildError;
 use tether_common::ipc::zenoh::{Remote, ZenohSettings};
-use tether_common::{RunPlan, SolverSettings, UpdateMode};
+use tether_common::{Briefing, RunPlan, SolverSettings, UpdateMode};
+use thiserror::Error;
+
+/// Why the runtime bench could not run.
+#[derive(Debug, Error)]
+pub enum RuntimeBenchError {
+    /// `open-wide` with a size asked for, or a `--scenario`, does not load.
+    #[error(transparent)]
+    Scenario(#[from] BenchScenarioError),
+    /// The iceoryx2 floor could not be measured.
+    #[error(transparent)]
+    Floor(#[from] PingPongError),
+    /// The Zenoh floor could not be measured (or no port was free for it).
+    #[error(transparent)]
+    ZenohFloor(#[from] ZenohPingPongError),
+    /// The in-process flock's controllers could not be built.
+    #[error(transparent)]
+    Build(#[from] BuildError),
+    /// The agent processes could not be started.
+    #[error(transparent)]
+    Start(#[from] StartError),
+    /// Two turns of a row ended differently.
+    #[error(
+        "{scenario} {update}: one turn ended {first_outcome} at step {first_steps}, another \
+         {other_outcome} at step {other_steps} (the runs are not deterministic)"
+    )]
+    NotDeterministic {
+        /// The scenario's name.
+        scenario: String,
+        /// The update mode.
+        update: &'static str,
+        /// How the first turn ended.
+        first_outcome: &'static str,
+        /// Its last step.
+        first_steps: u64,
+        /// How the turn that differs ended.
+        other_outcome: &'static str,
+        /// Its last step.
+        other_steps: u64,
+    },
+}
 
 /// One scenario (`open-wide` with a flock size, or a `--scenario`) in one update mode,
 /// in-process and as processes.
@@ -177,19 +222,19 @@ pub struct RuntimeOptions<'a> {
 /// `o.scenarios`, in both update modes, in-process and as processes (and, for a flock
 /// whose N is in `o.zenoh_sizes`, as processes over Zenoh), `o.repeat` turns each, beside
 /// the bare ping-pong floors, showing the cases done on stderr unless `o.quiet`.
-pub fn runtime(o: &RuntimeOptions) -> Result<RuntimeBench, String> {
+pub fn runtime(o: &RuntimeOptions) -> Result<RuntimeBench, RuntimeBenchError> {
     let open_steps = o.steps.unwrap_or(RUNTIME_STEPS);
     let mut cases = Vec::new();
     for &n in o.sizes {
         cases.push((format!("n{n}"), open_wide(n, open_steps)?));
     }
+    let sets: Vec<String> = o
+        .steps
+        .map(|k| format!("run.max_steps={k}"))
+        .into_iter()
+        .collect();
     for (i, name) in o.scenarios.iter().enumerate() {
-        let overrides = match o.steps {
-            Some(k) => vec![scenario::parse_override(&format!("run.max_steps={k}"))?],
-            None => Vec::new(),
-        };
-        let s = scenario::load(&Source::from_arg(name), &overrides).map_err(|e| e.to_string())?;
-        cases.push((format!("c{i}"), s));
+        cases.push((format!("c{i}"), bench_scenario(name, &sets)?));
     }
     let over_zenoh = |s: &scenario::Scenario| o.zenoh_sizes.contains(&s.agents());
     let modes: usize = cases
@@ -303,87 +348,117 @@ struct Turn {
     zenoh: Option<ZenohRow>,
 }
 
+/// One run of a row's flock: where it ended, its steps/s and its step times.
+struct Measured {
+    steps: u64,
+    outcome: &'static str,
+    rate: f64,
+    times: StepTimes,
+}
+
 impl Pair<'_> {
-    /// Runs the row's scenario in-process, then as processes (and over Zenoh if asked).
-    fn turn(&self) -> Result<Turn, String> {
-        let (scenario, update) = (self.scenario, self.update);
-        let sequential = update == UpdateMode::Sequential;
-        let measure = |flock: &mut dyn crate::flock::Flock| {
-            let mut times = StepTimes {
-                sequential,
-                ..StepTimes::default()
-            };
-            let started = Instant::now();
-            let end = World::new(scenario, update).run(flock, &mut times, &|| false);
-            (
-                (end.steps, end.outcome.as_str()),
-                end.steps as f64 / started.elapsed().as_secs_f64().max(1e-9),
-                times,
-            )
+    /// Runs the row's scenario on `flock`, timing every step.
+    fn measure(&self, flock: &mut dyn Flock) -> Measured {
+        let mut times = StepTimes {
+            sequential: self.update == UpdateMode::Sequential,
+            ..StepTimes::default()
         };
-        let plan = RunPlan {
-            update,
-            solver: self.settings.clone(),
-            ..RunPlan::default()
+        let started = Instant::now();
+        let end = World::new(self.scenario, self.update).run(flock, &mut times, &|| false);
+        Measured {
+            steps: end.steps,
+            outcome: end.outcome.as_str(),
+            rate: end.steps as f64 / started.elapsed().as_secs_f64().max(1e-9),
+            times,
+        }
+    }
+
+    /// Counts a run in `mode` as done on the progress line.
+    fn done(&self, mode: &str) {
+        let (n, name) = (self.scenario.agents(), &self.scenario.name);
+        self.progress.inc(format_args!(
+            "last {name} N={n} {} {mode}",
+            self.update.as_str()
+        ));
+    }
+
+    /// The launch of a processes run: this row's own run name (`transport` tells the runs
+    /// over Zenoh apart), pinned if asked, with the agents of `remote` over Zenoh.
+    fn launch(&self, transport: &str, remote: Option<Remote>) -> Launch {
+        let order = if self.update == UpdateMode::Sequential {
+            "q"
+        } else {
+            "s"
         };
-        let (n, name) = (scenario.agents(), &scenario.name);
-        let briefing = scenario.briefing(&plan, None);
-        let mut in_process = InProcess::new(&briefing).map_err(|e| e.to_string())?;
-        let ((steps, outcome), in_rate, in_times) = measure(&mut in_process);
-        let done = |mode: &str| {
-            self.progress
-                .inc(format_args!("last {name} N={n} {} {mode}", update.as_str()))
-        };
-        done("inprocess");
-        let launch = |transport: &str, remote: Option<Remote>| Launch {
+        Launch {
             pin: self.pin,
             remote,
             ..Launch::new(format!(
-                "b{}{}{}{transport}",
+                "b{}{}{order}{transport}",
                 std::process::id(),
-                self.tag,
-                if sequential { "q" } else { "s" }
+                self.tag
             ))
+        }
+    }
+
+    /// The processes run again with every agent over Zenoh on loopback TCP, after a Zenoh
+    /// floor of its own; `processes` is the same turn's run over iceoryx2.
+    fn over_zenoh(
+        &self,
+        briefing: &Briefing,
+        processes: &Percentiles,
+    ) -> Result<ZenohRow, RuntimeBenchError> {
+        let remote = Remote {
+            settings: ZenohSettings {
+                endpoint: format!("tcp/127.0.0.1:{}", free_port()?),
+                file: None,
+            },
+            ids: None,
         };
+        let floor_p50 = p50_p99_us(&crate::study::zenoh_floor::ping(TURN_FLOOR_ROUNDS)?)[0];
+        let mut flock = Processes::start(briefing, &self.launch("z", Some(remote)))?;
+        let run = self.measure(&mut flock);
+        drop(flock);
+        self.done("processes over zenoh");
+        let times = run.times.percentiles();
+        Ok(ZenohRow {
+            steps_per_s: run.rate,
+            step_us: times.step,
+            overhead_us: times.overhead,
+            step_ratio: times.step[0] / processes.step[0].max(1e-9),
+            floor_rtt_p50_us: floor_p50,
+            floor_ratio: times.overhead[0] / floor_p50.max(1e-9),
+        })
+    }
+
+    /// Runs the row's scenario in-process, then as processes (and over Zenoh if asked).
+    fn turn(&self) -> Result<Turn, RuntimeBenchError> {
+        let plan = RunPlan {
+            update: self.update,
+            solver: self.settings.clone(),
+            ..RunPlan::default()
+        };
+        let briefing = self.scenario.briefing(&plan, None);
+        let mut in_process = InProcess::new(&briefing)?;
+        let inprocess = self.measure(&mut in_process);
+        self.done("inprocess");
         let floor_p50 = p50_p99_us(&crate::study::floor::ping(TURN_FLOOR_ROUNDS)?)[0];
-        let mut processes =
-            Processes::start(&briefing, &launch("", None)).map_err(|e| e.to_string())?;
-        let (_, pr_rate, pr_times) = measure(&mut processes);
-        drop(processes);
-        done("processes");
-        let pr = pr_times.percentiles();
+        let mut flock = Processes::start(&briefing, &self.launch("", None))?;
+        let processes = self.measure(&mut flock);
+        drop(flock);
+        self.done("processes");
+        let pr = processes.times.percentiles();
         let zenoh = if self.zenoh {
-            let remote = Remote {
-                settings: ZenohSettings {
-                    endpoint: format!("tcp/127.0.0.1:{}", free_port()?),
-                    file: None,
-                },
-                ids: None,
-            };
-            let floor_p50 = p50_p99_us(&crate::study::zenoh_floor::ping(TURN_FLOOR_ROUNDS)?)[0];
-            let mut processes = Processes::start(&briefing, &launch("z", Some(remote)))
-                .map_err(|e| e.to_string())?;
-            let (_, rate, times) = measure(&mut processes);
-            drop(processes);
-            done("processes over zenoh");
-            let times = times.percentiles();
-            Some(ZenohRow {
-                steps_per_s: rate,
-                step_us: times.step,
-                overhead_us: times.overhead,
-                step_ratio: times.step[0] / pr.step[0].max(1e-9),
-                floor_rtt_p50_us: floor_p50,
-                floor_ratio: times.overhead[0] / floor_p50.max(1e-9),
-            })
+            Some(self.over_zenoh(&briefing, &pr)?)
         } else {
             None
         };
         Ok(Turn {
-            steps,
-            outcome,
-            in_rate,
-            inprocess: in_times.percentiles(),
-            pr_rate,
+            steps: inprocess.steps,
+            outcome: inprocess.outcome,
+            in_rate: inprocess.rate,
+            inprocess: inprocess.times.percentiles(),
+            pr_rate: processes.rate,
             processes: pr,
             floor_p50,
             zenoh,
@@ -393,22 +468,20 @@ impl Pair<'_> {
     /// The row of `turns` (at least one). Every figure is the median of the turns', every
     /// ratio the median of the turns' ratios (each turn's runs and its floors ran one right
     /// after the other, so its ratio is the fair one on a machine whose speed drifts).
-    fn row(&self, turns: &[Turn]) -> Result<RuntimeRow, String> {
+    fn row(&self, turns: &[Turn]) -> Result<RuntimeRow, RuntimeBenchError> {
         let first = &turns[0];
         if let Some(t) = turns
             .iter()
             .find(|t| (t.steps, t.outcome) != (first.steps, first.outcome))
         {
-            return Err(format!(
-                "{} {}: one turn ended {} at step {}, another {} at step {} (the runs are not \
-                 deterministic)",
-                self.scenario.name,
-                self.update.as_str(),
-                first.outcome,
-                first.steps,
-                t.outcome,
-                t.steps
-            ));
+            return Err(RuntimeBenchError::NotDeterministic {
+                scenario: self.scenario.name.clone(),
+                update: self.update.as_str(),
+                first_outcome: first.outcome,
+                first_steps: first.steps,
+                other_outcome: t.outcome,
+                other_steps: t.steps,
+            });
         }
         let ratios: Vec<TurnRatios> = turns
             .iter()

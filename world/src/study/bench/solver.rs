@@ -4,12 +4,14 @@
 use crate::flock::InProcess;
 use crate::progress::Progress;
 use crate::report::{Event, Sink, StepRecord};
-use crate::scenario::{self, Source};
+use crate::scenario::{self, ScenarioError, Source};
 use crate::simulation::World;
-use crate::study::solver_floor::{self, SolverFloor};
+use crate::study::solver_floor::{self, SolverFloor, SolverFloorError};
 use serde::Serialize;
 use std::time::Instant;
+use tether_agent::BuildError;
 use tether_common::{Mode, RunPlan, SolveStatus, SolverSettings, UpdateMode};
+use thiserror::Error;
 
 /// One preset in one update mode.
 #[derive(Debug, Clone, Serialize)]
@@ -51,6 +53,20 @@ pub struct SolverBench {
     pub rows: Vec<SolverRow>,
 }
 
+/// Why the solver bench could not run.
+#[derive(Debug, Error)]
+pub enum SolverBenchError {
+    /// The solver floor could not be solved.
+    #[error(transparent)]
+    Floor(#[from] SolverFloorError),
+    /// A preset does not load.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// A preset's controllers could not be built.
+    #[error(transparent)]
+    Build(#[from] BuildError),
+}
+
 #[derive(Default)]
 struct Timings {
     us: Vec<f64>,
@@ -87,12 +103,12 @@ pub fn solver(
     updates: &[UpdateMode],
     settings: &SolverSettings,
     quiet: bool,
-) -> Result<SolverBench, String> {
+) -> Result<SolverBench, SolverBenchError> {
     let floor = solver_floor::measure(settings, solver_floor::REPEATS)?;
     let progress = Progress::new("case", (presets.len() * updates.len()) as u64, quiet);
     let mut rows = Vec::new();
     for name in presets {
-        let scenario = scenario::load(&Source::from_arg(name), &[]).map_err(|e| e.to_string())?;
+        let scenario = scenario::load(&Source::from_arg(name), &[])?;
         for &update in updates {
             let mut timings = Timings::default();
             let plan = RunPlan {
@@ -101,8 +117,7 @@ pub fn solver(
                 solver: settings.clone(),
                 ..RunPlan::default()
             };
-            let mut flock =
-                InProcess::new(&scenario.briefing(&plan, None)).map_err(|e| e.to_string())?;
+            let mut flock = InProcess::new(&scenario.briefing(&plan, None))?;
             let mut world = World::new(&scenario, update);
             let started = Instant::now();
             let end = world.run(&mut flock, &mut timings, &|| false);

@@ -1,7 +1,8 @@
 //! The cases of a sweep: the Cartesian product of its axes, each a base, a controller, an
 //! update order and its overrides in the order they apply.
 
-use super::{results, SweepFile};
+use super::error::{CaseError, ValueError};
+use super::{results, Axis, SweepFile};
 use crate::scenario::{self, Override};
 use std::collections::BTreeSet;
 use tether_common::{ControllerKind, UpdateMode};
@@ -35,80 +36,35 @@ pub(super) fn label_of(v: &toml::Value) -> String {
 }
 
 /// The cases of `file` (`path` names it in errors), in a fixed order.
-pub fn cases(file: &SweepFile, path: &str) -> Result<Vec<Case>, String> {
-    let mut all = vec![Case {
-        number: 0,
-        id: String::new(),
-        labels: Vec::new(),
-        base: file.base.clone(),
-        overrides: Vec::new(),
-        controller: ControllerKind::Mpc,
-        update: UpdateMode::Simultaneous,
-        keys: Vec::new(),
-    }];
-    for s in &file.set {
-        let o = scenario::parse_override(s).map_err(|e| format!("{path}: set: {e}"))?;
-        all[0].keys.push(o.key.clone());
-        all[0].overrides.push(o);
-    }
+pub fn cases(file: &SweepFile, path: &str) -> Result<Vec<Case>, CaseError> {
+    let mut all = vec![first(file, path)?];
     let mut names = BTreeSet::new();
     for (a, axis) in file.axis.iter().enumerate() {
+        let (path, name) = (path.to_string(), axis.name.clone());
         if axis.values.is_empty() {
-            return Err(format!("{path}: axis[{a}] ({}) has no values", axis.name));
+            return Err(CaseError::NoValues {
+                path,
+                axis: a,
+                name,
+            });
         }
         if !names.insert(axis.name.clone()) || results::reserved(&axis.name) {
-            return Err(format!(
-                "{path}: axis[{a}]: name {:?} is taken (another axis or a column of results.csv)",
-                axis.name
-            ));
+            return Err(CaseError::NameTaken {
+                path,
+                axis: a,
+                name,
+            });
         }
         let mut next = Vec::with_capacity(all.len() * axis.values.len());
         for case in &all {
             for (k, v) in axis.values.iter().enumerate() {
-                let field = format!("{path}: axis[{a}] ({}) values[{k}]", axis.name);
-                let mut c = case.clone();
-                let label = match (&axis.key, v) {
-                    (Some(key), v) => {
-                        apply(&mut c, key, v).map_err(|e| format!("{field}: {e}"))?;
-                        label_of(v)
-                    }
-                    (None, toml::Value::Table(t)) => {
-                        let label = t
-                            .get("label")
-                            .map(label_of)
-                            .ok_or_else(|| format!("{field}: a table value needs a label"))?;
-                        for (key, v) in t.iter().filter(|(k, _)| k.as_str() != "label") {
-                            match (key.as_str(), v) {
-                                ("set", toml::Value::Array(sets)) => {
-                                    for s in sets {
-                                        let s = s.as_str().ok_or_else(|| {
-                                            format!("{field}: set must hold strings")
-                                        })?;
-                                        let o = scenario::parse_override(s)
-                                            .map_err(|e| format!("{field}: {e}"))?;
-                                        c.keys.push(o.key.clone());
-                                        c.overrides.push(o);
-                                    }
-                                }
-                                (key, v) => {
-                                    apply(&mut c, key, v).map_err(|e| format!("{field}: {e}"))?
-                                }
-                            }
-                        }
-                        label
-                    }
-                    (None, _) => {
-                        return Err(format!(
-                            "{field}: an axis without a key takes tables with a label"
-                        ))
-                    }
-                };
-                c.id = if c.id.is_empty() {
-                    format!("{}={label}", axis.name)
-                } else {
-                    format!("{};{}={label}", c.id, axis.name)
-                };
-                c.labels.push(label);
+                let c = with_value(case, axis, v).map_err(|source| CaseError::Value {
+                    path: path.clone(),
+                    axis: a,
+                    name: name.clone(),
+                    index: k,
+                    source,
+                })?;
                 next.push(c);
             }
         }
@@ -120,27 +76,85 @@ pub fn cases(file: &SweepFile, path: &str) -> Result<Vec<Case>, String> {
     Ok(all)
 }
 
+/// The case every case starts from: the sweep's base with its `set` overrides.
+fn first(file: &SweepFile, path: &str) -> Result<Case, CaseError> {
+    let mut c = Case {
+        number: 0,
+        id: String::new(),
+        labels: Vec::new(),
+        base: file.base.clone(),
+        overrides: Vec::new(),
+        controller: ControllerKind::Mpc,
+        update: UpdateMode::Simultaneous,
+        keys: Vec::new(),
+    };
+    for s in &file.set {
+        let o = scenario::parse_override(s).map_err(|message| CaseError::Set {
+            path: path.to_string(),
+            message,
+        })?;
+        c.keys.push(o.key.clone());
+        c.overrides.push(o);
+    }
+    Ok(c)
+}
+
+/// `case` with the value `v` of `axis` applied, labelled and named after it.
+fn with_value(case: &Case, axis: &Axis, v: &toml::Value) -> Result<Case, ValueError> {
+    let mut c = case.clone();
+    let label = match (&axis.key, v) {
+        (Some(key), v) => {
+            apply(&mut c, key, v)?;
+            label_of(v)
+        }
+        (None, toml::Value::Table(t)) => apply_table(&mut c, t)?,
+        (None, _) => return Err(ValueError::NotATable),
+    };
+    c.id = if c.id.is_empty() {
+        format!("{}={label}", axis.name)
+    } else {
+        format!("{};{}={label}", c.id, axis.name)
+    };
+    c.labels.push(label);
+    Ok(c)
+}
+
+/// Applies a labelled table value (its `set` overrides and its keys) to a case; returns
+/// its label.
+fn apply_table(c: &mut Case, t: &toml::Table) -> Result<String, ValueError> {
+    let label = t.get("label").map(label_of).ok_or(ValueError::NoLabel)?;
+    for (key, v) in t.iter().filter(|(k, _)| k.as_str() != "label") {
+        match (key.as_str(), v) {
+            ("set", toml::Value::Array(sets)) => {
+                for s in sets {
+                    let s = s.as_str().ok_or(ValueError::SetNotStrings)?;
+                    let o = scenario::parse_override(s).map_err(ValueError::Override)?;
+                    c.keys.push(o.key.clone());
+                    c.overrides.push(o);
+                }
+            }
+            (key, v) => apply(c, key, v)?,
+        }
+    }
+    Ok(label)
+}
+
 /// Applies `key = v` to a case.
-fn apply(c: &mut Case, key: &str, v: &toml::Value) -> Result<(), String> {
+fn apply(c: &mut Case, key: &str, v: &toml::Value) -> Result<(), ValueError> {
     c.keys.push(key.to_string());
     match key {
-        "scenario" => {
-            c.base = v
-                .as_str()
-                .ok_or("scenario must be a preset name or a path")?
-                .to_string()
-        }
+        "scenario" => c.base = v.as_str().ok_or(ValueError::Scenario)?.to_string(),
         "controller" => {
             c.controller = v
                 .clone()
                 .try_into()
-                .map_err(|_| format!("controller {v}: mpc or gradient"))?
+                .map_err(|_| ValueError::Controller { value: v.clone() })?
         }
         "update" => {
             c.update = v
                 .clone()
                 .try_into()
-                .map_err(|_| format!("update {v}: simultaneous or sequential"))?
+                .map_err(|_| ValueError::Update { value: v.clone() })?
         }
         key => c.overrides.push(Override {
             key: key.to_string(),

@@ -3,6 +3,7 @@
 //! the kept run folder. The README's "results.csv" table documents each column.
 
 use super::cases::label_of;
+use super::error::ColumnsError;
 use super::{overrides_of, Case, Row, SweepFile, FIRST_LENGTH};
 use crate::scenario::{presets, Override, Scenario, Source};
 use std::collections::BTreeMap;
@@ -107,7 +108,7 @@ impl Columns {
         cases: &[Case],
         scenarios: &[Scenario],
         path: &str,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, ColumnsError> {
         let mut keys: Vec<String> = Vec::new();
         let drawn = file.first_length.map(|_| FIRST_LENGTH.to_string());
         for k in cases.iter().flat_map(|c| &c.keys).chain(&drawn) {
@@ -125,10 +126,11 @@ impl Columns {
             if shares {
                 keys.retain(|k| *k != axis.name);
             } else if keys.contains(&axis.name) {
-                return Err(format!(
-                    "{path}: axis[{a}]: name {:?} is taken (the column of the key {0:?}, which not every value of this axis sets)",
-                    axis.name
-                ));
+                return Err(ColumnsError::NameTaken {
+                    path: path.to_string(),
+                    axis: a,
+                    name: axis.name.clone(),
+                });
             }
         }
         let mut bases = BTreeMap::new();
