@@ -25,7 +25,7 @@ pub fn run_name(tag: &str) -> String {
 }
 
 /// This user's id, as the iceoryx2 prefix and root path of its runs hold it.
-pub use tether_common::ipc::private::uid;
+pub use tether_common::ipc::iceoryx2::private::uid;
 
 /// The prefix of run `run`'s shared-memory files: `tether_<uid>_<run>_`.
 pub use tether_common::ipc::prefix as shm_prefix;
@@ -49,11 +49,15 @@ pub fn iceoryx_files(run: &str) -> Vec<PathBuf> {
         }
     }
     walk(
-        Path::new(tether_common::ipc::private::SHM),
+        Path::new(tether_common::ipc::iceoryx2::private::SHM),
         &prefix,
         &mut found,
     );
-    walk(&tether_common::ipc::private::root(), &prefix, &mut found);
+    walk(
+        &tether_common::ipc::iceoryx2::private::root(),
+        &prefix,
+        &mut found,
+    );
     found
 }
 

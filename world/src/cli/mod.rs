@@ -329,16 +329,12 @@ fn dispatch(command: Command) -> Result<i32, String> {
         } => sweep(&file, &out, quiet, keep_runs),
         Command::PlotSweep { dir, x, group } => {
             let choice = crate::plot::SweepAxes { x, group };
-            for f in crate::plot::plot_sweep(&dir, &choice)? {
+            for f in crate::plot::plot_sweep(&dir, &choice).map_err(|e| e.to_string())? {
                 println!("{}", f.display());
             }
             Ok(0)
         }
-        Command::Pong { run, zenoh: None } => crate::study::floor::pong(&run).map(|()| 0),
-        Command::Pong {
-            run,
-            zenoh: Some(endpoint),
-        } => crate::study::zenoh_floor::pong(&run, &endpoint).map(|()| 0),
+        Command::Pong { run, zenoh } => pong(&run, zenoh.as_deref()).map(|()| 0),
         Command::Bench(args) => bench::bench(&args).map(|()| 0),
         Command::Resolve {
             file,
@@ -369,7 +365,7 @@ fn run_expecting(args: &RunArgs) -> Result<i32, String> {
 
 /// `tether-world sweep`: runs the cases not yet in `out`, then says how many ran.
 fn sweep(file: &Path, out: &Path, quiet: bool, keep_runs: bool) -> Result<i32, String> {
-    let d = crate::study::sweep::sweep(file, out, !quiet, keep_runs)?;
+    let d = crate::study::sweep::sweep(file, out, !quiet, keep_runs).map_err(|e| e.to_string())?;
     if !quiet {
         println!(
             "{} cases: {} run now, {} already in {}",
@@ -399,6 +395,14 @@ fn resolve(
     };
     print!("{text}");
     Ok(0)
+}
+
+/// The far end of the bench's ping-pong, over iceoryx2 or (with an endpoint) Zenoh.
+fn pong(run: &str, zenoh: Option<&str>) -> Result<(), String> {
+    match zenoh {
+        None => crate::study::floor::pong(run).map_err(|e| e.to_string()),
+        Some(endpoint) => crate::study::zenoh_floor::pong(run, endpoint).map_err(|e| e.to_string()),
+    }
 }
 
 /// `tether-world check`: 0 when every recomputed fact agrees with `summary.json`, else 1.
