@@ -28,9 +28,7 @@ pub fn main() -> ExitCode {
         id,
         join.timeout(),
         join.zenoh().as_ref(),
-        |config| {
-            crate::build(id, &config.briefing).map_err(|e| format!("run {:?}: {e}", join.run))
-        },
+        |config| crate::build(id, &config.briefing).map_err(|e| format!("run {:?}: {e}", join.run)),
     );
     ipc::exit_code(&format!("tether-agent {id}"), ended)
 }

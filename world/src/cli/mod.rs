@@ -2,6 +2,7 @@
 
 mod bench;
 mod flags;
+mod reference;
 mod run;
 
 pub use bench::BenchArgs;
@@ -148,6 +149,10 @@ pub enum Command {
         #[arg(long, value_name = "AXES", value_delimiter = ',')]
         group: Option<Vec<String>>,
     },
+    /// Print the command-line reference of tether-world, tether-agent and tether-leader as
+    /// markdown (what docs/reference/cli.md holds).
+    #[command(hide = true)]
+    CliReference,
     /// The far end of the bench's ping-pong (started by `bench`).
     #[command(hide = true)]
     Pong {
@@ -302,6 +307,10 @@ pub fn main() -> i32 {
 fn dispatch(command: Command) -> Result<i32, String> {
     match command {
         Command::Validate { files } => Ok(validate(&files)),
+        Command::CliReference => {
+            print!("{}", reference::markdown());
+            Ok(0)
+        }
         Command::Run(args) => run_expecting(&args),
         Command::Draw {
             scenario,
