@@ -23,3 +23,39 @@ pub fn check_run_name(run: &str) -> Result<(), RunNameError> {
         Err(RunNameError(run.to_string()))
     }
 }
+
+/// A fresh run name no one can guess: `w<pid>-<16 hex digits>` from the system's random
+/// source, so that files planted ahead under the names a run would take cannot block it.
+/// The same for the whole process (a run's every part takes the one name).
+pub fn fresh() -> &'static str {
+    static NAME: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    NAME.get_or_init(|| {
+        use std::io::Read;
+        let mut bytes = [0u8; 8];
+        let read = std::fs::File::open("/dev/urandom").and_then(|mut f| f.read_exact(&mut bytes));
+        if read.is_err() {
+            // no random source: the clock's nanoseconds, which are at least not the pid
+            let ns = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_nanos() as u64);
+            bytes = ns.to_le_bytes();
+        }
+        format!("w{}-{:016x}", std::process::id(), u64::from_le_bytes(bytes))
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_fresh_name_is_a_run_name_and_stays_the_same_in_one_process() {
+        let name = fresh();
+        check_run_name(name).unwrap();
+        assert_eq!(name, fresh());
+        let (pid, hex) = name[1..].split_once('-').unwrap();
+        assert_eq!(pid, std::process::id().to_string());
+        assert_eq!(hex.len(), 16);
+        assert!(u64::from_str_radix(hex, 16).is_ok());
+    }
+}

@@ -188,7 +188,7 @@ pub struct RunArgs {
     #[arg(long, value_enum, default_value_t = Mode::Processes)]
     pub mode: Mode,
     /// The run's name: its iceoryx2 prefix, which agents started by hand give as `--run`.
-    /// Default: `w<pid>`, unique on the machine.
+    /// Default: a fresh name no one can guess, `w<pid>-<16 random hex digits>`.
     #[arg(long, value_parser = args::run_name)]
     pub run: Option<String>,
     /// Create the services and wait for agents started by hand (`tether-agent --run RUN

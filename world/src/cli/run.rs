@@ -104,11 +104,11 @@ impl RunArgs {
         }
     }
 
-    /// The run's name: `--run`, or `w<pid>`.
+    /// The run's name: `--run`, or a fresh one no one can guess (`w<pid>-<random>`).
     pub fn run_name(&self) -> String {
         self.run
             .clone()
-            .unwrap_or_else(|| format!("w{}", std::process::id()))
+            .unwrap_or_else(|| tether_common::run_name::fresh().to_string())
     }
 
     /// How this sitting hosts the agent processes.

@@ -205,7 +205,7 @@ pub fn replay(
         ..Output::quiet(out.unwrap_or_else(|| PathBuf::from(format!("{}-replay", dir.display()))))
     };
     crate::output::refuse_replay_into(dir, &output.dir)?;
-    let launch = Launch::new(format!("w{}", std::process::id()));
+    let launch = Launch::new(tether_common::run_name::fresh());
     execute(&scenario, &plan, &launch, &output)?;
     let read = |d: &Path| {
         let path = d.join(trajectory::FILE);

@@ -29,7 +29,7 @@ use std::fmt::Debug;
 use std::time::Duration;
 
 /// The iceoryx2 service variant of every tether process: between processes, in shared memory.
-pub type Ipc = ipc::Service;
+pub use super::service::Ipc;
 /// The builder of a publish-subscribe service, on which its creator sets the limits.
 pub type TopicBuilder<T> = iceoryx2::service::builder::publish_subscribe::Builder<T, (), Ipc>;
 /// The builder of an event service, on which its creator sets the limits.

@@ -7,7 +7,8 @@
 //! - [`names`]: a run's iceoryx2 prefix and configuration, its service and node names;
 //! - [`private`]: a run's files private to its user (the root path, planted files);
 //! - [`cleanup`]: the iceoryx2 files of finished and dead runs;
-//! - [`capacity`]: what the machine must hold for N agents, and the cap on N.
+//! - [`capacity`]: what the machine must hold for N agents, and the cap on N;
+//! - [`service`]: tether's iceoryx2 service type, which makes no system-wide segment.
 //!
 //! Every run has its own prefix (`tether_<uid>_<run>_`), so two runs never see each
 //! other's services.
@@ -18,6 +19,7 @@ pub mod channel;
 pub mod cleanup;
 pub mod names;
 pub mod private;
+pub mod service;
 pub mod world_end;
 
 pub use agent_end::{read_config, Iceoryx2Agent, WORLD_CHECK};

@@ -11,8 +11,9 @@
 //! - the root path is the user's own folder `/tmp/tether-<uid>/`, created 0700
 //!   ([`ensure_root`]); one that another user owns is refused, one of ours that is open to
 //!   others is closed to 0700;
-//! - iceoryx2 creates its `…global_mgmt` segment 0666 whatever the umask (hard-coded in
-//!   iceoryx2 0.10): [`seal`] sets every shared-memory file of the prefix to 0600 once the
+//! - iceoryx2's `ipc::Service` makes a `…global_mgmt` segment 0666 whatever the umask;
+//!   tether's own service type ([`super::service::Ipc`]) makes none at all. [`seal`]
+//!   still sets any shared-memory file of the prefix that others may open to 0600 once the
 //!   node exists, and [`check_shared`] refuses, before a node is made, a file of the
 //!   prefix that another user owns (one planted to block or to corrupt the run).
 
@@ -73,15 +74,22 @@ pub fn root() -> PathBuf {
 }
 
 /// Makes sure [`root`] is a folder of this user's, mode 0700: creates it, or closes one of
-/// ours that is open to others. Refuses a symlink, a file, or a folder of another user.
+/// ours that is open to others. Refuses a symlink (whatever it points at), a file, or a
+/// folder of another user.
 pub fn ensure_root() -> Result<PathBuf, PrivateError> {
-    let path = root();
+    ensure_root_in(Path::new("/tmp")).map(|_| root())
+}
+
+/// [`ensure_root`] for the folder `tether-<uid>` in `base`; returns it (no trailing slash).
+pub fn ensure_root_in(base: &Path) -> Result<PathBuf, PrivateError> {
+    let path = base.join(format!("tether-{}", uid()));
     match std::fs::DirBuilder::new().mode(0o700).create(&path) {
         Ok(()) => {}
         Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
         Err(source) => return Err(PrivateError::Create { path, source }),
     }
-    // not followed: a symlink another user planted would lead our files elsewhere
+    // not followed (and no trailing slash, which would make lstat follow it): a symlink
+    // another user planted would lead our files, and our chmod, elsewhere
     let meta = std::fs::symlink_metadata(&path).map_err(|source| PrivateError::Create {
         path: path.clone(),
         source,
@@ -141,7 +149,7 @@ pub fn check_shared(prefix: &str) -> Result<(), PrivateError> {
 }
 
 /// Sets every shared-memory file of `prefix` that this user owns and that others may open
-/// to 0600: iceoryx2's `…global_mgmt` segment, made 0666 by iceoryx2 itself.
+/// to 0600 (none is made so today: a guard should iceoryx2 make one).
 pub fn seal(prefix: &str) -> Result<(), PrivateError> {
     let me = uid();
     for (path, m) in shared_files(prefix) {
@@ -160,6 +168,21 @@ mod tests {
     fn the_root_is_this_users_and_private() {
         let root = ensure_root().unwrap();
         assert_eq!(root, PathBuf::from(format!("/tmp/tether-{}/", uid())));
+        // a symlink at the root path is refused whatever it points at, and its target is
+        // left as it was
+        let base = std::env::temp_dir().join(format!("tether-rootlink-{}", std::process::id()));
+        let target = base.join("victim");
+        std::fs::create_dir_all(&target).unwrap();
+        chmod(&target, 0o755).unwrap();
+        std::os::unix::fs::symlink(&target, base.join(format!("tether-{}", uid()))).unwrap();
+        let e = ensure_root_in(&base).unwrap_err();
+        assert!(matches!(e, PrivateError::NotAFolder { .. }), "{e}");
+        assert_eq!(
+            std::fs::metadata(&target).unwrap().mode() & 0o777,
+            0o755,
+            "the link's target untouched"
+        );
+        std::fs::remove_dir_all(&base).unwrap();
         let m = std::fs::metadata(&root).unwrap();
         assert_eq!(m.uid(), uid());
         assert_eq!(m.mode() & 0o777, 0o700);
