@@ -303,7 +303,7 @@ fn ctrl_c_at_random_moments_never_records_a_fault_and_always_ends_interrupted() 
             w.stderr.take().unwrap().read_to_string(&mut s).unwrap();
             s
         };
-        assert!(status.success(), "moment {k}: {status:?}\n{err}");
+        assert_eq!(status.code(), Some(130), "moment {k}: {status:?}\n{err}");
         assert_eq!(outcome(&out), "interrupted", "moment {k}");
         let summary = json(&out.join("summary.json"));
         assert_eq!(

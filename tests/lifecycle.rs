@@ -91,11 +91,11 @@ fn agents_exit_by_themselves_when_their_world_is_killed_and_the_name_is_reusable
         let whole: Vec<(u64, u32)> = (1..=5).map(|id| (k as u64, id)).collect();
         assert_eq!(ids, whole, "step {k} is not whole");
     }
-    // The dead world's files: a run under another name removes them ...
-    assert!(
-        !iceoryx_files(t.name()).is_empty(),
-        "a SIGKILLed world leaves its files"
-    );
+    // The dead world's files (unless another world of this user, a run beside this test,
+    // removed them first): a run under another name removes them ...
+    if iceoryx_files(t.name()).is_empty() {
+        eprintln!("the killed world's files were already removed (another run of this user)");
+    }
     std::thread::sleep(Duration::from_millis(1100)); // files younger than 1 s may be a run starting
     let other = TempRun::new("other");
     other
@@ -122,7 +122,7 @@ fn ctrl_c_stops_the_whole_flock_and_keeps_what_was_recorded() {
     // SAFETY: sending SIGINT to our own child.
     unsafe { libc::kill(w.id() as libc::pid_t, libc::SIGINT) };
     let status = wait_for_exit(&mut w, Duration::from_secs(10)).expect("the world stops on Ctrl-C");
-    assert!(status.success());
+    assert_eq!(status.code(), Some(130), "128 + SIGINT: {status:?}");
     assert_eq!(outcome(&out), "interrupted");
     let rows = trajectory(&out);
     let last = rows.last().expect("rows");

@@ -53,10 +53,12 @@ fn two_hundred_chaotic_interrupted_runs_leave_nothing_behind_and_all_check() {
             interrupts += 1;
         }
         let status = wait_for_exit(&mut w, Duration::from_secs(120)).expect("the world stops");
-        assert!(status.success(), "run {k}: {status:?}");
         WorldCmd::new(["check"]).arg(&out).succeeds();
         let summary = json(&out.join("summary.json"));
         let outcome = summary["outcome"].as_str().unwrap().to_string();
+        // an interrupted run exits 128 + SIGINT, any other as it ended
+        let code = if outcome == "interrupted" { 130 } else { 0 };
+        assert_eq!(status.code(), Some(code), "run {k} ({outcome}): {status:?}");
         let events = std::fs::read_to_string(out.join("events.jsonl")).unwrap();
         assert!(!events.contains("Interrupt"), "run {k}: {events}");
         faults += summary["faults"].as_array().map_or(0, Vec::len);

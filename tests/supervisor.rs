@@ -163,7 +163,7 @@ fn ctrl_c_to_the_whole_group_stops_the_run_once_as_interrupted() {
     // SAFETY: SIGINT to the process group of our own child, as a terminal's Ctrl-C.
     unsafe { libc::kill(-(w.id() as libc::pid_t), libc::SIGINT) };
     let status = wait_for_exit(&mut w, Duration::from_secs(20)).expect("the run stops");
-    assert_eq!(status.code(), Some(0), "{status:?}");
+    assert_eq!(status.code(), Some(130), "128 + SIGINT: {status:?}");
     let s = summary(&out);
     assert_eq!(s["outcome"], "interrupted", "{s}");
     assert!(s.get("crash").is_none(), "{s}");
@@ -171,7 +171,7 @@ fn ctrl_c_to_the_whole_group_stops_the_run_once_as_interrupted() {
 }
 
 #[test]
-fn a_killed_supervisor_takes_its_engine_and_leaves_what_a_killed_world_leaves() {
+fn a_killed_supervisor_takes_its_engine_and_every_agent_down_at_once() {
     let t = TempRun::new("supkill");
     let out = t.join("run");
     let mut w = stalled_run(&t, &out);
@@ -183,26 +183,92 @@ fn a_killed_supervisor_takes_its_engine_and_leaves_what_a_killed_world_leaves() 
         .collect::<Vec<_>>();
     assert_eq!(agents.len(), 5, "the run's five agents: {agents:?}");
     w.kill().expect("SIGKILL the supervisor");
+    let killed = std::time::Instant::now();
     w.wait().expect("the supervisor is reaped");
-    // the engine dies with its parent (PDEATHSIG), and its agents, like those of a killed
-    // world, find their world gone and exit by themselves
-    let until = std::time::Instant::now() + Duration::from_secs(5);
+    // the engine dies with its supervisor, and every agent with the engine (both have
+    // PR_SET_PDEATHSIG): no agent waits to find its world gone
+    let until = killed + Duration::from_secs(5);
     while (alive(engine) || agents.iter().any(|&a| alive(a))) && std::time::Instant::now() < until {
-        std::thread::sleep(Duration::from_millis(50));
+        std::thread::sleep(Duration::from_millis(5));
     }
+    let down = killed.elapsed();
     assert!(!alive(engine), "the engine outlived its supervisor");
     let left: Vec<u32> = agents.iter().copied().filter(|&a| alive(a)).collect();
     assert!(left.is_empty(), "agents {left:?} outlived their world");
-    // as after a killed world, its files stay until the next world of this user starts
-    assert!(!tether_tests::iceoryx_files(t.name()).is_empty());
+    eprintln!("the engine and its 5 agents were down {down:?} after the supervisor's SIGKILL");
+    assert!(
+        down < Duration::from_secs(1),
+        "they die with their parent, they do not wait to notice: {down:?}"
+    );
+    // their files stay until the next world of this user starts, in either mode (unless
+    // another run of this user beside this test removed them first)
+    if tether_tests::iceoryx_files(t.name()).is_empty() {
+        eprintln!("the dead run's files were already removed (another run of this user)");
+    }
     std::thread::sleep(Duration::from_millis(1100)); // files younger than 1 s are left alone
     let next = TempRun::new("supnext");
     next.world("ch2-open")
+        .inprocess()
+        .set("run.max_steps=3")
         .quiet()
         .out(next.join("run"))
         .succeeds();
     assert!(
         tether_tests::iceoryx_files(t.name()).is_empty(),
-        "the next world removed the dead run's files"
+        "the next world, in-process, removed the dead run's files"
+    );
+}
+
+#[test]
+fn sigterm_and_sighup_to_the_supervisor_end_the_run_as_interrupted() {
+    for (signal, code) in [(libc::SIGTERM, 143), (libc::SIGHUP, 129)] {
+        let t = TempRun::new("term");
+        let out = t.join("run");
+        let mut w = stalled_run(&t, &out);
+        // SAFETY: a signal to our own child, the supervisor, as `kill` or `timeout` sends it
+        unsafe { libc::kill(w.id() as libc::pid_t, signal) };
+        let status = wait_for_exit(&mut w, Duration::from_secs(20)).expect("the run stops");
+        assert_eq!(status.code(), Some(code), "signal {signal}: {status:?}");
+        let s = summary(&out);
+        assert_eq!(s["outcome"], "interrupted", "signal {signal}: {s}");
+        assert!(s.get("crash").is_none(), "{s}");
+        assert_eq!(s["fault_count"], 0, "stopping is no fault: {s}");
+        assert!(out.join("viewer.html").exists(), "the folder is complete");
+        assert_checks(&out);
+    }
+}
+
+#[test]
+fn ctrl_c_while_attach_mode_waits_for_agents_leaves_nothing() {
+    let t = TempRun::new("waitint");
+    let out = t.join("run");
+    let mut w = t.attached_world("ch2-open", &out);
+    // its stderr says it waits once every service exists
+    use std::io::{BufRead, BufReader};
+    let mut lines = BufReader::new(w.stderr.take().unwrap()).lines();
+    for line in lines.by_ref() {
+        if line.unwrap().contains("tether-leader") {
+            break;
+        }
+    }
+    assert!(
+        !tether_tests::iceoryx_files(t.name()).is_empty(),
+        "the world waits, its services made"
+    );
+    // SAFETY: SIGINT to our own child, the supervisor (as `kill -INT` does)
+    unsafe { libc::kill(w.id() as libc::pid_t, libc::SIGINT) };
+    let status = wait_for_exit(&mut w, Duration::from_secs(10)).expect("the world stops");
+    let err: Vec<String> = lines.map_while(Result::ok).collect();
+    assert_eq!(status.code(), Some(130), "{status:?}: {err:?}");
+    assert!(
+        err.iter()
+            .any(|l| l.contains("interrupted before the first step (SIGINT)")),
+        "{err:?}"
+    );
+    assert!(!err.iter().any(|l| l.contains("died")), "no crash: {err:?}");
+    assert!(!out.exists(), "no run folder");
+    assert!(
+        tether_tests::iceoryx_files(t.name()).is_empty(),
+        "no iceoryx2 file"
     );
 }

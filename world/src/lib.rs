@@ -18,6 +18,7 @@
 //! - [`run`]: one run from start to end, and its replay;
 //! - [`output`]: the checks on every file a run is told to write;
 //! - [`cli`]: the `tether-world` command line;
+//! - [`signals`]: SIGINT, SIGTERM and SIGHUP, which stop a run at a step boundary;
 //! - [`supervisor`]: the parent of `tether-world run` that records a world engine's death;
 //! - [`viewer`]: `viewer.html`, the page that animates a run folder.
 #![warn(missing_docs)]
@@ -34,6 +35,7 @@ pub mod report;
 pub mod run;
 pub mod scenario;
 pub mod sensing;
+pub mod signals;
 pub mod simulation;
 pub mod study;
 pub mod supervisor;

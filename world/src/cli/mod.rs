@@ -293,6 +293,11 @@ pub fn main() -> i32 {
         if let Some(code) = crate::supervisor::supervise(&args.run_name()) {
             return code;
         }
+        // the engine: SIGINT, SIGTERM and SIGHUP stop the run from here on
+        if let Err(e) = crate::signals::take() {
+            eprintln!("tether-world: cannot take the stopping signals: {e}");
+            return 2;
+        }
     }
     match dispatch(cli.command) {
         Ok(code) => code,
@@ -354,9 +359,24 @@ fn dispatch(command: Command) -> Result<i32, String> {
     }
 }
 
-/// `tether-world run`: 0, or 3 when the run ended other than `--expect` said.
+/// `tether-world run`: 0; 3 when the run ended other than `--expect` said; 128 + the
+/// signal's number when SIGINT, SIGTERM or SIGHUP stopped it (the run folder written as
+/// `interrupted`), or stopped it before its first step (nothing written).
 fn run_expecting(args: &RunArgs) -> Result<i32, String> {
-    let (summary, dir) = run::run(args)?;
+    let (summary, dir) = match run::run(args) {
+        Ok(done) => done,
+        Err(run::Failed::Interrupted(signal)) => {
+            eprintln!(
+                "tether-world: interrupted before the first step ({})",
+                crate::signals::name(signal)
+            );
+            return Ok(crate::signals::exit_code(signal));
+        }
+        Err(run::Failed::Error(e)) => return Err(e),
+    };
+    if let (Outcome::Interrupted, Some(signal)) = (summary.outcome, crate::signals::received()) {
+        return Ok(crate::signals::exit_code(signal));
+    }
     match args.expect {
         Some(want) if want != summary.outcome => {
             eprintln!(

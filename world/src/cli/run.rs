@@ -7,7 +7,7 @@ use super::{load, RunArgs};
 use crate::flock::processes::Launch;
 use crate::record::run_folder;
 use crate::record::summary::Summary;
-use crate::run::{execute, Output};
+use crate::run::{execute, Output, RunError};
 use crate::scenario::Scenario;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -19,7 +19,7 @@ use tether_common::{Mode, RunPlan, SolverSettings};
 /// `--out` the folder is a new `runs/<name>/<counter>/` and `runs/<name>/latest` points at
 /// it once the run is written; a run that fails before writing anything leaves no empty
 /// numbered folder behind.
-pub fn run(args: &RunArgs) -> Result<(Summary, PathBuf), String> {
+pub fn run(args: &RunArgs) -> Result<(Summary, PathBuf), Failed> {
     let scenario = load(&args.scenario, &args.overrides)?;
     let plan = args.plan(&scenario);
     let numbered = args.out.is_none();
@@ -48,7 +48,10 @@ pub fn run(args: &RunArgs) -> Result<(Summary, PathBuf), String> {
                 // removes the folder only if the run wrote nothing into it
                 let _ = std::fs::remove_dir(&dir);
             }
-            return Err(e.to_string());
+            return Err(match e {
+                RunError::Interrupted { signal } => Failed::Interrupted(signal),
+                e => Failed::Error(e.to_string()),
+            });
         }
     };
     if !args.quiet {
@@ -66,6 +69,21 @@ pub fn run(args: &RunArgs) -> Result<(Summary, PathBuf), String> {
         }
     }
     Ok((summary, dir))
+}
+
+/// Why `run` made no run.
+#[derive(Debug)]
+pub enum Failed {
+    /// A stopping signal (its number) came before the first step: nothing was written.
+    Interrupted(i32),
+    /// Anything else, in one line.
+    Error(String),
+}
+
+impl From<String> for Failed {
+    fn from(e: String) -> Self {
+        Self::Error(e)
+    }
 }
 
 /// The closing lines of a run: its outcome and figures, and its profile if it has one.

@@ -69,6 +69,9 @@ impl Launch {
     }
 }
 
+/// How long one wait for hellos lasts before the world looks whether a signal came.
+const HELLO_SLICE: Duration = Duration::from_millis(100);
+
 /// Why the flock could not be started.
 #[derive(Debug, Error)]
 pub enum StartError {
@@ -98,6 +101,12 @@ pub enum StartError {
         agent: AgentId,
         /// The step.
         step: u64,
+    },
+    /// SIGINT, SIGTERM or SIGHUP came while the world waited for its agents.
+    #[error("interrupted while waiting for the agents ({})", crate::signals::name(*signal))]
+    Interrupted {
+        /// The signal.
+        signal: i32,
     },
     /// Some agents never said hello.
     #[error("agents {missing:?} did not connect within {secs:.0} s{hint}")]
@@ -197,6 +206,9 @@ impl Processes {
             }
         }
         let missing = flock.await_hello(&ids, launch.connect_timeout)?;
+        if let Some(signal) = crate::signals::received() {
+            return Err(StartError::Interrupted { signal });
+        }
         if !missing.is_empty() {
             let hint = if launch.attach {
                 String::new()
@@ -212,7 +224,8 @@ impl Processes {
         Ok(flock)
     }
 
-    /// Waits for a hello from each of `ids`; returns those that never came.
+    /// Waits for a hello from each of `ids`, up to `timeout`, until every one that has not
+    /// said it is dead, or a stopping signal came; returns those that never came.
     fn await_hello(
         &mut self,
         ids: &[AgentId],
@@ -224,13 +237,27 @@ impl Processes {
         );
         // (an attached agent counts as alive until the timeout)
         let mut alive = |id: AgentId| children.liveness(id).is_none_or(|l| l.alive);
-        let got = link.collect(ids, Awaited::Hello, timeout, &mut alive)?;
-        Ok(ids
-            .iter()
-            .zip(&got)
-            .filter(|(_, g)| g.input.is_none())
-            .map(|(&id, _)| id)
-            .collect())
+        let until = Instant::now() + timeout;
+        let mut missing = ids.to_vec();
+        // in slices, so that a signal is seen within one
+        while crate::signals::received().is_none() && missing.iter().any(|&id| alive(id)) {
+            let now = Instant::now();
+            if now >= until {
+                break;
+            }
+            let slice = (until - now).min(HELLO_SLICE);
+            let got = link.collect(&missing, Awaited::Hello, slice, &mut alive)?;
+            missing = missing
+                .iter()
+                .zip(&got)
+                .filter(|(_, g)| g.input.is_none())
+                .map(|(&id, _)| id)
+                .collect();
+            if missing.is_empty() {
+                break;
+            }
+        }
+        Ok(missing)
     }
 
     fn link(&self) -> &dyn WorldEnd {

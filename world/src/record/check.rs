@@ -275,8 +275,12 @@ impl Facts {
     /// value, each equal to the summary's within round-off.
     fn margins(&mut self, r: &Recomputed, summary: &serde_json::Value) {
         let number = |key: &str| summary[key].as_f64();
-        let close =
-            |a: f64, b: Option<f64>| b.is_some_and(|b| (a - b).abs() <= 1e-12 * (1.0 + a.abs()));
+        // a figure with nothing to measure (no state yet, or a Fiedler value past its cap)
+        // is not finite here and `null` in the summary, where JSON has no infinity
+        let close = |a: f64, b: Option<f64>| match b {
+            Some(b) => (a - b).abs() <= 1e-12 * (1.0 + a.abs()),
+            None => !a.is_finite(),
+        };
         self.add(
             "min_agent_distance",
             r.min_agent_distance.to_string(),

@@ -16,6 +16,12 @@ use thiserror::Error;
 /// Why a run, or a replay, could not be made.
 #[derive(Debug, Error)]
 pub enum RunError {
+    /// SIGINT, SIGTERM or SIGHUP came before the first step: nothing was written.
+    #[error("interrupted before the first step ({})", crate::signals::name(*signal))]
+    Interrupted {
+        /// The signal.
+        signal: i32,
+    },
     /// The run plan does not fit the scenario (an id out of range, faults in-process).
     #[error(transparent)]
     Plan(#[from] PlanError),

@@ -7,7 +7,7 @@ mod error;
 
 pub use error::RunError;
 
-use crate::flock::processes::{Launch, Processes};
+use crate::flock::processes::{Launch, Processes, StartError};
 use crate::flock::{Flock, InProcess};
 use crate::progress::Progress;
 use crate::record::summary::Summary;
@@ -17,8 +17,6 @@ use crate::report::{Event, Sink, StepRecord};
 use crate::scenario::Scenario;
 use crate::simulation::World;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 use tether_common::{trajectory, Briefing, Mode, RunPlan};
 
 /// Where a run writes and what it shows: nothing of it is recorded in `world.json`, since
@@ -54,8 +52,10 @@ impl Output {
 }
 
 /// Runs `scenario` as `plan` says, hosting processes as `launch` says, into `output`;
-/// returns the summary. Ctrl-C stops the run between two steps; what was recorded is kept
-/// and the outcome is `interrupted`.
+/// returns the summary. SIGINT, SIGTERM or SIGHUP ([`crate::signals`], once the engine took
+/// them) stops the run between two steps: what was recorded is kept and the outcome is
+/// `interrupted`; one that comes before the run folder is made stops the run with nothing
+/// written ([`RunError::Interrupted`]).
 pub fn execute(
     scenario: &Scenario,
     plan: &RunPlan,
@@ -75,19 +75,21 @@ pub fn execute(
         tether_common::ipc::RunConfig::check_fits(&briefing)?;
     }
     let mut flock = start_flock(&briefing, plan.mode, launch, output)?;
+    if let Some(signal) = crate::signals::received() {
+        return Err(RunError::Interrupted { signal });
+    }
     record::prepare(dir, output.force)?;
     let mut folder = open_folder(scenario, plan, output)?;
-    let stop = Arc::new(AtomicBool::new(false));
-    let flag = stop.clone();
-    // A second Ctrl-C while the first is being handled is ignored: the run stops once.
-    let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
     let end = {
         let mut sink = Shown {
             inner: &mut folder,
             progress: Progress::new("step", expected_steps(scenario), output.quiet),
         };
-        World::new(scenario, plan.update)
-            .run(flock.as_mut(), &mut sink, &|| stop.load(Ordering::Relaxed))
+        // a second signal while the first is being handled changes nothing: the run stops
+        // once
+        World::new(scenario, plan.update).run(flock.as_mut(), &mut sink, &|| {
+            crate::signals::received().is_some()
+        })
     };
     drop(flock);
     if briefing.dump_dir.is_some() {
@@ -136,6 +138,11 @@ fn start_flock(
 ) -> Result<Box<dyn Flock>, RunError> {
     Ok(match mode {
         Mode::Inprocess => {
+            // the leftovers of dead runs go whatever the mode (processes mode cleans as it
+            // opens its services)
+            for dead in tether_common::ipc::clean_dead_runs() {
+                tracing::info!(run = %dead, "removed the iceoryx2 files of a dead run");
+            }
             let threads = output.threads.unwrap_or_else(|| {
                 std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
             });
@@ -145,7 +152,13 @@ fn start_flock(
             })?;
             Box::new(engine.with_threads(threads)?)
         }
-        Mode::Processes => Box::new(Processes::start(briefing, launch)?),
+        Mode::Processes => match Processes::start(briefing, launch) {
+            Ok(flock) => Box::new(flock),
+            Err(StartError::Interrupted { signal }) => {
+                return Err(RunError::Interrupted { signal })
+            }
+            Err(e) => return Err(e.into()),
+        },
     })
 }
 

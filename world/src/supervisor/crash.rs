@@ -25,36 +25,10 @@ impl Death {
     /// `SIGSEGV`, `SIGKILL`, ..., or `panic`.
     pub(super) fn name(self) -> String {
         match self {
-            Self::Signal(s) => signal_name(s),
+            Self::Signal(s) => crate::signals::name(s),
             Self::Panic => "panic".to_string(),
         }
     }
-}
-
-/// The name of a signal, e.g. `SIGSEGV` for 11.
-fn signal_name(signal: i32) -> String {
-    let known = [
-        (libc::SIGHUP, "SIGHUP"),
-        (libc::SIGINT, "SIGINT"),
-        (libc::SIGQUIT, "SIGQUIT"),
-        (libc::SIGILL, "SIGILL"),
-        (libc::SIGTRAP, "SIGTRAP"),
-        (libc::SIGABRT, "SIGABRT"),
-        (libc::SIGBUS, "SIGBUS"),
-        (libc::SIGFPE, "SIGFPE"),
-        (libc::SIGKILL, "SIGKILL"),
-        (libc::SIGSEGV, "SIGSEGV"),
-        (libc::SIGPIPE, "SIGPIPE"),
-        (libc::SIGALRM, "SIGALRM"),
-        (libc::SIGTERM, "SIGTERM"),
-        (libc::SIGXCPU, "SIGXCPU"),
-        (libc::SIGXFSZ, "SIGXFSZ"),
-        (libc::SIGSYS, "SIGSYS"),
-    ];
-    known
-        .iter()
-        .find(|(s, _)| *s == signal)
-        .map_or_else(|| format!("signal {signal}"), |(_, n)| (*n).to_string())
 }
 
 /// The complete lines of `text` (a last line without its newline is cut short: dropped).
@@ -98,6 +72,8 @@ struct Tally {
     rejected_messages: u64,
     faults: Vec<FaultRecord>,
     rejoined: Vec<Rejoin>,
+    /// The engine wrote the `end` event itself.
+    ended: bool,
 }
 
 impl Tally {
@@ -107,6 +83,7 @@ impl Tally {
             Some("fallback") => self.fallback_steps += 1,
             Some("link_deactivated") => self.link_deactivations += 1,
             Some("rejected") => self.rejected_messages += number("count"),
+            Some("end") => self.ended = true,
             Some("rejoined") => self.rejoined.push(Rejoin {
                 agent: number("agent") as u32,
                 step: number("step"),
@@ -126,7 +103,10 @@ impl Tally {
 
 /// Completes the run folder `dir` of an engine that died (`death`) after writing step
 /// `last` whole (`None`: before its first): cuts `trajectory.csv` and `events.jsonl` to
-/// it, appends the `end` event and writes `summary.json`.
+/// it, appends the `end` event (unless the engine wrote it) and writes `summary.json`. Its
+/// outcome is `crashed`, or, when the engine had recorded the final state of a run its rules
+/// ended (it died while finishing the records), that outcome, with the crash beside it:
+/// what `check` recomputes from the same files.
 pub(super) fn record(dir: &Path, last: Option<u64>, death: Death) -> Result<(), CrashError> {
     let upto = |step: Option<u64>| step.zip(last).is_some_and(|(s, l)| s <= l);
     rewrite(&dir.join(trajectory::FILE), true, |l| upto(row_step(l)))?;
@@ -147,21 +127,42 @@ pub(super) fn record(dir: &Path, last: Option<u64>, death: Death) -> Result<(), 
             tally.add(&e);
         }
     }
-    let end = Event::End {
-        step: last.unwrap_or(0),
-        outcome: Outcome::Crashed,
-    };
-    text.push_str(&serde_json::to_string(&end).expect("events serialise"));
-    text.push('\n');
-    std::fs::write(&events, text).map_err(|source| CrashError::Io {
-        path: events.clone(),
-        source,
-    })?;
     let r = crate::record::check::recompute(dir)?;
+    let outcome = r.ended.map_or(Outcome::Crashed, |(o, _)| o);
+    if !tally.ended {
+        let end = Event::End {
+            step: last.unwrap_or(0),
+            outcome,
+        };
+        text.push_str(&serde_json::to_string(&end).expect("events serialise"));
+        text.push('\n');
+        std::fs::write(&events, text).map_err(|source| CrashError::Io {
+            path: events.clone(),
+            source,
+        })?;
+    }
+    let summary = summary(&r, tally, outcome, last, death);
+    let path = dir.join("summary.json");
+    let json = serde_json::to_string_pretty(&summary).expect("the summary serialises");
+    std::fs::write(&path, json + "\n").map_err(|source| CrashError::Io { path, source })?;
+    // the viewer of the run as completed, as a run that ends by its rules writes
+    crate::viewer::write(dir)?;
+    Ok(())
+}
+
+/// The summary of a crashed run: the figures recomputed from its files (`r`), what its
+/// events say (`tally`), and how the engine died.
+fn summary(
+    r: &crate::record::check::Recomputed,
+    tally: Tally,
+    outcome: Outcome,
+    last: Option<u64>,
+    death: Death,
+) -> Summary {
     let plan = &r.world.run;
-    let summary = Summary {
+    Summary {
         scenario: r.world.name.clone(),
-        outcome: Outcome::Crashed,
+        outcome,
         steps: r.last,
         agents: r.world.agents,
         leader: r.world.leader,
@@ -190,13 +191,7 @@ pub(super) fn record(dir: &Path, last: Option<u64>, death: Death) -> Result<(), 
             cause: death.name(),
             last_step: last,
         }),
-    };
-    let path = dir.join("summary.json");
-    let json = serde_json::to_string_pretty(&summary).expect("the summary serialises");
-    std::fs::write(&path, json + "\n").map_err(|source| CrashError::Io { path, source })?;
-    // the viewer of the run as completed, as a run that ends by its rules writes
-    crate::viewer::write(dir)?;
-    Ok(())
+    }
 }
 
 /// Why the folder of a run whose engine died could not be completed.
@@ -314,7 +309,66 @@ mod tests {
         assert_eq!(s["crash"]["signal"], Value::Null);
         assert_eq!(s["crash"]["cause"], "panic");
         assert_eq!(s["crash"]["last_step"], Value::Null);
+        let report = crate::record::check::check(&dir).unwrap();
+        assert!(
+            report.disagreements.is_empty(),
+            "{:?}",
+            report.disagreements
+        );
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn check_accepts_the_record_of_an_engine_dead_at_any_step() {
+        let whole = finished_run("every");
+        let read = |f: &str| std::fs::read_to_string(whole.join(f)).unwrap();
+        let (world, rows, events) = (
+            read("world.json"),
+            read(trajectory::FILE),
+            read("events.jsonl"),
+        );
+        let last = trajectory::read(&whole.join(trajectory::FILE))
+            .unwrap()
+            .last()
+            .unwrap()
+            .step;
+        for cut in [None, Some(0), Some(1), Some(90), Some(last - 1), Some(last)] {
+            let dir = whole.with_extension(format!("cut{cut:?}"));
+            let _ = std::fs::remove_dir_all(&dir);
+            std::fs::create_dir_all(&dir).unwrap();
+            std::fs::write(dir.join("world.json"), &world).unwrap();
+            std::fs::write(dir.join(trajectory::FILE), &rows).unwrap();
+            // at the last step the engine had written its end event too
+            std::fs::write(dir.join("events.jsonl"), &events).unwrap();
+            record(&dir, cut, Death::Signal(libc::SIGKILL)).unwrap();
+            let report = crate::record::check::check(&dir).unwrap();
+            assert!(
+                report.disagreements.is_empty(),
+                "cut at {cut:?}: {:?}",
+                report.disagreements
+            );
+            let s: Value =
+                serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
+                    .unwrap();
+            let want = if cut == Some(last) {
+                "reached"
+            } else {
+                "crashed"
+            };
+            assert_eq!(s["outcome"], want, "cut at {cut:?}: {s}");
+            assert_eq!(
+                s["crash"]["cause"], "SIGKILL",
+                "the crash is on record either way"
+            );
+            let ends = std::fs::read_to_string(dir.join("events.jsonl"))
+                .unwrap()
+                .lines()
+                .filter(|l| l.contains("\"kind\":\"end\""))
+                .count();
+            assert_eq!(ends, 1, "cut at {cut:?}: one end event");
+            std::fs::remove_dir_all(&dir).unwrap();
+        }
+        std::fs::remove_dir_all(&whole).unwrap();
     }
 
     #[test]

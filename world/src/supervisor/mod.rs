@@ -12,9 +12,10 @@
 //!   cleans its files);
 //! - sleeps in `waitpid` on the engine; its output, stdin and exit code pass through
 //!   unchanged when the engine exits by itself;
-//! - ignores a Ctrl-C from the terminal (the engine, in the same process group, gets its own
-//!   and stops the run), and passes a SIGINT sent to it alone (`kill -INT PID`) on to the
-//!   engine, once;
+//! - ignores a Ctrl-C (or a hangup) from the terminal: the engine, in the same process
+//!   group, gets its own and stops the run; and passes a SIGINT, SIGTERM or SIGHUP sent to
+//!   it alone (`kill PID`, `timeout`, a service manager) on to the engine, which stops the
+//!   run the same way ([`crate::signals`]) and exits with 128 + the signal;
 //! - when the engine dies of a signal, or of a panic (exit code 101, which `run` never
 //!   returns on purpose): stops every agent (SIGTERM, SIGKILL after
 //!   [`GRACE`]), reaps them, removes the run's iceoryx2 files, writes the run folder's
@@ -34,7 +35,7 @@ use std::io::{BufRead, BufReader, Write};
 use std::os::fd::{FromRawFd, RawFd};
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
+use std::sync::atomic::{AtomicI32, Ordering};
 use std::sync::{Mutex, OnceLock};
 use std::time::Duration;
 
@@ -55,8 +56,9 @@ static REPORT: OnceLock<Mutex<File>> = OnceLock::new();
 /// The engine's pid, for the supervisor's SIGINT handler (0 before it starts).
 static ENGINE: AtomicI32 = AtomicI32::new(0);
 
-/// A SIGINT for the engine that came before it started, passed on once it has.
-static PENDING: AtomicBool = AtomicBool::new(false);
+/// A stopping signal for the engine that came before it started (0: none), passed on once
+/// it has.
+static PENDING: AtomicI32 = AtomicI32::new(0);
 
 /// Runs `tether-world run` under a supervisor: in the supervising parent, starts the engine
 /// and returns its exit code when it is done (`Some`); in the engine, takes the pipe to the
@@ -79,8 +81,11 @@ pub fn supervise(run: &str) -> Option<i32> {
 
 /// In the engine: keeps the pipe's descriptor (closed on exec, so no agent holds it) and
 /// reports the run's name.
-fn engine_init(value: &str, run: &str) -> Result<(), String> {
-    let bad = |why: String| format!("{ENGINE_FD}={value:?}: {why}");
+fn engine_init(value: &str, run: &str) -> Result<(), SuperviseError> {
+    let bad = |why: String| SuperviseError::EngineFd {
+        value: value.to_string(),
+        why,
+    };
     let fd: RawFd = value
         .parse()
         .map_err(|_| bad("not a file descriptor number".to_string()))?;
@@ -178,46 +183,50 @@ impl Told {
     }
 }
 
-/// The SIGINT handler of the supervisor: a terminal's Ctrl-C (sent by the kernel to the
-/// whole group, the engine included) is left to the engine; a SIGINT sent to the supervisor
-/// alone by a process is passed on to the engine.
-extern "C" fn on_sigint(_: libc::c_int, info: *mut libc::siginfo_t, _: *mut libc::c_void) {
+/// The handler of SIGINT, SIGTERM and SIGHUP in the supervisor: one from the terminal (sent
+/// by the kernel to the whole group, the engine included) is left to the engine; one sent
+/// to the supervisor alone by a process is passed on to the engine, or kept until it has
+/// started.
+extern "C" fn on_signal(signal: libc::c_int, info: *mut libc::siginfo_t, _: *mut libc::c_void) {
     // SAFETY: the kernel passes a valid siginfo to an SA_SIGINFO handler; kill is
     // async-signal-safe.
     unsafe {
         if (*info).si_code == libc::SI_USER {
             match ENGINE.load(Ordering::SeqCst) {
-                0 => PENDING.store(true, Ordering::SeqCst),
+                0 => PENDING.store(signal, Ordering::SeqCst),
                 engine => {
-                    libc::kill(engine, libc::SIGINT);
+                    libc::kill(engine, signal);
                 }
             }
         }
     }
 }
 
-/// Installs [`on_sigint`] (restarting interrupted calls).
-fn handle_sigint() -> Result<(), String> {
-    // SAFETY: a zeroed sigaction with a handler of the SA_SIGINFO signature.
-    let rc = unsafe {
-        let mut sa: libc::sigaction = std::mem::zeroed();
-        sa.sa_sigaction = on_sigint as *const () as usize;
-        sa.sa_flags = libc::SA_SIGINFO | libc::SA_RESTART;
-        libc::sigemptyset(&mut sa.sa_mask);
-        libc::sigaction(libc::SIGINT, &sa, std::ptr::null_mut())
-    };
-    if rc != 0 {
-        return Err(format!(
-            "cannot handle SIGINT: {}",
-            std::io::Error::last_os_error()
-        ));
+/// Installs [`on_signal`] for the signals that stop a run (restarting interrupted calls:
+/// the supervisor's waits go on).
+fn handle_signals() -> Result<(), SuperviseError> {
+    for signal in crate::signals::STOPPING {
+        // SAFETY: a zeroed sigaction with a handler of the SA_SIGINFO signature.
+        let rc = unsafe {
+            let mut sa: libc::sigaction = std::mem::zeroed();
+            sa.sa_sigaction = on_signal as *const () as usize;
+            sa.sa_flags = libc::SA_SIGINFO | libc::SA_RESTART;
+            libc::sigemptyset(&mut sa.sa_mask);
+            libc::sigaction(signal, &sa, std::ptr::null_mut())
+        };
+        if rc != 0 {
+            return Err(SuperviseError::Os(
+                "cannot handle the stopping signals",
+                std::io::Error::last_os_error(),
+            ));
+        }
     }
     Ok(())
 }
 
 /// The supervising parent: starts the engine, waits for it, and records its death.
-fn parent() -> Result<i32, String> {
-    let os = |what: &str| format!("{what}: {}", std::io::Error::last_os_error());
+fn parent() -> Result<i32, SuperviseError> {
+    let os = |what: &'static str| SuperviseError::Os(what, std::io::Error::last_os_error());
     // SAFETY: prctl with an integer argument; it changes only this process.
     if unsafe { libc::prctl(libc::PR_SET_CHILD_SUBREAPER, 1, 0, 0, 0) } != 0 {
         return Err(os("cannot become the agents' subreaper"));
@@ -229,51 +238,18 @@ fn parent() -> Result<i32, String> {
     }
     // SAFETY: both descriptors were just made and are owned here.
     let (read, write) = unsafe { (File::from_raw_fd(fds[0]), File::from_raw_fd(fds[1])) };
-    let exe = std::env::current_exe()
-        .map_err(|e| format!("cannot find the tether-world binary to start the engine: {e}"))?;
-    let mut argv = std::env::args_os();
-    let mut cmd = std::process::Command::new(&exe);
-    if let Some(zero) = argv.next() {
-        cmd.arg0(zero);
-    }
-    cmd.args(argv).env(ENGINE_FD, fds[1].to_string());
-    // SAFETY: getpid is async-signal-safe.
-    let me = unsafe { libc::getpid() };
-    let w = fds[1];
-    // SAFETY: only async-signal-safe calls between fork and exec.
-    unsafe {
-        cmd.pre_exec(move || {
-            // the pipe's write end is the one descriptor the engine inherits
-            if libc::fcntl(w, libc::F_SETFD, 0) != 0 {
-                return Err(std::io::Error::last_os_error());
-            }
-            // a killed supervisor takes the engine with it; if it is already gone, so is
-            // the engine
-            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL, 0, 0, 0);
-            if libc::getppid() != me {
-                libc::raise(libc::SIGKILL);
-            }
-            let mut none: libc::sigset_t = std::mem::zeroed();
-            libc::sigemptyset(&mut none);
-            libc::sigprocmask(libc::SIG_SETMASK, &none, std::ptr::null_mut());
-            Ok(())
-        });
-    }
-    handle_sigint()?;
-    let mut engine = cmd
-        .spawn()
-        .map_err(|e| format!("cannot start the world engine {}: {e}", exe.display()))?;
+    handle_signals()?;
+    let mut engine = spawn_engine(fds[1])?;
     ENGINE.store(engine.id() as i32, Ordering::SeqCst);
-    if PENDING.swap(false, Ordering::SeqCst) {
+    let pending = PENDING.swap(0, Ordering::SeqCst);
+    if pending != 0 {
         // SAFETY: a signal to our own child.
-        unsafe { libc::kill(engine.id() as libc::pid_t, libc::SIGINT) };
+        unsafe { libc::kill(engine.id() as libc::pid_t, pending) };
     }
     drop(write);
     reap::block_sigchld()?;
     let reader = std::thread::spawn(move || Told::read(read));
-    let status = engine
-        .wait()
-        .map_err(|e| format!("cannot wait for the world engine: {e}"))?;
+    let status = engine.wait().map_err(SuperviseError::Wait)?;
     ENGINE.store(0, Ordering::SeqCst);
     let death = match (status.code(), status.signal()) {
         (Some(crash::PANIC), _) => crash::Death::Panic,
@@ -283,6 +259,55 @@ fn parent() -> Result<i32, String> {
     let stopped = reap::stop_children(GRACE);
     // every holder of the pipe is gone now: the reader has seen all the engine said
     let told = reader.join().unwrap_or_default();
+    record_death(death, &told, stopped);
+    Ok(CRASHED)
+}
+
+/// Starts the engine: this binary again with the same arguments, the pipe's write end
+/// `pipe` its one inherited descriptor, dying with its supervisor, and the stopping signals
+/// held (blocked) until it takes them itself ([`crate::signals::install`]), so none can kill
+/// it while it starts.
+fn spawn_engine(pipe: RawFd) -> Result<std::process::Child, SuperviseError> {
+    let exe = std::env::current_exe().map_err(SuperviseError::Exe)?;
+    let mut argv = std::env::args_os();
+    let mut cmd = std::process::Command::new(&exe);
+    if let Some(zero) = argv.next() {
+        cmd.arg0(zero);
+    }
+    cmd.args(argv).env(ENGINE_FD, pipe.to_string());
+    // SAFETY: getpid is async-signal-safe.
+    let me = unsafe { libc::getpid() };
+    // SAFETY: only async-signal-safe calls between fork and exec.
+    unsafe {
+        cmd.pre_exec(move || {
+            // the pipe's write end is the one descriptor the engine inherits
+            if libc::fcntl(pipe, libc::F_SETFD, 0) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            // a killed supervisor takes the engine with it; if it is already gone, so is
+            // the engine
+            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL, 0, 0, 0);
+            if libc::getppid() != me {
+                libc::raise(libc::SIGKILL);
+            }
+            let mut held: libc::sigset_t = std::mem::zeroed();
+            libc::sigemptyset(&mut held);
+            for signal in crate::signals::STOPPING {
+                libc::sigaddset(&mut held, signal);
+            }
+            libc::sigprocmask(libc::SIG_SETMASK, &held, std::ptr::null_mut());
+            Ok(())
+        });
+    }
+    cmd.spawn().map_err(|source| SuperviseError::Spawn {
+        exe: exe.display().to_string(),
+        source,
+    })
+}
+
+/// After the engine's `death`: removes the run's iceoryx2 files, completes its folder as
+/// `crashed` (if it had one), and says so on stderr; `stopped` agents were stopped.
+fn record_death(death: crash::Death, told: &Told, stopped: usize) {
     let removed = told.run.as_deref().map_or(0, |run| {
         tether_common::ipc::remove_run_files(run).unwrap_or(0)
     });
@@ -302,7 +327,36 @@ fn parent() -> Result<i32, String> {
         "tether-world: the world engine died of {name} {after}; {stopped} agent processes \
          stopped, {removed} iceoryx2 files removed; {record}"
     );
-    Ok(CRASHED)
+}
+
+/// Why the supervisor could not run its engine.
+#[derive(Debug, thiserror::Error)]
+pub enum SuperviseError {
+    /// The pipe's descriptor the engine was given is not one.
+    #[error("{ENGINE_FD}={value:?}: {why}")]
+    EngineFd {
+        /// The variable's value.
+        value: String,
+        /// What is wrong with it.
+        why: String,
+    },
+    /// A system call of the supervisor failed.
+    #[error("{0}: {1}")]
+    Os(&'static str, #[source] std::io::Error),
+    /// This binary cannot be found to start the engine.
+    #[error("cannot find the tether-world binary to start the engine: {0}")]
+    Exe(#[source] std::io::Error),
+    /// The engine would not start.
+    #[error("cannot start the world engine {exe}: {source}")]
+    Spawn {
+        /// The binary.
+        exe: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// Waiting for the engine failed.
+    #[error("cannot wait for the world engine: {0}")]
+    Wait(#[source] std::io::Error),
 }
 
 #[cfg(test)]

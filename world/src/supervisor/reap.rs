@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 /// Blocks SIGCHLD in the calling thread (and the threads it starts), so that
 /// [`stop_children`] can sleep in `sigtimedwait` until a child exits. Call before starting
 /// any other thread; the engine unblocks it before its `exec`.
-pub(super) fn block_sigchld() -> Result<(), String> {
+pub(super) fn block_sigchld() -> Result<(), super::SuperviseError> {
     // SAFETY: a sigset built with sigemptyset/sigaddset, passed to pthread_sigmask.
     let rc = unsafe {
         let mut set: libc::sigset_t = std::mem::zeroed();
@@ -15,9 +15,9 @@ pub(super) fn block_sigchld() -> Result<(), String> {
         libc::pthread_sigmask(libc::SIG_BLOCK, &set, std::ptr::null_mut())
     };
     if rc != 0 {
-        return Err(format!(
-            "cannot block SIGCHLD: {}",
-            std::io::Error::from_raw_os_error(rc)
+        return Err(super::SuperviseError::Os(
+            "cannot block SIGCHLD",
+            std::io::Error::from_raw_os_error(rc),
         ));
     }
     Ok(())

@@ -102,16 +102,28 @@ impl Children {
         // Its own process group: a Ctrl-C on the terminal reaches the world only, which then
         // stops the flock in order.
         std::os::unix::process::CommandExt::process_group(&mut cmd, 0);
-        if let Some(cpus) = &self.cpus {
-            let cpu = super::affinity::cpu_of(id, cpus);
-            // SAFETY: between fork and exec the closure only makes the sched_setaffinity
-            // syscall (async-signal-safe, no allocation); a CPU it cannot take is no error.
-            unsafe {
-                std::os::unix::process::CommandExt::pre_exec(&mut cmd, move || {
+        let cpu = self
+            .cpus
+            .as_ref()
+            .map(|cpus| super::affinity::cpu_of(id, cpus));
+        // SAFETY: getpid is async-signal-safe.
+        let world = unsafe { libc::getpid() };
+        // SAFETY: between fork and exec the closure only makes the prctl, getppid, raise and
+        // sched_setaffinity syscalls (async-signal-safe, no allocation); a CPU it cannot
+        // take is no error.
+        unsafe {
+            std::os::unix::process::CommandExt::pre_exec(&mut cmd, move || {
+                // the agent dies with the world (a killed supervisor takes the engine, and
+                // so every agent, down at once); if the world is already gone, so is it
+                libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL, 0, 0, 0);
+                if libc::getppid() != world {
+                    libc::raise(libc::SIGKILL);
+                }
+                if let Some(cpu) = cpu {
                     super::affinity::pin(cpu);
-                    Ok(())
-                });
-            }
+                }
+                Ok(())
+            });
         }
         let child = cmd
             .stdin(Stdio::null())
