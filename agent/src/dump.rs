@@ -107,9 +107,22 @@ pub struct ProblemDump {
 }
 
 impl ProblemDump {
-    /// Appends to `path` (created if missing: a restarted follower continues its file).
+    /// Appends to `path` (created if missing: a restarted follower continues its file); a
+    /// path that is a symlink or anything but a regular file is refused (never opened for
+    /// writing, so a FIFO cannot block the agent).
     pub fn open(path: &Path) -> std::io::Result<Self> {
-        let file = OpenOptions::new().create(true).append(true).open(path)?;
+        use std::os::unix::fs::OpenOptionsExt;
+        let file = OpenOptions::new()
+            .create(true)
+            .append(true)
+            .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
+            .open(path)?;
+        if !file.metadata()?.is_file() {
+            return Err(std::io::Error::other(format!(
+                "{}: not a regular file",
+                path.display()
+            )));
+        }
         Ok(Self {
             out: BufWriter::new(file),
             failed: false,

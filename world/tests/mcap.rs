@@ -320,12 +320,12 @@ fn a_bad_run_folder_or_an_unwritable_file_fails_with_one_line_naming_it() {
     );
     let blocker = t.join("blocker");
     std::fs::write(&blocker, "a regular file\n").unwrap();
-    for bad in [blocker.join("out.mcap"), t.dir().to_path_buf()] {
-        export_fails(
-            &run,
-            &bad,
-            &format!("--mcap {}: cannot write", bad.display()),
-        );
+    let folder = t.dir().to_path_buf();
+    for (bad, why) in [
+        (blocker.join("out.mcap"), "cannot write"),
+        (folder, "is a folder, not a regular file"),
+    ] {
+        export_fails(&run, &bad, &format!("--mcap {}: {why}", bad.display()));
     }
     // `run --mcap` to an unwritable file fails before the run: no run folder
     let never = t.join("never");

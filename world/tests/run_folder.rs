@@ -224,3 +224,128 @@ fn world_json_and_problems_jsonl_hold_the_c1_in_force_and_its_rule() {
     assert_eq!(world["c1"]["value"], world["params"]["c1"]);
     assert!(world["c1"].get("rule").is_none());
 }
+
+/// A node of `kind` made at `path` by the test itself: a FIFO, or (as root only) a
+/// character device like /dev/null; `None` (with the reason printed) when it cannot be made.
+fn node(path: &Path, char_device: bool) -> Option<()> {
+    let c = std::ffi::CString::new(path.as_os_str().as_encoded_bytes()).unwrap();
+    // SAFETY: mkfifo/mknod on a NUL-terminated path of the test's own folder.
+    let rc = unsafe {
+        if char_device {
+            libc::mknod(c.as_ptr(), libc::S_IFCHR | 0o666, libc::makedev(1, 3))
+        } else {
+            libc::mkfifo(c.as_ptr(), 0o644)
+        }
+    };
+    if rc != 0 {
+        eprintln!(
+            "skipped a {}: cannot make one here ({}; a character device needs root)",
+            if char_device {
+                "character device"
+            } else {
+                "FIFO"
+            },
+            std::io::Error::last_os_error()
+        );
+        return None;
+    }
+    Some(())
+}
+
+#[test]
+fn an_output_that_is_a_device_or_a_fifo_is_refused_and_never_touched() {
+    use std::os::unix::fs::FileTypeExt;
+    let t = TempRun::new("nodes");
+    for (name, char_device, kind) in [
+        ("fifo", false, "a FIFO"),
+        ("null", true, "a character device"),
+    ] {
+        let path = t.join(name);
+        if node(&path, char_device).is_none() {
+            continue;
+        }
+        let still = || {
+            let ft = std::fs::symlink_metadata(&path)
+                .expect("the node stays")
+                .file_type();
+            if char_device {
+                ft.is_char_device()
+            } else {
+                ft.is_fifo()
+            }
+        };
+        // --mcap: refused before the first step, nothing written
+        let out = t.join(format!("run-{name}"));
+        let o = short_run(&t, &out).args(["--mcap"]).arg(&path).output();
+        let e = assert_one_line_failure(&o, "--mcap onto a node");
+        assert!(e.contains(&format!("is {kind}, not a regular file")), "{e}");
+        assert!(!out.exists(), "no run folder");
+        assert!(still(), "--mcap: {kind} stays");
+        // --trace, the same
+        let o = short_run(&t, &out).args(["--trace"]).arg(&path).output();
+        let e = assert_one_line_failure(&o, "--trace onto a node");
+        assert!(e.contains(kind), "{e}");
+        assert!(still(), "--trace: {kind} stays");
+        // export onto it
+        let done = t.join("done");
+        if !done.exists() {
+            short_run(&t, &done).succeeds();
+        }
+        let o = WorldCmd::new(["export"])
+            .arg(&done)
+            .arg("--mcap")
+            .arg(&path)
+            .output();
+        let e = assert_one_line_failure(&o, "export onto a node");
+        assert!(e.contains(kind), "{e}");
+        assert!(still(), "export: {kind} stays");
+        // --out a node: not a folder
+        let o = short_run(&t, &path).output();
+        let e = assert_one_line_failure(&o, "--out a node");
+        assert!(e.contains(&format!("is {kind}, not a folder")), "{e}");
+        assert!(still(), "--out: {kind} stays");
+    }
+}
+
+#[test]
+fn trace_and_mcap_may_not_name_a_file_of_the_run_folder() {
+    let t = TempRun::new("inside");
+    let out = t.join("run");
+    short_run(&t, &out).succeeds();
+    let before = std::fs::read(out.join("trajectory.csv")).unwrap();
+    for flag in ["--trace", "--mcap"] {
+        let o = short_run(&t, &out)
+            .force()
+            .arg(flag)
+            .arg(out.join("trajectory.csv"))
+            .output();
+        let e = assert_one_line_failure(&o, flag);
+        assert!(e.contains("inside the run folder"), "{e}");
+        assert_eq!(
+            std::fs::read(out.join("trajectory.csv")).unwrap(),
+            before,
+            "{flag}"
+        );
+    }
+    let o = WorldCmd::new(["check"]).arg(&out).succeeds();
+    assert!(stdout(&o).contains("ok:"), "{}", describe(&o));
+}
+
+#[test]
+fn a_scenario_name_that_would_lead_out_of_runs_is_refused() {
+    let t = TempRun::new("names");
+    for bad in ["../escape", "/tmp/abs", "a b", "..", ""] {
+        let o = WorldCmd::run(fixture("good/short.toml"))
+            .inprocess()
+            .quiet()
+            .set(&format!("name={bad:?}"))
+            .cwd(t.dir())
+            .output();
+        let e = assert_one_line_failure(&o, bad);
+        assert!(
+            e.contains("name: ") && e.contains("letters, digits, - and _"),
+            "{bad}: {e}"
+        );
+    }
+    assert!(!t.join("runs").exists() && !t.dir().parent().unwrap().join("escape").exists());
+}

@@ -312,3 +312,124 @@ fn a_field_error_has_the_line_the_file_writes_and_none_for_a_set_value() {
         .to_string();
     assert!(e.starts_with("t.toml:1: params.d_c:"), "{e}");
 }
+
+#[test]
+fn a_device_a_fifo_or_a_huge_file_is_refused_at_once_as_scenario_or_sweep() {
+    let t = TempRun::new("inputs");
+    let fifo = t.join("scenario.toml");
+    let c = std::ffi::CString::new(fifo.as_os_str().as_encoded_bytes()).unwrap();
+    // SAFETY: mkfifo on a NUL-terminated path of the test's own folder.
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o644) }, 0);
+    let huge = t.join("huge.toml");
+    std::fs::write(&huge, vec![b'#'; (4 << 20) + 1]).unwrap();
+    let cases = [
+        (
+            "/dev/zero".to_string(),
+            "is a character device, not a regular file",
+        ),
+        (fifo.display().to_string(), "is a FIFO, not a regular file"),
+        (huge.display().to_string(), "more than 4194304 bytes"),
+    ];
+    for (file, why) in &cases {
+        // (a FIFO would block a reader and /dev/zero never end one: each is refused unread)
+        let o = WorldCmd::validate([file]).output();
+        assert_eq!(o.status.code(), Some(1), "{}", describe(&o));
+        let out = stdout(&o);
+        assert!(
+            out.starts_with("error ") && out.contains(why),
+            "{file}: {out}"
+        );
+        let o = WorldCmd::run(file)
+            .inprocess()
+            .quiet()
+            .cwd(t.dir())
+            .output();
+        let e = assert_one_line_failure(&o, file);
+        assert!(e.contains(why), "run {file}: {e}");
+        let o = WorldCmd::new(["sweep"])
+            .arg(file)
+            .args(["--out"])
+            .arg(t.join("sw"))
+            .output();
+        let e = assert_one_line_failure(&o, file);
+        assert!(e.contains(why), "sweep {file}: {e}");
+    }
+}
+
+#[test]
+fn a_sweep_over_the_cap_of_cases_is_refused_before_any_case_is_made() {
+    let t = TempRun::new("bigsweep");
+    let file = t.join("big.toml");
+    // 100 x 100 x 100 = 10^6 cases
+    let axis = |name: &str| {
+        let values: Vec<String> = (0..100)
+            .map(|k| format!("{}", 0.2 + k as f64 * 1e-4))
+            .collect();
+        format!(
+            "[[axis]]\nname = \"{name}\"\nkey = \"corridor.half_width\"\nvalues = [{}]\n",
+            values.join(", ")
+        )
+    };
+    std::fs::write(
+        &file,
+        format!(
+            "base = \"fig3-13\"\n{}{}{}",
+            axis("a"),
+            axis("b"),
+            axis("c")
+        ),
+    )
+    .unwrap();
+    let started = std::time::Instant::now();
+    let o = WorldCmd::validate([&file]).output();
+    assert_eq!(o.status.code(), Some(1), "{}", describe(&o));
+    assert!(
+        stdout(&o).contains("more than 100000 cases, the most a sweep may have"),
+        "{}",
+        describe(&o)
+    );
+    eprintln!("a sweep of 10^6 cases refused in {:?}", started.elapsed());
+}
+
+#[test]
+fn solver_settings_out_of_range_are_refused_naming_the_setting() {
+    let t = TempRun::new("settings");
+    let dump = t.join("problems.jsonl");
+    std::fs::write(&dump, "").unwrap();
+    for (json, field) in [
+        (r#"{"trust_radius":-1}"#, "solver.trust_radius = -1"),
+        (r#"{"max_iterations":0}"#, "solver.max_iterations = 0"),
+        (
+            r#"{"clarabel_tolerance":2}"#,
+            "solver.clarabel_tolerance = 2",
+        ),
+    ] {
+        for flag in ["--settings", "--baseline"] {
+            let o = WorldCmd::new(["resolve"])
+                .arg(&dump)
+                .args([flag, json])
+                .output();
+            // a usage error, as every flag's bad value is
+            assert_eq!(o.status.code(), Some(2), "{}", describe(&o));
+            let e = stderr(&o);
+            assert!(e.contains(field), "{flag} {json}: {e}");
+            assert_no_panic(&e, json);
+        }
+    }
+}
+
+#[test]
+fn a_horizon_past_its_cap_is_refused_before_anything_is_allocated() {
+    let o = WorldCmd::validate(["fig3-13"]).output();
+    assert!(o.status.success());
+    let o = WorldCmd::run("fig3-13")
+        .inprocess()
+        .quiet()
+        .set("params.horizon=4294967297")
+        .output();
+    let e = assert_one_line_failure(&o, "horizon");
+    assert!(
+        e.contains("params.horizon = 4294967297 must be from 1 to 20"),
+        "{e}"
+    );
+}

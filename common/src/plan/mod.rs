@@ -15,7 +15,7 @@ pub mod solver;
 
 pub use briefing::Briefing;
 pub use faults::{Detection, FaultKind, FaultPlan, FaultPolicy, Injection, Kill, PlannedFault};
-pub use solver::SolverSettings;
+pub use solver::{SettingsError, SolverSettings, MAX_SOLVER_ITERATIONS};
 
 use crate::AgentId;
 use serde::{Deserialize, Serialize};
@@ -163,6 +163,9 @@ pub enum PlanError {
     /// Only the MPC solves problems to dump.
     #[error("--dump-problems dumps MPC problems: the gradient controller solves none")]
     DumpNeedsMpc,
+    /// A solver setting out of its range.
+    #[error(transparent)]
+    Solver(#[from] SettingsError),
     /// A fault names an agent the run does not have.
     #[error("--{flag} {agent}@{step}: no agent {agent} in this run (ids 1..={agents})")]
     NoSuchAgent {
@@ -206,6 +209,7 @@ impl RunPlan {
     /// on agents that exist, a restart hold only with restarts, problem dumps only from the
     /// MPC.
     pub fn validate(&self, agents: usize) -> Result<(), PlanError> {
+        self.solver.validate()?;
         if self.mode == Mode::Inprocess && self.has_faults() {
             return Err(PlanError::FaultsNeedProcesses);
         }

@@ -2,6 +2,7 @@
 //! [`crate::Params`]); these choose how the MPC step is solved.
 
 use serde::{Deserialize, Serialize};
+use thiserror::Error;
 
 /// How the MPC step (3.27)-(3.28) is solved: sequential convex programming with a trust
 /// region, each convex subproblem solved by Clarabel. Every field has a default; in a file,
@@ -87,9 +88,144 @@ impl Default for SolverSettings {
     }
 }
 
+/// Most SCP iterations, or Clarabel iterations, a solve may ask for: far above what a step
+/// needs (the defaults are 20 and 50), low enough that a solve always ends.
+pub const MAX_SOLVER_ITERATIONS: u32 = 10_000;
+
+/// A solver setting out of its range, named with its value, in the style of
+/// [`crate::ParamsError`].
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SettingsError {
+    /// A length, tolerance or weight that must be a positive finite number.
+    #[error("solver.{field} = {value} must be a positive finite number")]
+    NotPositive {
+        /// The setting.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// A margin that must be finite and not negative.
+    #[error("solver.{field} = {value} must be a finite number, 0 or more")]
+    Negative {
+        /// The setting.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// An iteration limit out of range.
+    #[error("solver.{field} = {value} must be from 1 to {MAX_SOLVER_ITERATIONS}")]
+    Iterations {
+        /// The setting.
+        field: &'static str,
+        /// Its value.
+        value: u32,
+    },
+    /// The trust region's floor above its start.
+    #[error("solver.min_trust_radius = {min} must be below solver.trust_radius = {start}")]
+    TrustRadii {
+        /// `min_trust_radius`.
+        min: f64,
+        /// `trust_radius`.
+        start: f64,
+    },
+    /// Clarabel's tolerance at 1 or more accepts anything.
+    #[error("solver.clarabel_tolerance = {0} must be below 1")]
+    Tolerance(f64),
+}
+
+impl SolverSettings {
+    /// Checks every setting's range; the first one out of it is returned.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        let positive = [
+            ("max_step", self.max_step),
+            ("trust_radius", self.trust_radius),
+            ("min_trust_radius", self.min_trust_radius),
+            ("step_tolerance", self.step_tolerance),
+            ("decrease_tolerance", self.decrease_tolerance),
+            ("soft_penalty", self.soft_penalty),
+            ("clarabel_tolerance", self.clarabel_tolerance),
+        ];
+        for (field, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(SettingsError::NotPositive { field, value });
+            }
+        }
+        for (field, value) in [
+            ("constraint_backoff", self.constraint_backoff),
+            ("relevance_margin", self.relevance_margin),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(SettingsError::Negative { field, value });
+            }
+        }
+        for (field, value) in [
+            ("max_iterations", self.max_iterations),
+            ("clarabel_max_iterations", self.clarabel_max_iterations),
+        ] {
+            if !(1..=MAX_SOLVER_ITERATIONS).contains(&value) {
+                return Err(SettingsError::Iterations { field, value });
+            }
+        }
+        if self.min_trust_radius >= self.trust_radius {
+            return Err(SettingsError::TrustRadii {
+                min: self.min_trust_radius,
+                start: self.trust_radius,
+            });
+        }
+        if self.clarabel_tolerance >= 1.0 {
+            return Err(SettingsError::Tolerance(self.clarabel_tolerance));
+        }
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_setting_out_of_range_is_named_with_its_value() {
+        assert!(SolverSettings::default().validate().is_ok());
+        let bad = |f: fn(&mut SolverSettings)| {
+            let mut s = SolverSettings::default();
+            f(&mut s);
+            s.validate().unwrap_err()
+        };
+        assert_eq!(
+            bad(|s| s.trust_radius = -1.0).to_string(),
+            "solver.trust_radius = -1 must be a positive finite number"
+        );
+        assert_eq!(
+            bad(|s| s.max_iterations = 0),
+            SettingsError::Iterations {
+                field: "max_iterations",
+                value: 0
+            }
+        );
+        assert!(matches!(
+            bad(|s| s.max_step = f64::NAN),
+            SettingsError::NotPositive {
+                field: "max_step",
+                ..
+            }
+        ));
+        assert!(matches!(
+            bad(|s| s.relevance_margin = -0.1),
+            SettingsError::Negative { .. }
+        ));
+        assert!(matches!(
+            bad(|s| s.clarabel_max_iterations = 1_000_000),
+            SettingsError::Iterations { .. }
+        ));
+        assert!(matches!(
+            bad(|s| s.min_trust_radius = 0.5),
+            SettingsError::TrustRadii { .. }
+        ));
+        assert_eq!(
+            bad(|s| s.clarabel_tolerance = 2.0),
+            SettingsError::Tolerance(2.0)
+        );
+    }
 
     #[test]
     fn defaults_fill_missing_keys_and_unknown_keys_are_rejected() {

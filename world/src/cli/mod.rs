@@ -168,7 +168,10 @@ pub enum Command {
 
 /// `--settings` and `--baseline`: solver settings as JSON.
 fn parse_solver_settings(s: &str) -> Result<SolverSettings, String> {
-    serde_json::from_str(s).map_err(|e| format!("solver settings {s:?}: {e}"))
+    let settings: SolverSettings =
+        serde_json::from_str(s).map_err(|e| format!("solver settings {s:?}: {e}"))?;
+    settings.validate().map_err(|e| e.to_string())?;
+    Ok(settings)
 }
 
 /// Arguments of `tether-world run`.
@@ -502,7 +505,8 @@ fn validate_sweep(f: &str) -> bool {
 fn validate(files: &[String]) -> i32 {
     let mut failed = 0;
     for f in files {
-        let text = std::fs::read_to_string(f).unwrap_or_default();
+        // (a file that cannot be read, or a preset's name, is no sweep: `load` says why)
+        let text = crate::input::read_text(Path::new(f)).unwrap_or_default();
         if crate::study::sweep::is_sweep(&text) {
             failed += usize::from(!validate_sweep(f));
             continue;

@@ -22,6 +22,10 @@ use tether_common::{Mode, RunPlan, SolverSettings};
 pub fn run(args: &RunArgs) -> Result<(Summary, PathBuf), Failed> {
     let scenario = load(&args.scenario, &args.overrides)?;
     let plan = args.plan(&scenario);
+    if let Some(path) = &args.mcap {
+        // before the first step: a file that cannot be written is found now, not after the run
+        crate::output::writable_file("--mcap", path).map_err(|e| e.to_string())?;
+    }
     let numbered = args.out.is_none();
     let dir = match &args.out {
         Some(out) => out.clone(),
@@ -30,8 +34,12 @@ pub fn run(args: &RunArgs) -> Result<(Summary, PathBuf), Failed> {
         }
     };
     if let Some(path) = &args.mcap {
-        // before the first step: a file that cannot be written is found now, not after the run
-        crate::output::writable_file("--mcap", path).map_err(|e| e.to_string())?;
+        if let Err(e) = crate::output::refuse_inside("--mcap", path, &dir) {
+            if numbered {
+                let _ = std::fs::remove_dir(&dir);
+            }
+            return Err(e.to_string().into());
+        }
     }
     let output = Output {
         dir: dir.clone(),

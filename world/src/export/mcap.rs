@@ -17,7 +17,7 @@ const JSON_SCHEMA: &str = "jsonschema";
 /// An open MCAP writer with the file's name for its errors and a sequence per channel.
 struct Out<'a> {
     file: &'a Path,
-    writer: mcap::Writer<BufWriter<File>>,
+    writer: mcap::Writer<&'a mut BufWriter<File>>,
     sequences: BTreeMap<u16, u32>,
     messages: u64,
 }
@@ -130,19 +130,17 @@ fn write_all(out: &mut Out, playback: &Playback, dir: &Path) -> Result<(), Expor
 }
 
 /// Writes `playback`, the run folder `dir` read back, as MCAP to `file` (created or
-/// replaced); a file left half-written by an error is removed.
+/// replaced whole: written beside it and renamed into place, so that an error leaves
+/// `file` as it was; one that is not a regular file is refused untouched).
 pub fn write(playback: &Playback, dir: &Path, file: &Path) -> Result<Exported, ExportError> {
     let fail = |source: std::io::Error| ExportError::Write {
         file: file.to_path_buf(),
         source,
     };
-    if file.is_dir() {
-        return Err(fail(std::io::Error::other("is a folder")));
-    }
-    let handle = File::create(file).map_err(fail)?;
+    let mut atomic = crate::output::AtomicFile::create("--mcap", file)?;
     let options = mcap::WriteOptions::new().compression(None).profile("");
     let writer = options
-        .create(BufWriter::new(handle))
+        .create(atomic.writer())
         .map_err(|source| ExportError::Mcap {
             file: file.to_path_buf(),
             source,
@@ -153,16 +151,11 @@ pub fn write(playback: &Playback, dir: &Path, file: &Path) -> Result<Exported, E
         sequences: BTreeMap::new(),
         messages: 0,
     };
-    let done = write_all(&mut out, playback, dir).and_then(|()| {
-        out.writer.finish().map_err(|e| out.fail(e))?;
-        Ok(())
-    });
+    write_all(&mut out, playback, dir)?;
+    out.writer.finish().map_err(|e| out.fail(e))?;
     let messages = out.messages;
     drop(out);
-    if let Err(e) = done {
-        let _ = std::fs::remove_file(file);
-        return Err(e);
-    }
+    atomic.commit()?;
     let bytes = std::fs::metadata(file).map_err(fail)?.len();
     Ok(Exported {
         steps: playback.steps.len(),

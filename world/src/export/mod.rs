@@ -48,6 +48,9 @@ pub enum ExportError {
     /// The run folder cannot be read back.
     #[error(transparent)]
     Read(#[from] crate::record::ReadError),
+    /// The file is refused, or cannot be made beside its target.
+    #[error(transparent)]
+    Output(#[from] crate::output::OutputError),
     /// The file cannot be written.
     #[error("--mcap {}: cannot write: {source}", file.display())]
     Write {

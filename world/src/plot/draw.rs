@@ -106,7 +106,8 @@ pub(super) fn render(
         draw(&root).map_err(|e| PlotError::new(path, format!("cannot draw: {e}")))?;
         root.present().map_err(|e| PlotError::new(path, e))?;
     }
-    std::fs::write(path, svg).map_err(|e| PlotError::new(path, format!("cannot write: {e}")))
+    crate::output::write_file("figure", path, svg.as_bytes())
+        .map_err(|e| PlotError::new(path, format!("cannot write: {e}")))
 }
 
 /// The mesh of `chart`, ready to draw: light grid lines in `grid`, tick labels at `size` px,

@@ -84,13 +84,8 @@ pub enum PlotSweepError {
     #[error(transparent)]
     Plot(#[from] PlotError),
     /// `table31.md` could not be written.
-    #[error("{}: {source}", path.display())]
-    Write {
-        /// The file.
-        path: PathBuf,
-        /// Why.
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Write(#[from] crate::output::OutputError),
 }
 
 /// One row of `results.csv`.
@@ -290,10 +285,7 @@ fn thesis_figures(dir: &Path, cases: &[Case]) -> Result<Vec<PathBuf>, PlotSweepE
         &figure(&g, steps),
     )?;
     let c = dir.join("table31.md");
-    std::fs::write(&c, table31(cases)).map_err(|source| PlotSweepError::Write {
-        path: c.clone(),
-        source,
-    })?;
+    crate::output::write_file("table", &c, table31(cases).as_bytes())?;
     Ok(vec![a, b, c])
 }
 

@@ -4,6 +4,7 @@
 //! caller's to write, once the folder is complete ([`crate::run`]).
 
 use crate::outcome::RunEnd;
+use crate::output::{check_file, write_file, AtomicFile};
 use crate::record::latency::Profile;
 use crate::record::summary::{Summary, SummaryBuilder};
 use crate::record::world_file::{self, WorldFile};
@@ -30,6 +31,16 @@ pub enum RunFolderError {
     Occupied(PathBuf),
     /// The folder or a file in it cannot be written.
     Io(PathBuf, io::Error),
+    /// The run folder's path is something else than a folder.
+    NotAFolder(PathBuf, &'static str),
+    /// A file of the folder is refused (it is not a regular file).
+    Output(crate::output::OutputError),
+}
+
+impl From<crate::output::OutputError> for RunFolderError {
+    fn from(e: crate::output::OutputError) -> Self {
+        Self::Output(e)
+    }
 }
 
 impl std::fmt::Display for RunFolderError {
@@ -41,6 +52,12 @@ impl std::fmt::Display for RunFolderError {
                 p.display()
             ),
             Self::Io(p, e) => write!(f, "{}: cannot write: {e}", p.display()),
+            Self::NotAFolder(p, kind) => write!(
+                f,
+                "{}: is {kind}, not a folder: give a folder for the run (--out)",
+                p.display()
+            ),
+            Self::Output(e) => write!(f, "{e}"),
         }
     }
 }
@@ -58,6 +75,12 @@ pub fn refuse_occupied(dir: &Path, force: bool) -> Result<(), RunFolderError> {
 /// Checks that `dir` can take a run: creates it, refuses one that holds another run unless
 /// `force`, and proves it writable.
 pub fn prepare(dir: &Path, force: bool) -> Result<(), RunFolderError> {
+    if let Ok(meta) = std::fs::metadata(dir) {
+        if !meta.is_dir() {
+            let kind = crate::output::kind_of(&meta);
+            return Err(RunFolderError::NotAFolder(dir.to_path_buf(), kind));
+        }
+    }
     refuse_occupied(dir, force)?;
     std::fs::create_dir_all(dir).map_err(|e| RunFolderError::Io(dir.to_path_buf(), e))?;
     let probe = dir.join(".tether-write-test");
@@ -148,11 +171,11 @@ pub fn merge_problems(dir: &Path) -> Result<(), RunFolderError> {
     }
     lines.sort_by_key(|l| (l.0, l.1));
     let path = dir.join("problems.jsonl");
-    let mut out = BufWriter::new(File::create(&path).map_err(io(&path))?);
+    let mut out = AtomicFile::create("--dump-problems", &path)?;
     for (_, _, line) in &lines {
-        writeln!(out, "{line}").map_err(io(&path))?;
+        writeln!(out.writer(), "{line}").map_err(io(&path))?;
     }
-    out.flush().map_err(io(&path))?;
+    out.commit()?;
     for p in parts {
         let _ = std::fs::remove_file(p);
     }
@@ -178,6 +201,14 @@ pub struct Finished {
     pub steps: Vec<StepRecord>,
 }
 
+/// A record file `name` of the run folder `dir`, created (or emptied) for writing step by
+/// step; refused when its path is something else than a regular file.
+fn record_file(dir: &Path, name: &str) -> Result<File, RunFolderError> {
+    let path = dir.join(name);
+    check_file("--out", &path)?;
+    File::create(&path).map_err(|e| RunFolderError::Io(path, e))
+}
+
 /// Writes a run into its folder as it happens.
 pub struct RunFolder {
     dir: PathBuf,
@@ -200,11 +231,7 @@ impl RunFolder {
         update: UpdateMode,
         mode: Mode,
     ) -> Result<Self, RunFolderError> {
-        let open = |name: &str| {
-            File::create(dir.join(name))
-                .map(BufWriter::new)
-                .map_err(|e| RunFolderError::Io(dir.join(name), e))
-        };
+        let open = |name: &str| record_file(dir, name).map(BufWriter::new);
         let trajectory = TrajectoryWriter::new(open(trajectory::FILE)?)
             .map_err(|e| RunFolderError::Io(dir.join(trajectory::FILE), e))?;
         let mut timing = open("timing.csv")?;
@@ -229,7 +256,7 @@ impl RunFolder {
     pub fn write_world(&mut self, world: &WorldFile) -> Result<(), RunFolderError> {
         let path = self.dir.join(world_file::FILE);
         let text = serde_json::to_string_pretty(world).expect("world.json serialises");
-        std::fs::write(&path, text + "\n").map_err(|e| RunFolderError::Io(path, e))?;
+        write_file("--out", &path, (text + "\n").as_bytes())?;
         if let Some(w) = &mut self.watcher {
             w.folder(&self.dir);
         }
@@ -244,8 +271,7 @@ impl RunFolder {
 
     /// Also profiles the run: `latency.csv` step by step, `latency` in the summary.
     pub fn with_profile(mut self) -> Result<Self, RunFolderError> {
-        let path = self.dir.join("latency.csv");
-        let file = File::create(&path).map_err(|e| RunFolderError::Io(path, e))?;
+        let file = record_file(&self.dir, "latency.csv")?;
         self.profile = Some(Profile::new(BufWriter::new(file)));
         Ok(self)
     }
@@ -314,11 +340,11 @@ impl RunFolder {
         if let Some(path) = &self.trace {
             let trace = crate::record::trace::chrome_trace(&self.memory.steps, scenario.leader());
             let text = serde_json::to_string(&trace).expect("the trace serialises");
-            std::fs::write(path, text).map_err(|e| RunFolderError::Io(path.clone(), e))?;
+            write_file("--trace", path, text.as_bytes())?;
         }
         let path = self.dir.join("summary.json");
         let text = serde_json::to_string_pretty(&summary).expect("summary serialises");
-        std::fs::write(&path, text + "\n").map_err(|e| RunFolderError::Io(path, e))?;
+        write_file("--out", &path, (text + "\n").as_bytes())?;
         // readers of the folder need the end event in events.jsonl
         self.events
             .flush()

@@ -172,6 +172,7 @@ fn open_folder(
     if let Some(path) = &output.trace {
         // before the first step: a trace that cannot be written is found now, not after the run
         crate::output::writable_file("--trace", path)?;
+        crate::output::refuse_inside("--trace", path, &output.dir)?;
     }
     let mut folder = RunFolder::create(&output.dir, scenario, plan.update, plan.mode)?;
     if let Some(watcher) = crate::supervisor::watcher() {

@@ -67,6 +67,8 @@ pub(super) fn build(
     label: &str,
     stem: &str,
 ) -> Result<Scenario, ScenarioError> {
+    let name = file.name.clone().unwrap_or_else(|| stem.to_string());
+    check_name(&name, file.name.is_some(), label)?;
     check_sizes(&file, label)?;
     let params = file.params.clone();
     check_params(&params, label)?;
@@ -88,7 +90,7 @@ pub(super) fn build(
     check_run(r, label)?;
     let n = centre.len();
     let mut scenario = Scenario {
-        name: file.name.clone().unwrap_or_else(|| stem.to_string()),
+        name,
         source: label.to_string(),
         seed: file.seed,
         params,
@@ -111,6 +113,33 @@ pub(super) fn build(
     scenario.max_steps = step_limit(&scenario, r, label)?;
     check_initial_state(&scenario, label)?;
     Ok(scenario)
+}
+
+/// Most characters of a scenario's name.
+pub const MAX_NAME: usize = 64;
+
+/// A scenario's name names its runs' folder (`runs/<name>/`): 1 to [`MAX_NAME`] letters,
+/// digits, `-` and `_`, so that it can never lead out of `runs/` (no `/`, no `..`). One the
+/// file does not write comes from the file's name (`written` is false).
+fn check_name(name: &str, written: bool, label: &str) -> Result<(), ScenarioError> {
+    let ok = !name.is_empty()
+        && name.len() <= MAX_NAME
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
+    if ok {
+        return Ok(());
+    }
+    let whence = if written {
+        ""
+    } else {
+        " (taken from the file's name: write a `name` in the file)"
+    };
+    Err(invalid(
+        label,
+        "name",
+        format!("{name:?}{whence} must be 1-{MAX_NAME} letters, digits, - and _: it names the runs' folder runs/<name>/"),
+    ))
 }
 
 /// The caps on N, the turns and the steps, checked before anything is built from them.

@@ -119,9 +119,15 @@ pub fn load(source: &Source, overrides: &[Override]) -> Result<Scenario, Scenari
     let label = source.label();
     let (text, stem) = match source {
         Source::File(path) => (
-            std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
+            crate::input::read_text(path).map_err(|e| ScenarioError::Io {
                 file: label.clone(),
-                message: e.to_string(),
+                message: match e {
+                    crate::input::InputError::Io { source, .. } => source.to_string(),
+                    e => e
+                        .to_string()
+                        .split_once(": ")
+                        .map_or_else(String::new, |(_, why)| why.to_string()),
+                },
             })?,
             path.file_stem()
                 .map(|s| s.to_string_lossy().into_owned())

@@ -120,21 +120,30 @@ pub struct Plan {
     pub columns: Columns,
 }
 
+/// The size of a sweep from which building its cases shows its progress.
+pub const SHOWN_PLAN: u64 = 1000;
+
 /// Reads the sweep file at `path` and builds every case's scenario; the first error names
-/// the file, the case and the field.
+/// the file, the case and the field. A sweep of [`SHOWN_PLAN`] cases or more shows its
+/// progress on stderr while its scenarios are built.
 pub fn plan(path: &Path) -> Result<Plan, PlanError> {
     let file = read(path)?;
     let shown = path.display().to_string();
     let cases = cases(&file, &shown)?;
+    let n = cases.len() as u64;
+    let progress = crate::progress::Progress::new("case", n, n < SHOWN_PLAN);
     let scenarios = cases
         .iter()
-        .map(|c| {
+        .enumerate()
+        .map(|(k, c)| {
+            progress.set(k as u64 + 1, format_args!("building {}", c.id));
             scenario_of(c, &file).map_err(|source| PlanError::Scenario {
                 path: shown.clone(),
                 source,
             })
         })
         .collect::<Result<Vec<_>, _>>()?;
+    progress.finish("built");
     let columns = Columns::new(&file, &cases, &scenarios, &shown)?;
     Ok(Plan {
         file,
@@ -238,10 +247,7 @@ pub fn run_case(plan: &Plan, k: usize, keep: Option<&Path>) -> Result<Row, RunCa
 
 /// Reads a sweep file.
 pub fn read(path: &Path) -> Result<SweepFile, ReadSweepError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ReadSweepError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = crate::input::read_text(path)?;
     toml::from_str(&text).map_err(|source| ReadSweepError::Toml {
         path: path.to_path_buf(),
         source,
@@ -264,8 +270,9 @@ pub struct Done {
 fn cases_done(plan: &Plan, results: &Path) -> Result<BTreeSet<String>, SweepError> {
     let header = plan.columns.header();
     let mut done = BTreeSet::new();
+    crate::output::check_file("--out", results)?;
     if !results.exists() {
-        std::fs::write(results, format!("{header}\n")).map_err(SweepError::io(results))?;
+        crate::output::write_file("--out", results, format!("{header}\n").as_bytes())?;
         return Ok(done);
     }
     let text = std::fs::read_to_string(results).map_err(SweepError::io(results))?;
@@ -301,8 +308,9 @@ pub fn sweep(
     std::fs::create_dir_all(out).map_err(SweepError::io(out))?;
     let results = out.join("results.csv");
     let done = cases_done(&plan, &results)?;
-    let copy = out.join("sweep.toml");
-    std::fs::copy(sweep_path, &copy).map_err(SweepError::io(&copy))?;
+    // read whole before it is written: the sweep may be resumed from its own copy
+    let text = std::fs::read(sweep_path).map_err(SweepError::io(sweep_path))?;
+    crate::output::write_file("--out", &out.join("sweep.toml"), &text)?;
     let todo: Vec<&Case> = all.iter().filter(|c| !done.contains(&c.id)).collect();
     let keep = |case: &Case| keep_runs.then(|| out.join(plan.columns.run_of(case)));
     let bar = crate::progress::Progress::new("case", todo.len() as u64, !progress);

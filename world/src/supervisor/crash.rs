@@ -58,7 +58,7 @@ fn rewrite(path: &Path, header: bool, keep: impl Fn(&str) -> bool) -> Result<Str
         }
     }
     if out != text {
-        std::fs::write(path, &out).map_err(io)?;
+        crate::output::write_file("--out", path, out.as_bytes())?;
     }
     Ok(out)
 }
@@ -136,15 +136,12 @@ pub(super) fn record(dir: &Path, last: Option<u64>, death: Death) -> Result<(), 
         };
         text.push_str(&serde_json::to_string(&end).expect("events serialise"));
         text.push('\n');
-        std::fs::write(&events, text).map_err(|source| CrashError::Io {
-            path: events.clone(),
-            source,
-        })?;
+        crate::output::write_file("--out", &events, text.as_bytes())?;
     }
     let summary = summary(&r, tally, outcome, last, death);
     let path = dir.join("summary.json");
     let json = serde_json::to_string_pretty(&summary).expect("the summary serialises");
-    std::fs::write(&path, json + "\n").map_err(|source| CrashError::Io { path, source })?;
+    crate::output::write_file("--out", &path, (json + "\n").as_bytes())?;
     // the viewer of the run as completed, as a run that ends by its rules writes
     crate::viewer::write(dir)?;
     Ok(())
@@ -205,6 +202,9 @@ pub(super) enum CrashError {
         /// Why.
         source: std::io::Error,
     },
+    /// A file of the folder is refused, or cannot be replaced.
+    #[error(transparent)]
+    Output(#[from] crate::output::OutputError),
     /// The folder cannot be read back.
     #[error(transparent)]
     Read(#[from] crate::record::ReadError),

@@ -217,10 +217,8 @@ pub fn html(p: &Playback) -> String {
 pub fn write(dir: &Path) -> Result<PathBuf, ViewerError> {
     let p = playback::read(dir)?;
     let path = dir.join(FILE);
-    match std::fs::write(&path, html(&p)) {
-        Ok(()) => Ok(path),
-        Err(source) => Err(ViewerError::Write { path, source }),
-    }
+    crate::output::write_file("view", &path, html(&p).as_bytes())?;
+    Ok(path)
 }
 
 /// Why `viewer.html` could not be written.
@@ -230,13 +228,8 @@ pub enum ViewerError {
     #[error(transparent)]
     Read(#[from] crate::record::ReadError),
     /// The page cannot be written.
-    #[error("{}: {source}", path.display())]
-    Write {
-        /// The page.
-        path: PathBuf,
-        /// Why.
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Write(#[from] crate::output::OutputError),
 }
 
 #[cfg(test)]

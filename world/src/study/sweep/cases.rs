@@ -35,8 +35,24 @@ pub(super) fn label_of(v: &toml::Value) -> String {
     }
 }
 
+/// The most cases a sweep may have (the product of its axes' lengths): 100,000, some 14
+/// hours of the thesis's grid on 2 cores. `validate` and `sweep` refuse a bigger one before
+/// making any case.
+pub const MAX_CASES: usize = 100_000;
+
 /// The cases of `file` (`path` names it in errors), in a fixed order.
 pub fn cases(file: &SweepFile, path: &str) -> Result<Vec<Case>, CaseError> {
+    // the size first, before any case is made
+    let count = file
+        .axis
+        .iter()
+        .try_fold(1usize, |n, a| n.checked_mul(a.values.len()))
+        .filter(|&n| n <= MAX_CASES);
+    if count.is_none() {
+        return Err(CaseError::TooMany {
+            path: path.to_string(),
+        });
+    }
     let mut all = vec![first(file, path)?];
     let mut names = BTreeSet::new();
     for (a, axis) in file.axis.iter().enumerate() {

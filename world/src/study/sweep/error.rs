@@ -19,6 +19,9 @@ pub enum ReadSweepError {
         /// Why.
         source: std::io::Error,
     },
+    /// Not a regular file, or too large.
+    #[error(transparent)]
+    Refused(crate::input::InputError),
     /// The file is not a sweep file (malformed TOML, an unknown key, a wrong type).
     #[error("{}: {}", path.display(), source.message())]
     Toml {
@@ -27,6 +30,15 @@ pub enum ReadSweepError {
         /// The TOML parser's error.
         source: toml::de::Error,
     },
+}
+
+impl From<crate::input::InputError> for ReadSweepError {
+    fn from(e: crate::input::InputError) -> Self {
+        match e {
+            crate::input::InputError::Io { path, source } => Self::Io { path, source },
+            refused => Self::Refused(refused),
+        }
+    }
 }
 
 /// Why the cases of a sweep could not be made ([`cases`](super::cases)).
@@ -39,6 +51,15 @@ pub enum CaseError {
         path: String,
         /// Why the override does not parse.
         source: crate::scenario::OverrideError,
+    },
+    /// More cases than a sweep may have.
+    #[error(
+        "{path}: the axes make more than {} cases, the most a sweep may have: split it",
+        super::cases::MAX_CASES
+    )]
+    TooMany {
+        /// The sweep file.
+        path: String,
     },
     /// An axis without values.
     #[error("{path}: axis[{axis}] ({name}) has no values")]
@@ -203,6 +224,9 @@ pub enum SweepError {
     /// The sweep cannot be planned.
     #[error(transparent)]
     Plan(#[from] PlanError),
+    /// A file of the output folder is refused (it is not a regular file).
+    #[error(transparent)]
+    Output(#[from] crate::output::OutputError),
     /// A file of the output folder cannot be read or written.
     #[error("{}: {source}", path.display())]
     Io {
