@@ -72,6 +72,8 @@ fn remote_agents_behind_a_delayed_link_reach_with_the_in_process_trajectory() {
         .args([
             "--listen",
             &format!("tcp/{WORLD_ADDR}:{port}"),
+            // (plain TCP beyond loopback: this tests the network, not its security)
+            "--insecure",
             "--remote",
             "all",
         ])
@@ -130,6 +132,8 @@ fn an_agent_whose_link_goes_down_mid_run_is_detected_and_removed() {
         .args([
             "--listen",
             &format!("tcp/{WORLD_ADDR}:{port}"),
+            // (plain TCP beyond loopback: this tests the network, not its security)
+            "--insecure",
             "--remote",
             &lost.to_string(),
             "--on-fault",

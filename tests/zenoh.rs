@@ -3,8 +3,8 @@
 //! over Zenoh is the in-process one byte for byte; attach mode prints commands that connect
 //! and run as printed; a remote agent's SIGKILL is found by liveliness within 1 s; a killed
 //! world's remote agents exit within 1 s; a client of another run, of another protocol
-//! version, or claiming a taken id is refused and the run goes on unaffected; the README's
-//! TLS recipe (certificates made by the `openssl` command) runs over `tls/127.0.0.1`; the
+//! version, or claiming a taken id is refused and the run goes on unaffected; a keystore of
+//! `keys init` runs mutual TLS over `tls/127.0.0.1`; the
 //! fault flags work for remote agents the world started; `--profile` and `--trace` cover
 //! the remote agents' hops.
 
@@ -13,6 +13,7 @@ use std::net::TcpListener;
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
+use tether_common::ipc::zenoh::envelope;
 use tether_tests::{
     agent_cmd, engine_of, leader_cmd, processes_with, stderr, summary, trajectory_bytes,
     wait_for_exit, wait_for_lines, TempRun,
@@ -305,7 +306,7 @@ fn another_run_another_version_and_a_taken_id_are_refused_and_the_run_goes_on() 
     assert!(
         e.contains("protocol version mismatch")
             && e.contains("protocol 99")
-            && e.contains("the world 1"),
+            && e.contains(&format!("the world {}", envelope::PROTOCOL)),
         "{e}"
     );
     // the followers first, agent 2 logging when it has joined and said hello; the run
@@ -358,107 +359,33 @@ fn another_run_another_version_and_a_taken_id_are_refused_and_the_run_goes_on() 
     assert!(trajectory_bytes(&out) == in_process(&t, "ch2-open"));
 }
 
-/// Runs `openssl` with `args` in `dir`; panics with its stderr if it fails.
-fn openssl(dir: &Path, args: &[&str]) {
-    let o = Command::new("openssl")
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the openssl command (.ci/run installs it)");
-    assert!(
-        o.status.success(),
-        "openssl {}: {}",
-        args.join(" "),
-        String::from_utf8_lossy(&o.stderr)
-    );
-}
-
 #[test]
-fn the_readmes_tls_recipe_runs_over_loopback_with_the_in_process_trajectory() {
+fn a_keystore_runs_mutual_tls_over_loopback_with_the_in_process_trajectory() {
     let _one = one_at_a_time();
     let t = TempRun::new("ztls");
-    let dir = t.join("pki");
-    std::fs::create_dir_all(&dir).expect("the certificates' folder");
-    // The README's recipe, with 127.0.0.1 for host A's address.
-    openssl(
-        &dir,
-        &[
-            "req",
-            "-x509",
-            "-newkey",
-            "rsa:2048",
-            "-nodes",
-            "-days",
-            "365",
-            "-subj",
-            "/CN=tether CA",
-            "-keyout",
-            "ca.key",
-            "-out",
-            "ca.pem",
-        ],
-    );
-    openssl(
-        &dir,
-        &[
-            "req",
-            "-newkey",
-            "rsa:2048",
-            "-nodes",
-            "-subj",
-            "/CN=tether world",
-            "-keyout",
-            "world.key",
-            "-out",
-            "world.csr",
-        ],
-    );
-    std::fs::write(dir.join("world.ext"), "subjectAltName=IP:127.0.0.1\n").expect("world.ext");
-    openssl(
-        &dir,
-        &[
-            "x509",
-            "-req",
-            "-in",
-            "world.csr",
-            "-CA",
-            "ca.pem",
-            "-CAkey",
-            "ca.key",
-            "-CAcreateserial",
-            "-days",
-            "365",
-            "-extfile",
-            "world.ext",
-            "-out",
-            "world.pem",
-        ],
-    );
-    let file = |name: &str| dir.join(name).display().to_string();
-    let config = dir.join("world.json5");
-    std::fs::write(
-        &config,
-        format!(
-            "{{ transport: {{ link: {{ tls: {{\n    listen_certificate: {:?},\n    \
-             listen_private_key: {:?},\n    root_ca_certificate: {:?},\n}} }} }} }}\n",
-            file("world.pem"),
-            file("world.key"),
-            file("ca.pem")
-        ),
-    )
-    .expect("world.json5");
+    let keys = t.join("keys");
+    let made = Command::new(tether_tests::bin("tether-world"))
+        .args(["keys", "init"])
+        .arg(&keys)
+        .args(["--agents", "5"])
+        .output()
+        .expect("keys init");
+    assert!(made.status.success(), "keys init: {}", stderr(&made));
     let ep = format!("tls/127.0.0.1:{}", free_port());
     let want = in_process(&t, "ch2-open");
     let out = t.join("tls");
     t.world("ch2-open")
         .out(&out)
         .quiet()
-        .args(["--listen", &ep, "--remote", "all", "--zenoh-config"])
-        .args([config.as_os_str()])
+        .args(["--listen", &ep, "--remote", "all", "--keys"])
+        .args([keys.as_os_str()])
         .succeeds();
     // the whole summary on failure (its faults say which agent was lost, and when)
     let s = summary(&out);
     assert_eq!(s["outcome"], "reached", "over {ep}: {s}");
+    assert_eq!(s["forged_messages"], 0, "{s}");
+    let w: serde_json::Value = tether_tests::json(&out.join("world.json"));
+    assert_eq!(w["remote"]["mutual_tls"], true, "{}", w["remote"]);
     assert!(
         trajectory_bytes(&out) == want,
         "over {ep}: trajectory.csv differs from --mode inprocess"

@@ -23,12 +23,15 @@ pub struct Cli {
 pub fn main() -> ExitCode {
     ipc::init_logging();
     let Cli { join, id } = Cli::parse();
-    let ended = ipc::run_agent(
-        &join.run,
-        id,
-        join.timeout(),
-        join.zenoh().as_ref(),
-        |config| crate::build(id, &config.briefing).map_err(|e| format!("run {:?}: {e}", join.run)),
-    );
+    let zenoh = match join.zenoh() {
+        Ok(z) => z,
+        Err(e) => {
+            eprintln!("tether-agent {id}: --keys {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let ended = ipc::run_agent(&join.run, id, join.timeout(), zenoh.as_ref(), |config| {
+        crate::build(id, &config.briefing).map_err(|e| format!("run {:?}: {e}", join.run))
+    });
     ipc::exit_code(&format!("tether-agent {id}"), ended)
 }

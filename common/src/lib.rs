@@ -6,8 +6,9 @@
 //! - [`geometry`]: the distance routines behind sensing and the potential field (3.15), (3.21)-(3.25);
 //! - [`graph`]: Laplacians of the sensing and neighbour graphs (3.9)-(3.10) and their Fiedler value;
 //! - [`plan`]: the run plan, one typed value from the command line to world.json and the agents;
+//! - [`random`]: bytes no one can guess (run names, tickets);
 //! - [`run_name`]: the one rule of run names;
-//! - [`trajectory`]: the rows of `trajectory.csv`, written and read in one place;
+//! - [`trajectory`]: the rows of `trajectory.csv`, the one type that writes and reads them;
 //! - [`view`]: what one agent's sensors give it at one step, and what a controller answers;
 //! - [`wire`]: the same, as fixed-size `#[repr(C)]` messages written in place in shared memory;
 //! - `args` (feature `clap`): the value parsers of every number and name on the command lines;
@@ -24,6 +25,7 @@ pub mod graph;
 pub mod ipc;
 pub mod params;
 pub mod plan;
+pub mod random;
 pub mod run_name;
 pub mod trajectory;
 pub mod view;

@@ -30,17 +30,8 @@ pub fn check_run_name(run: &str) -> Result<(), RunNameError> {
 pub fn fresh() -> &'static str {
     static NAME: std::sync::OnceLock<String> = std::sync::OnceLock::new();
     NAME.get_or_init(|| {
-        use std::io::Read;
-        let mut bytes = [0u8; 8];
-        let read = std::fs::File::open("/dev/urandom").and_then(|mut f| f.read_exact(&mut bytes));
-        if read.is_err() {
-            // no random source: the clock's nanoseconds, which are at least not the pid
-            let ns = std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(0, |d| d.as_nanos() as u64);
-            bytes = ns.to_le_bytes();
-        }
-        format!("w{}-{:016x}", std::process::id(), u64::from_le_bytes(bytes))
+        let draw = crate::random::bytes::<8>();
+        format!("w{}-{}", std::process::id(), crate::random::hex(&draw))
     })
 }
 

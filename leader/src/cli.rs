@@ -19,7 +19,14 @@ pub struct Cli {
 pub fn main() -> ExitCode {
     ipc::init_logging();
     let Cli { join } = Cli::parse();
-    let ended = ipc::run_leader(&join.run, join.timeout(), join.zenoh().as_ref(), |c| {
+    let zenoh = match join.zenoh() {
+        Ok(z) => z,
+        Err(e) => {
+            eprintln!("tether-leader: --keys {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let ended = ipc::run_leader(&join.run, join.timeout(), zenoh.as_ref(), |c| {
         Ok(crate::build(&c.briefing))
     });
     ipc::exit_code("tether-leader", ended)

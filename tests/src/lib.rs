@@ -12,8 +12,9 @@
 //!   agents on "another computer";
 //! - the output checks of the command-line tests ([`describe`], [`assert_one_line_failure`]).
 //!
-//! The kit depends on no tether library crate (only on the binaries and the files they
-//! write), so `tether-world` and `tether-agent` can take it as a dev-dependency.
+//! Of the tether libraries the kit takes only `tether-common` (for `TrajectoryRow`); it
+//! drives the binaries and reads the files they write, so `tether-world` and
+//! `tether-agent` can take it as a dev-dependency.
 
 pub mod cmd;
 pub mod netns;
@@ -31,7 +32,7 @@ pub use records::{
 };
 pub use rng::Rng;
 pub use run::{
-    engine_of, iceoryx_files, parent_of, processes_with, run_name, shm_prefix, uid, TempRun,
+    engine_of, iceoryx_files, parent_of, processes_with, rss_kb, run_name, shm_prefix, uid, TempRun,
 };
 
 use std::path::{Path, PathBuf};

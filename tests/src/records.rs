@@ -1,4 +1,4 @@
-//! Reading a run folder: `trajectory.csv` (the one place that parses it), `summary.json` and
+//! Reading a run folder: `trajectory.csv` (through `TrajectoryRow`), `summary.json` and
 //! other JSON files, and waiting for a run under way.
 
 use serde_json::Value;

@@ -352,3 +352,16 @@ mod tests {
         assert!(!dir.exists(), "a clean run's folder is removed");
     }
 }
+
+/// The resident memory of process `pid` (kB, `VmRSS` of `/proc/<pid>/status`), while it
+/// lives.
+pub fn rss_kb(pid: u32) -> Option<u64> {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmRSS:"))?
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()
+}

@@ -17,6 +17,7 @@
 //! - [`progress`]: the progress of long jobs on stderr (a bar, plain lines, or nothing);
 //! - [`run`]: one run from start to end, and its replay;
 //! - [`input`]: the scenario and sweep files a person hands it, bounded;
+//! - [`keys`]: the keystore of runs over Zenoh with mutual TLS (`tether-world keys`);
 //! - [`output`]: the checks on every file a run is told to write;
 //! - [`cli`]: the `tether-world` command line;
 //! - [`signals`]: SIGINT, SIGTERM and SIGHUP, which stop a run at a step boundary;
@@ -28,6 +29,7 @@ pub mod cli;
 pub mod export;
 pub mod flock;
 pub mod input;
+pub mod keys;
 pub mod outcome;
 pub mod output;
 pub mod plot;

@@ -106,6 +106,14 @@ pub enum ConnectError {
     /// Zenoh failed (nothing listens at the endpoint, say).
     #[error(transparent)]
     Zenoh(#[from] ZenohError),
+    /// The keystore bundle given is not this agent's.
+    #[error("--keys: the bundle of {cn} is not agent {id}'s (give KEYS/agent-{id})")]
+    BundleOf {
+        /// The agent's id.
+        id: AgentId,
+        /// The bundle's certificate's common name.
+        cn: String,
+    },
     /// No world answered the join over Zenoh.
     #[error("run configuration: no world answered for run {run:?} at {endpoint} within {secs:.0} s (is --run the world's run name?)")]
     NoAnswer {

@@ -123,6 +123,10 @@ impl WorldEnd for Mixed {
             .collect())
     }
 
+    fn stray(&self) -> u64 {
+        self.zenoh.stray()
+    }
+
     fn liveness(&self, id: AgentId) -> Liveness {
         self.end(id).liveness(id)
     }

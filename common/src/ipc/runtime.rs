@@ -7,6 +7,8 @@ use super::iceoryx2::agent_end::{read_config, Iceoryx2Agent};
 use super::inject::FaultInjector;
 use super::run_config::RunConfig;
 use super::transport::{monotonic_ns, AgentEnd, Order, Stamps};
+#[cfg(feature = "clap")]
+use super::zenoh::bundle::{Bundle, BundleError};
 use super::zenoh::{agent_end, ZenohAgent, ZenohSettings};
 use crate::view::{AgentId, Controller};
 use std::time::Duration;
@@ -64,6 +66,12 @@ pub struct JoinArgs {
     /// with `--connect`. Default: Zenoh's defaults.
     #[arg(long, requires = "connect")]
     pub zenoh_config: Option<std::path::PathBuf>,
+    /// With `--connect`: this agent's bundle of the run's keystore (`KEYS/agent-<id>/` of
+    /// `tether-world keys init`), for mutual TLS with its own certificate: the world lets it
+    /// touch its own keys only. Default: none (a world listening beyond loopback refuses
+    /// agents without one unless it runs `--insecure`).
+    #[arg(long, value_name = "DIR", requires = "connect")]
+    pub keys: Option<std::path::PathBuf>,
 }
 
 #[cfg(feature = "clap")]
@@ -73,12 +81,17 @@ impl JoinArgs {
         Duration::from_secs_f64(self.connect_timeout)
     }
 
-    /// Where to join over Zenoh (`--connect`), if not over iceoryx2.
-    pub fn zenoh(&self) -> Option<ZenohSettings> {
-        self.connect.as_ref().map(|endpoint| ZenohSettings {
+    /// Where to join over Zenoh (`--connect`), if not over iceoryx2, with the bundle of
+    /// `--keys` read.
+    pub fn zenoh(&self) -> Result<Option<ZenohSettings>, BundleError> {
+        let Some(endpoint) = &self.connect else {
+            return Ok(None);
+        };
+        Ok(Some(ZenohSettings {
             endpoint: endpoint.clone(),
             file: self.zenoh_config.clone(),
-        })
+            keys: self.keys.as_deref().map(Bundle::load).transpose()?,
+        }))
     }
 }
 
@@ -102,6 +115,15 @@ pub fn run_agent(
             live(run, &mut link, &config, controller)
         }
         Some(settings) => {
+            if let Some(bundle) = &settings.keys {
+                if bundle.agent_id() != Some(id) {
+                    return Err(super::error::ConnectError::BundleOf {
+                        id,
+                        cn: bundle.info.cn.clone(),
+                    }
+                    .into());
+                }
+            }
             let (mut link, config) = ZenohAgent::join(settings, run, id, timeout)?;
             let controller = make(&config).map_err(AgentError::Controller)?;
             link.hello()?;

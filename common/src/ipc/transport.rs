@@ -36,6 +36,9 @@ pub struct Received {
     pub received_ns: u64,
 }
 
+/// The most sessions an [`Inbox`] names for its forged inputs.
+pub const MAX_NAMED: usize = 8;
+
 /// What the world gets back for one agent in one wait.
 #[derive(Debug, Clone, Default)]
 pub struct Inbox {
@@ -44,6 +47,14 @@ pub struct Inbox {
     /// Messages that were not an input for the step asked (another step, a wrong id, a
     /// hello): never applied, only counted.
     pub rejected: u64,
+    /// Inputs under this agent's key that did not carry its ticket (over Zenoh): forged,
+    /// never applied.
+    pub forged: u64,
+    /// The sessions they named (each once, the first [`MAX_NAMED`] of them).
+    pub forged_by: Vec<String>,
+    /// Views this agent said it refused (not its ticket, or undecodable) since its last
+    /// input (over Zenoh).
+    pub refused_views: u64,
 }
 
 impl Inbox {
@@ -126,6 +137,13 @@ pub trait WorldEnd {
 
     /// Whether agent `id` (one the world did not start) is alive, by the transport.
     fn liveness(&self, id: AgentId) -> Liveness;
+
+    /// Messages so far on the keys of ids the run does not take over this transport (a
+    /// peer's flood on ids not in the run), counted and dropped; 0 for a transport no one
+    /// else can reach.
+    fn stray(&self) -> u64 {
+        0
+    }
 
     /// Ends the run: closes the transport and removes whatever it left on the machine.
     fn close(self: Box<Self>);

@@ -127,3 +127,8 @@ pub(super) fn outcome_parser() -> impl TypedValueParser<Value = Outcome> {
             .ok_or_else(|| format!("{name:?} is not an outcome"))
     })
 }
+
+/// An agent id or count of `tether-world keys`: 1 to [`crate::keys::MAX_KEYS`].
+pub(super) fn parse_keys_agents(arg: &str) -> Result<u32, String> {
+    args::count(arg, "agents", 1, u64::from(crate::keys::MAX_KEYS)).map(|n| n as u32)
+}

@@ -149,6 +149,11 @@ pub enum Command {
         #[arg(long, value_name = "AXES", value_delimiter = ',')]
         group: Option<Vec<String>>,
     },
+    /// Make or grow the keystore of runs over Zenoh with mutual TLS: a certificate authority,
+    /// the world's certificate and one per agent id, each in a bundle folder an end takes
+    /// with --keys.
+    #[command(subcommand)]
+    Keys(KeysCommand),
     /// Print the command-line reference of tether-world, tether-agent and tether-leader as
     /// markdown (what docs/reference/cli.md holds).
     #[command(hide = true)]
@@ -163,6 +168,33 @@ pub enum Command {
         /// floor).
         #[arg(long, value_name = "ENDPOINT")]
         zenoh: Option<String>,
+    },
+}
+
+/// What `tether-world keys` can do.
+#[derive(Debug, Subcommand)]
+pub enum KeysCommand {
+    /// Make a new keystore in DIR (which must not exist): KEYS/ca.pem and ca-key.pem,
+    /// KEYS/world/ (for run --keys KEYS) and KEYS/agent-1/ .. agent-N/ (each for
+    /// tether-agent --keys, or tether-leader --keys for the leader N).
+    Init {
+        /// The keystore's folder (made 0700).
+        dir: PathBuf,
+        /// Make the bundles of agents 1..=N.
+        #[arg(long, value_name = "N", value_parser = flags::parse_keys_agents)]
+        agents: u32,
+        /// An address or host name the agents reach the world at, named in its certificate
+        /// (repeatable). Default: 127.0.0.1 and localhost.
+        #[arg(long = "host", value_name = "HOST")]
+        hosts: Vec<String>,
+    },
+    /// Add the bundles of more agent ids to the keystore in DIR, signed by its authority.
+    Add {
+        /// The keystore's folder.
+        dir: PathBuf,
+        /// The new ids.
+        #[arg(required = true, value_parser = flags::parse_keys_agents)]
+        ids: Vec<u32>,
     },
 }
 
@@ -212,6 +244,17 @@ pub struct RunArgs {
     /// defaults.
     #[arg(long, value_name = "FILE", requires = "listen")]
     pub zenoh_config: Option<PathBuf>,
+    /// The run's keystore (`tether-world keys init KEYS`): the world listens with mutual
+    /// TLS on its certificate (`KEYS/world/`), lets each remote agent touch its own keys
+    /// only (access control generated from the run), and gives agents it starts their own
+    /// bundle (`KEYS/agent-<id>/`). Needs `--listen tls/...`.
+    #[arg(long, value_name = "KEYS", requires = "listen")]
+    pub keys: Option<PathBuf>,
+    /// Listen beyond the loopback range without mutual TLS: any host that reaches the
+    /// endpoint can then read this run's messages and forge them. Refused without this
+    /// flag; the choice is printed and recorded in `world.json`.
+    #[arg(long, requires = "listen")]
+    pub insecure: bool,
     /// How long the world waits for an agent's input in one step (ms, 1 to an hour).
     #[arg(long, default_value_t = 5000, value_parser = args::millis)]
     pub deadline_ms: u64,
@@ -315,6 +358,7 @@ pub fn main() -> i32 {
 fn dispatch(command: Command) -> Result<i32, String> {
     match command {
         Command::Validate { files } => Ok(validate(&files)),
+        Command::Keys(keys) => self::keys(keys),
         Command::CliReference => {
             print!("{}", reference::markdown());
             Ok(0)
@@ -426,6 +470,26 @@ fn resolve(
         resolve::markdown(file, &c)
     };
     print!("{text}");
+    Ok(0)
+}
+
+/// `tether-world keys`: makes the bundles and prints each one's folder.
+fn keys(command: KeysCommand) -> Result<i32, String> {
+    let made = match command {
+        KeysCommand::Init { dir, agents, hosts } => {
+            let hosts = if hosts.is_empty() {
+                vec!["127.0.0.1".to_string(), "localhost".to_string()]
+            } else {
+                hosts
+            };
+            crate::keys::init(&dir, agents, &hosts)
+        }
+        KeysCommand::Add { dir, ids } => crate::keys::add(&dir, &ids),
+    }
+    .map_err(|e| e.to_string())?;
+    for b in made.bundles {
+        println!("{}", b.display());
+    }
     Ok(0)
 }
 

@@ -11,6 +11,7 @@ use crate::run::{execute, Output, RunError};
 use crate::scenario::Scenario;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
+use tether_common::ipc::zenoh::bundle::{Bundle, Role};
 use tether_common::ipc::zenoh::ZenohSettings;
 use tether_common::ipc::Remote;
 use tether_common::{Mode, RunPlan, SolverSettings};
@@ -49,7 +50,7 @@ pub fn run(args: &RunArgs) -> Result<(Summary, PathBuf), Failed> {
         trace: args.trace.clone(),
         threads: args.threads,
     };
-    let summary = match execute(&scenario, &plan, &args.launch(), &output) {
+    let summary = match execute(&scenario, &plan, &args.launch()?, &output) {
         Ok(summary) => summary,
         Err(e) => {
             if numbered {
@@ -137,9 +138,16 @@ impl RunArgs {
             .unwrap_or_else(|| tether_common::run_name::fresh().to_string())
     }
 
-    /// How this sitting hosts the agent processes.
-    pub fn launch(&self) -> Launch {
-        Launch {
+    /// How this sitting hosts the agent processes (the world's bundle of `--keys` read).
+    pub fn launch(&self) -> Result<Launch, String> {
+        let keys = match &self.keys {
+            Some(dir) => Some(
+                Bundle::load_for(&dir.join("world"), Role::World)
+                    .map_err(|e| format!("--keys {}: {e}", dir.display()))?,
+            ),
+            None => None,
+        };
+        Ok(Launch {
             run: self.run_name(),
             attach: self.attach,
             connect_timeout: Duration::from_secs_f64(self.connect_timeout),
@@ -149,10 +157,13 @@ impl RunArgs {
                 settings: ZenohSettings {
                     endpoint: endpoint.clone(),
                     file: self.zenoh_config.clone(),
+                    keys,
                 },
                 ids: self.remote.clone().and_then(|r| r.0),
             }),
-        }
+            keystore: self.keys.clone(),
+            insecure: self.insecure,
+        })
     }
 }
 

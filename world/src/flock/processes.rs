@@ -28,6 +28,7 @@ use children::Children;
 use std::collections::BTreeSet;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
+use tether_common::ipc::zenoh::ZenohSettings;
 use tether_common::ipc::Remote;
 use tether_common::ipc::{
     self, Awaited, CreateError, Inbox, Liveness, Received, RunConfig, StepError, WorldEnd,
@@ -53,6 +54,10 @@ pub struct Launch {
     /// The agents that come over Zenoh and where the world listens (default: none, all over
     /// iceoryx2).
     pub remote: Option<Remote>,
+    /// The keystore of `--keys`: the agents the world starts get their bundle of it.
+    pub keystore: Option<PathBuf>,
+    /// `--insecure`: listening beyond loopback without mutual TLS is allowed.
+    pub insecure: bool,
 }
 
 impl Launch {
@@ -65,12 +70,49 @@ impl Launch {
             bin_dir: None,
             pin: false,
             remote: None,
+            keystore: None,
+            insecure: false,
         }
     }
 }
 
 /// How long one wait for hellos lasts before the world looks whether a signal came.
 const HELLO_SLICE: Duration = Duration::from_millis(100);
+
+/// Whether the world may listen as `settings` say: on loopback, or with mutual TLS, or when
+/// `insecure` accepts that anyone who reaches the endpoint can join (said on stderr).
+fn exposure(settings: &ZenohSettings, insecure: bool) -> Result<(), StartError> {
+    let endpoint = settings.endpoint.clone();
+    if settings.keys.is_some() && !endpoint.starts_with("tls/") {
+        return Err(StartError::KeysNeedTls { endpoint });
+    }
+    if is_loopback(&endpoint) || settings.mutual_tls() {
+        return Ok(());
+    }
+    if !insecure {
+        return Err(StartError::Exposed { endpoint });
+    }
+    eprintln!(
+        "tether-world: listening on {endpoint} without mutual TLS (--insecure): any host that \
+         reaches it can read and forge this run's messages"
+    );
+    Ok(())
+}
+
+/// Whether an endpoint (`tcp/HOST:PORT`, `tls/[IPv6]:PORT`) names a host of the loopback
+/// range (127.0.0.0/8, ::1, localhost).
+pub fn is_loopback(endpoint: &str) -> bool {
+    let address = endpoint.split_once('/').map_or(endpoint, |(_, a)| a);
+    let address = address.split('#').next().unwrap_or_default();
+    let host = match address.rsplit_once(':') {
+        Some((host, _port)) => host.trim_start_matches('[').trim_end_matches(']'),
+        None => address,
+    };
+    host == "localhost"
+        || host
+            .parse::<std::net::IpAddr>()
+            .is_ok_and(|ip| ip.is_loopback())
+}
 
 /// Why the flock could not be started.
 #[derive(Debug, Error)]
@@ -102,6 +144,18 @@ pub enum StartError {
         /// The step.
         step: u64,
     },
+    /// A listening endpoint beyond loopback without mutual TLS, and no `--insecure`.
+    #[error("--listen {endpoint}: beyond the loopback range without mutual TLS, any host that reaches it could read and forge this run's messages; give --keys KEYS (see tether-world keys init) with a tls/ endpoint, or --insecure to accept that")]
+    Exposed {
+        /// The endpoint.
+        endpoint: String,
+    },
+    /// A keystore with an endpoint that is not TLS.
+    #[error("--keys needs a tls/ endpoint (mutual TLS), not --listen {endpoint}")]
+    KeysNeedTls {
+        /// The endpoint.
+        endpoint: String,
+    },
     /// SIGINT, SIGTERM or SIGHUP came while the world waited for its agents.
     #[error("interrupted while waiting for the agents ({})", crate::signals::name(*signal))]
     Interrupted {
@@ -130,6 +184,10 @@ pub struct Processes {
     dead: BTreeSet<AgentId>,
     /// Messages received that were not the input asked for (never applied).
     pub rejected: u64,
+    /// Messages on keys of ids not in the run, as last counted.
+    stray: u64,
+    /// The agents whose forged inputs the log has said.
+    forged_seen: BTreeSet<AgentId>,
     hops: Vec<Hops>,
     events: Vec<Event>,
     /// Restarted agents, to report when they answer again.
@@ -169,6 +227,9 @@ impl Processes {
                 });
             }
         }
+        if let Some(remote) = &launch.remote {
+            exposure(&remote.settings, launch.insecure)?;
+        }
         // cleans dead runs and checks the machine's limits first
         let link = ipc::open_world(&config, launch.remote.as_ref())?;
         // (the children learn the CPUs to go round before the world takes its own)
@@ -182,6 +243,8 @@ impl Processes {
             children,
             dead: BTreeSet::new(),
             rejected: 0,
+            stray: 0,
+            forged_seen: BTreeSet::new(),
             hops: Vec::new(),
             events: Vec::new(),
             rejoining: BTreeSet::new(),
@@ -360,14 +423,47 @@ impl Processes {
     }
 
     /// Counts `count` messages of agent `id` thrown away during `step`, and records them.
-    fn note_rejected(&mut self, step: u64, id: AgentId, count: u64) {
-        self.rejected += count;
-        if count > 0 {
+    /// Records what `inbox` of agent `id` at step `step` held besides its input: messages
+    /// thrown away, forged ones, the views the agent refused.
+    fn note_refusals(&mut self, step: u64, id: AgentId, inbox: &Inbox) {
+        self.rejected += inbox.rejected;
+        if inbox.rejected > 0 {
             self.events.push(Event::Rejected {
                 step,
                 agent: id,
-                count,
+                count: inbox.rejected,
             });
+        }
+        if inbox.forged > 0 {
+            // (each is an event of the run folder: the log says it once per agent)
+            if self.forged_seen.insert(id) {
+                tracing::warn!(agent = id, step, sessions = ?inbox.forged_by, "forged inputs refused");
+            }
+            self.events.push(Event::Forged {
+                step,
+                agent: id,
+                count: inbox.forged,
+                sessions: inbox.forged_by.clone(),
+            });
+        }
+        if inbox.refused_views > 0 {
+            self.events.push(Event::RefusedViews {
+                step,
+                agent: id,
+                count: inbox.refused_views,
+            });
+        }
+    }
+
+    /// Records the messages on keys of ids not in the run counted since the last step.
+    fn note_stray(&mut self, step: u64) {
+        let stray = self.link().stray();
+        if stray > self.stray {
+            self.events.push(Event::Stray {
+                step,
+                count: stray - self.stray,
+            });
+            self.stray = stray;
         }
     }
 
@@ -528,6 +624,7 @@ impl Pipelined for Processes {
                     .unwrap_or_else(|| Err(AgentFault::frozen()))
             })
             .collect();
+        self.note_stray(step);
         // (the buffers go back for the next step)
         self.asked = asked;
         self.ids = ids;
@@ -540,7 +637,7 @@ impl Processes {
     /// `sent`): its decision, or the fault of an invalid input, a dead process or a missed
     /// deadline.
     fn reply(&mut self, id: AgentId, step: u64, sent: Option<u64>, inbox: Inbox) -> Reply {
-        self.note_rejected(step, id, inbox.rejected);
+        self.note_refusals(step, id, &inbox);
         match inbox.input {
             Some(Received {
                 decision: Ok(d),

@@ -63,6 +63,12 @@ pub struct Summary {
     pub fault_count: u64,
     /// Messages thrown away: inputs for another step or from another id, second answers.
     pub rejected_messages: u64,
+    /// Inputs over Zenoh without their agent's ticket: forged, never applied.
+    pub forged_messages: u64,
+    /// Views the remote agents refused (a wrong ticket, or undecodable).
+    pub refused_views: u64,
+    /// Messages over Zenoh on the keys of ids the run does not take there.
+    pub stray_messages: u64,
     /// Every fault: agent, step, kind, how it was detected, what the world did.
     pub faults: Vec<FaultRecord>,
     /// Restarted agents: when each answered again.
@@ -163,6 +169,9 @@ impl SummaryBuilder {
                 link_deactivations: 0,
                 fault_count: 0,
                 rejected_messages: 0,
+                forged_messages: 0,
+                refused_views: 0,
+                stray_messages: 0,
                 faults: Vec::new(),
                 rejoined: Vec::new(),
                 disconnection: None,
@@ -295,6 +304,9 @@ impl Sink for SummaryBuilder {
                 });
             }
             Event::Rejected { count, .. } => self.summary.rejected_messages += count,
+            Event::Forged { count, .. } => self.summary.forged_messages += count,
+            Event::RefusedViews { count, .. } => self.summary.refused_views += count,
+            Event::Stray { count, .. } => self.summary.stray_messages += count,
             Event::Rejoined { step, agent } => self.summary.rejoined.push(Rejoin {
                 agent: *agent,
                 step: *step,

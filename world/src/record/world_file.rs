@@ -98,6 +98,10 @@ pub struct WorldFile {
     pub overrides: Vec<String>,
     /// How the run was made: the run plan as the command line built it.
     pub run: RunPlan,
+    /// Where the world listened for agents over Zenoh, and how it let them in (absent for a
+    /// run without `--listen`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub remote: Option<RemoteRecord>,
     /// Which tether made it.
     pub tether: Provenance,
 }
@@ -154,6 +158,7 @@ impl WorldFile {
             stall_fraction: scenario.stall_fraction,
             overrides: scenario.overrides.clone(),
             run,
+            remote: None,
             tether: Provenance {
                 version: env!("CARGO_PKG_VERSION").to_string(),
                 commit: option_env!("TETHER_GIT_COMMIT").map(str::to_string),
@@ -236,6 +241,37 @@ impl WorldFile {
 
 /// The file's name in a run folder.
 pub const FILE: &str = "world.json";
+
+/// How a run let its agents in over Zenoh, as `world.json` records it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RemoteRecord {
+    /// The endpoint it listened on (`--listen`).
+    pub endpoint: String,
+    /// The ids that came over Zenoh (`None`: every agent).
+    pub ids: Option<Vec<u32>>,
+    /// The link was mutual TLS: each agent proved its id with its own certificate, and the
+    /// world's access control let it touch its own keys only.
+    pub mutual_tls: bool,
+    /// `--insecure` was given: the world listened beyond loopback without mutual TLS.
+    pub insecure: bool,
+}
+
+impl WorldFile {
+    /// This record with how `remote` let the agents in (`insecure`: `--insecure`).
+    pub fn with_remote(
+        mut self,
+        remote: Option<&tether_common::ipc::Remote>,
+        insecure: bool,
+    ) -> Self {
+        self.remote = remote.map(|r| RemoteRecord {
+            endpoint: r.settings.endpoint.clone(),
+            ids: r.ids.as_ref().map(|ids| ids.iter().copied().collect()),
+            mutual_tls: r.settings.mutual_tls(),
+            insecure,
+        });
+        self
+    }
+}
 
 /// Why a run folder's `world.json` cannot be used.
 #[derive(Debug, Error)]

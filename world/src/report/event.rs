@@ -63,6 +63,35 @@ pub enum Event {
         /// How many messages were thrown away.
         count: u64,
     },
+    /// Inputs under an agent's key (over Zenoh) that did not carry the ticket it was given
+    /// when it joined: another session's, forged; never applied.
+    Forged {
+        /// The step k during which they arrived.
+        step: u64,
+        /// The agent whose key they came on.
+        agent: AgentId,
+        /// How many.
+        count: u64,
+        /// The sessions they said they came from (their word only; each once, at most 8).
+        sessions: Vec<String>,
+    },
+    /// Views an agent refused (not its ticket, or undecodable), as its next input said.
+    RefusedViews {
+        /// The step of that input.
+        step: u64,
+        /// The agent.
+        agent: AgentId,
+        /// How many since its last input.
+        count: u64,
+    },
+    /// Messages on the input keys of ids that do not come over Zenoh in this run (a flood on
+    /// ids not in it): counted and dropped as they came.
+    Stray {
+        /// The step k during which they were counted.
+        step: u64,
+        /// How many since the last count.
+        count: u64,
+    },
     /// A restarted agent answered again.
     Rejoined {
         /// The step it answered.

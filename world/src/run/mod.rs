@@ -79,7 +79,7 @@ pub fn execute(
         return Err(RunError::Interrupted { signal });
     }
     record::prepare(dir, output.force)?;
-    let mut folder = open_folder(scenario, plan, output)?;
+    let mut folder = open_folder(scenario, plan, launch, output)?;
     let end = {
         let mut sink = Shown {
             inner: &mut folder,
@@ -167,6 +167,7 @@ fn start_flock(
 fn open_folder(
     scenario: &Scenario,
     plan: &RunPlan,
+    launch: &Launch,
     output: &Output,
 ) -> Result<RunFolder, RunError> {
     if let Some(path) = &output.trace {
@@ -181,7 +182,9 @@ fn open_folder(
     if output.profile {
         folder = folder.with_profile()?;
     }
-    folder.write_world(&WorldFile::new(scenario, plan.clone()))?;
+    let world =
+        WorldFile::new(scenario, plan.clone()).with_remote(launch.remote.as_ref(), launch.insecure);
+    folder.write_world(&world)?;
     if let Some(path) = &output.trace {
         folder = folder.with_trace(path.clone());
     }

@@ -71,12 +71,9 @@ pub enum ZenohPingPongError {
 /// endpoints, peer mode, multicast scouting off, the run's lease. The bench listens as the
 /// world does; the child connects as an agent does.
 fn session(endpoint: &str, listen: bool) -> Result<Session, ZenohPingPongError> {
-    let settings = ZenohSettings {
-        endpoint: endpoint.to_string(),
-        file: None,
-    };
+    let settings = ZenohSettings::plain(endpoint);
     let c = if listen {
-        config::world(&settings)
+        config::world(&settings, "floor", [])
     } else {
         config::agent(&settings, Duration::from_secs(2))
     }?;

@@ -2,8 +2,11 @@
 //! world listens, an agent listens on none and connects to the world), multicast scouting
 //! off, and a lease of [`LEASE_MS`] so a frozen peer is given up within about a second.
 //! `--zenoh-config FILE` gives the base instead of Zenoh's defaults (for TLS,
-//! authentication, access control); the settings above are then set over it.
+//! authentication, access control); the settings above are then set over it. With a
+//! keystore bundle (`--keys`), the link is mutual TLS with the bundle's certificate, and
+//! the world's access control is generated from the run ([`super::access`]).
 
+use super::bundle::Bundle;
 use std::path::PathBuf;
 use std::time::Duration;
 use thiserror::Error;
@@ -21,6 +24,31 @@ pub struct ZenohSettings {
     pub endpoint: String,
     /// A Zenoh configuration file as the base (`--zenoh-config`), or Zenoh's defaults.
     pub file: Option<PathBuf>,
+    /// This end's keystore bundle (`--keys`): mutual TLS with its certificate.
+    pub keys: Option<Bundle>,
+}
+
+impl ZenohSettings {
+    /// At `endpoint`, on Zenoh's defaults, without keys.
+    pub fn plain(endpoint: impl Into<String>) -> Self {
+        Self {
+            endpoint: endpoint.into(),
+            file: None,
+            keys: None,
+        }
+    }
+
+    /// Whether the link these settings make is mutual TLS: a `tls/` endpoint with a
+    /// keystore bundle, or with a `--zenoh-config` file that asks for it.
+    pub fn mutual_tls(&self) -> bool {
+        let tls = self.endpoint.starts_with("tls/");
+        let asked = self.keys.is_some()
+            || base(self)
+                .ok()
+                .and_then(|c| c.get_json("transport/link/tls/enable_mtls").ok())
+                .is_some_and(|v| v == "true");
+        tls && asked
+    }
 }
 
 /// Why a Zenoh configuration could not be built.
@@ -46,11 +74,29 @@ pub enum ConfigError {
     },
 }
 
-/// The world's configuration: listens on `s.endpoint`, connects to none.
-pub fn world(s: &ZenohSettings) -> Result<Config, ConfigError> {
+/// The world's configuration of run `run` whose agents `remote` come over Zenoh: listens on
+/// `s.endpoint`, connects to none; with keys, the listening side of mutual TLS and the
+/// run's access control.
+pub fn world(
+    s: &ZenohSettings,
+    run: &str,
+    remote: impl IntoIterator<Item = crate::view::AgentId>,
+) -> Result<Config, ConfigError> {
     let mut c = base(s)?;
     set(&mut c, "listen/endpoints", endpoints(&s.endpoint))?;
     set(&mut c, "connect/endpoints", "[]".into())?;
+    if let Some(b) = &s.keys {
+        mutual_tls(
+            &mut c,
+            b,
+            [
+                "transport/link/tls/listen_certificate",
+                "transport/link/tls/listen_private_key",
+            ],
+        )?;
+        let acl = super::access::policy(run, remote).to_string();
+        set(&mut c, "access_control", acl)?;
+    }
     Ok(c)
 }
 
@@ -66,7 +112,32 @@ pub fn agent(s: &ZenohSettings, timeout: Duration) -> Result<Config, ConfigError
         timeout.as_millis().to_string(),
     )?;
     set(&mut c, "connect/exit_on_failure", "true".into())?;
+    if let Some(b) = &s.keys {
+        mutual_tls(
+            &mut c,
+            b,
+            [
+                "transport/link/tls/connect_certificate",
+                "transport/link/tls/connect_private_key",
+            ],
+        )?;
+    }
     Ok(c)
+}
+
+/// Mutual TLS with bundle `b`: its certificate and key under the keys of one side of the
+/// link (`[certificate, private key]`: `listen_*` for the world, `connect_*` for an agent),
+/// and the keystore's authority for the peer's.
+fn mutual_tls(c: &mut Config, b: &Bundle, side: [&'static str; 2]) -> Result<(), ConfigError> {
+    set(c, side[0], path(&b.cert))?;
+    set(c, side[1], path(&b.key))?;
+    set(c, "transport/link/tls/root_ca_certificate", path(&b.ca))?;
+    set(c, "transport/link/tls/enable_mtls", "true".into())
+}
+
+/// A file's path as a JSON5 string.
+fn path(p: &std::path::Path) -> String {
+    serde_json::to_string(&p.display().to_string()).expect("a string encodes")
 }
 
 /// The file's configuration, or the default, with peer mode, no multicast and the lease.
@@ -102,15 +173,12 @@ mod tests {
     use super::*;
 
     fn settings(endpoint: &str) -> ZenohSettings {
-        ZenohSettings {
-            endpoint: endpoint.into(),
-            file: None,
-        }
+        ZenohSettings::plain(endpoint)
     }
 
     #[test]
     fn both_ends_use_explicit_endpoints_without_multicast() {
-        let w = world(&settings("tcp/127.0.0.1:7447")).unwrap();
+        let w = world(&settings("tcp/127.0.0.1:7447"), "r1", [1]).unwrap();
         let a = agent(&settings("tcp/127.0.0.1:7447"), Duration::from_secs(3)).unwrap();
         let get = |c: &Config, k: &str| c.get_json(k).unwrap();
         assert_eq!(get(&w, "listen/endpoints"), r#"["tcp/127.0.0.1:7447"]"#);
@@ -124,15 +192,21 @@ mod tests {
 
     #[test]
     fn a_bad_endpoint_or_file_is_named() {
-        let e = world(&settings("nonsense")).unwrap_err().to_string();
+        let e = world(&settings("nonsense"), "r1", [1])
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains("listen/endpoints") && e.contains("nonsense"),
             "{e}"
         );
-        let e = world(&ZenohSettings {
-            endpoint: "tcp/127.0.0.1:1".into(),
-            file: Some("no-such-zenoh.json5".into()),
-        })
+        let e = world(
+            &ZenohSettings {
+                file: Some("no-such-zenoh.json5".into()),
+                ..settings("tcp/127.0.0.1:1")
+            },
+            "r1",
+            [1],
+        )
         .unwrap_err()
         .to_string();
         assert!(e.starts_with("--zenoh-config no-such-zenoh.json5: "), "{e}");

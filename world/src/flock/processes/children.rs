@@ -17,6 +17,8 @@ pub(super) struct Children {
     /// The agents that connect over Zenoh, and the flags that tell them where.
     remote: BTreeSet<AgentId>,
     connect: Vec<String>,
+    /// The keystore whose bundle each remote agent gets (`--keys KEYS/agent-<id>`).
+    keystore: Option<PathBuf>,
     bin_dir: Option<PathBuf>,
     /// With `--pin`: the CPUs agents go round ([`super::affinity`]).
     cpus: Option<Vec<usize>>,
@@ -40,6 +42,10 @@ impl Children {
             agents,
             remote: remote.and_then(|r| r.ids(agents).ok()).unwrap_or_default(),
             connect,
+            keystore: launch
+                .keystore
+                .as_ref()
+                .map(|k| std::path::absolute(k).unwrap_or_else(|_| k.clone())),
             bin_dir: launch.bin_dir.clone(),
             cpus: Some(super::affinity::allowed()).filter(|c| launch.pin && !c.is_empty()),
             list: Vec::new(),
@@ -79,6 +85,10 @@ impl Children {
         }
         if self.is_remote(id) {
             args.extend(self.connect.iter().cloned());
+            if let Some(keys) = &self.keystore {
+                let bundle = keys.join(format!("agent-{id}"));
+                args.extend(["--keys".to_string(), bundle.display().to_string()]);
+            }
         }
         (path, args)
     }

@@ -79,7 +79,7 @@ impl Processes {
             }
         }
         let (sent, inbox) = self.ask(view, until)?;
-        self.note_rejected(step, id, inbox.rejected);
+        self.note_refusals(step, id, &inbox);
         match inbox.input {
             Some(Received {
                 decision: Ok(d),

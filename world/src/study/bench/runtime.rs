@@ -410,10 +410,7 @@ impl Pair<'_> {
         processes: &Percentiles,
     ) -> Result<ZenohRow, RuntimeBenchError> {
         let remote = Remote {
-            settings: ZenohSettings {
-                endpoint: format!("tcp/127.0.0.1:{}", free_port()?),
-                file: None,
-            },
+            settings: ZenohSettings::plain(format!("tcp/127.0.0.1:{}", free_port()?)),
             ids: None,
         };
         let floor_p50 = p50_p99_us(&crate::study::zenoh_floor::ping(TURN_FLOOR_ROUNDS)?)[0];

@@ -4,9 +4,17 @@
 
 use crate::view::AgentId;
 
-/// Where an agent asks to join and gets the run configuration (a queryable of the world).
+/// Where a process reads the run configuration without joining (a queryable of the world):
+/// the leader, to learn N.
 pub fn config(run: &str) -> String {
     format!("tether/{run}/config")
+}
+
+/// Where agent `id` asks to join and gets the run configuration with its ticket (a
+/// queryable of the world per remote id, so that access control can give agent `id` its
+/// own and no other).
+pub fn join(run: &str, id: AgentId) -> String {
+    format!("tether/{run}/join/{id}")
 }
 
 /// The views (and the stop) for agent `id`, world to agent.
