@@ -7,6 +7,7 @@
 //!   [`scenario::Scenario`] a run uses;
 //! - [`simulation`]: the world loop over the ground truth, sensing (3.4)-(3.7), the graphs
 //!   and margins of the ground truth, the outcome, and the events the loop reports;
+//! - [`imperfection`]: noisy and missed sensing, late views, noisy actuation, seeded;
 //! - [`flock`]: the agents as the loop sees them, called in-process or run as processes over
 //!   iceoryx2;
 //! - [`record`]: the run folder, `summary.json`, `world.json`, the profile, the trace, and
@@ -28,6 +29,7 @@
 pub mod cli;
 pub mod export;
 pub mod flock;
+pub mod imperfection;
 pub mod input;
 pub mod keys;
 pub mod outcome;

@@ -2,6 +2,7 @@
 //! overrides) and how the run was made, written into the run folder before the first step.
 //! `tether-world replay` and `tether-world check` read it back; other tools can too.
 
+use crate::imperfection::Imperfection;
 use crate::scenario::{ExitLine, Scenario};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -102,6 +103,9 @@ pub struct WorldFile {
     /// run without `--listen`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub remote: Option<RemoteRecord>,
+    /// The sensors' and motors' imperfections (absent when there are none).
+    #[serde(default, skip_serializing_if = "Imperfection::is_perfect")]
+    pub imperfection: Imperfection,
     /// Which tether made it.
     pub tether: Provenance,
 }
@@ -157,6 +161,7 @@ impl WorldFile {
             stall_steps: scenario.stall_steps,
             stall_fraction: scenario.stall_fraction,
             overrides: scenario.overrides.clone(),
+            imperfection: scenario.imperfection,
             run,
             remote: None,
             tether: Provenance {
@@ -214,6 +219,7 @@ impl WorldFile {
             stall_steps: self.stall_steps,
             stall_fraction: self.stall_fraction,
             overrides: self.overrides.clone(),
+            imperfection: self.imperfection,
         })
     }
 

@@ -10,6 +10,7 @@ use super::file::{CorridorSpec, LeaderSpec, RunSpec, ScenarioFile};
 use super::formation::{self, FormationError};
 use super::initial::{self, InitialFault};
 use super::{walls, ExitLine, Scenario};
+use crate::imperfection::Imperfection;
 use tether_common::{Params, Vec2};
 
 /// Most circles a corridor's walls may have (the obstacles' cap).
@@ -109,7 +110,12 @@ pub(super) fn build(
         stall_steps: r.stall_steps,
         stall_fraction: r.stall_fraction,
         overrides: Vec::new(),
+        imperfection: Imperfection {
+            sensing: file.sensing,
+            actuation: file.actuation,
+        },
     };
+    check_imperfection(&scenario.imperfection, label)?;
     scenario.max_steps = step_limit(&scenario, r, label)?;
     check_initial_state(&scenario, label)?;
     Ok(scenario)
@@ -172,6 +178,12 @@ fn check_sizes(file: &ScenarioFile, label: &str) -> Result<(), ScenarioError> {
         ));
     }
     Ok(())
+}
+
+/// The `[sensing]` and `[actuation]` keys' own validation.
+fn check_imperfection(i: &Imperfection, label: &str) -> Result<(), ScenarioError> {
+    i.validate()
+        .map_err(|e| invalid(label, e.key, e.to_string()))
 }
 
 /// The parameters' own validation, its error blamed on the field it names.

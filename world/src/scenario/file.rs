@@ -1,6 +1,7 @@
 //! The scenario file format (TOML), as written by people. Every table rejects unknown
 //! keys; every field not given takes the documented default.
 
+use crate::imperfection::{ActuationNoise, SensingNoise};
 use serde::{Deserialize, Serialize};
 use tether_common::Params;
 
@@ -38,6 +39,12 @@ pub struct ScenarioFile {
     /// When a run stops.
     #[serde(default)]
     pub run: RunSpec,
+    /// What the sensors get wrong (all off by default).
+    #[serde(default)]
+    pub sensing: SensingNoise,
+    /// What the motors get wrong (all off by default).
+    #[serde(default)]
+    pub actuation: ActuationNoise,
 }
 
 /// A named parameter set (see `tether_common::Params`).

@@ -17,6 +17,7 @@ pub use build::{MAX_SCENARIO_AGENTS, MAX_STEPS, MAX_TURNS, MAX_WALL_CIRCLES};
 pub use error::ScenarioError;
 pub use load::{load, load_str, parse_override, presets, Override, OverrideError, Source};
 
+use crate::imperfection::Imperfection;
 use serde::Serialize;
 use std::path::PathBuf;
 use tether_common::{Briefing, Circle, Params, RunPlan, Vec2};
@@ -73,6 +74,8 @@ pub struct Scenario {
     pub stall_fraction: f64,
     /// The `--set` overrides it was loaded with, as `key=value` in the order given.
     pub overrides: Vec<String>,
+    /// Its sensors' and motors' imperfections, drawn from `seed` (none by default).
+    pub imperfection: Imperfection,
 }
 
 impl Scenario {

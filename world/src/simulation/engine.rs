@@ -8,6 +8,9 @@
 //! (decision 1 in docs/decisions.md).
 
 use crate::flock::{Flock, Pipelined};
+use crate::imperfection::actuation::Motors;
+use crate::imperfection::delay::ViewDelay;
+use crate::imperfection::sensing;
 use crate::outcome::RunEnd;
 use crate::outcome::{Outcome, Referee};
 use crate::report::{AgentFault, FaultAction, Reply};
@@ -47,7 +50,7 @@ impl Timed<'_> {
         &mut self,
         step: u64,
         ids: &[AgentId],
-        view: impl Fn(AgentId) -> View,
+        mut view: impl FnMut(AgentId) -> View,
     ) -> Vec<Reply> {
         let _span = tracing::debug_span!("decide", agents = ids.len()).entered();
         if self.flock.pipelined().is_none() {
@@ -88,6 +91,10 @@ pub struct World<'s> {
     /// ground truth and the views: an agent's own position does not change before its view
     /// is taken, in either update mode.
     near: Vec<Vec<usize>>,
+    /// The views the agents decide on, `[sensing] delay` steps late.
+    late: ViewDelay,
+    /// How inputs move the agents (`[actuation]`).
+    motors: Motors,
 }
 
 impl<'s> World<'s> {
@@ -106,6 +113,8 @@ impl<'s> World<'s> {
             sensors: Sensors::new(&scenario.params, &scenario.obstacles),
             index: AgentIndex::new(&scenario.initial, scenario.params.d_s),
             near: vec![Vec::new(); n],
+            late: ViewDelay::new(scenario.imperfection.sensing.delay, n),
+            motors: Motors::new(scenario.imperfection.actuation, scenario.seed, n),
         }
     }
 
@@ -125,9 +134,11 @@ impl<'s> World<'s> {
         )
     }
 
-    fn view(&self, id: AgentId) -> View {
+    /// The view agent `id` decides on at this step: what its sensors give it (3.4)-(3.7),
+    /// with the scenario's misses and noise, as late as its `[sensing] delay` says.
+    fn view(&mut self, id: AgentId) -> View {
         let i = id as usize - 1;
-        self.sensors.view(
+        let mut view = self.sensors.view(
             Some(&self.index),
             Some(&self.near[i]),
             self.step,
@@ -136,7 +147,10 @@ impl<'s> World<'s> {
             &self.present,
             self.moved[i],
             id == self.scenario.leader(),
-        )
+        );
+        let noise = &self.scenario.imperfection.sensing;
+        sensing::corrupt(noise, self.scenario.seed, &mut view);
+        self.late.late(view)
     }
 
     fn leader_arrived(&self) -> bool {
@@ -288,6 +302,12 @@ impl<'s> World<'s> {
                 (Vec2::zeros(), SolveStatus::Frozen, Some(d), Some(fault))
             }
             Err(fault) => (Vec2::zeros(), SolveStatus::Frozen, None, Some(fault)),
+        };
+        // what moves the agent: its input through its motors ([actuation]); an agent that
+        // applied nothing does not drift
+        let input = match fault {
+            None => self.motors.applied(id, self.step, input),
+            Some(_) => input,
         };
         self.positions[i] += input;
         self.index.moved(i, self.positions[i]);
