@@ -34,7 +34,8 @@ pub fn build(id: AgentId, briefing: &Briefing) -> Result<Box<dyn Controller>, Bu
     Ok(match plan.controller {
         ControllerKind::Gradient => Box::new(Gradient::new(id, params, plan.update)),
         ControllerKind::Mpc => {
-            let follower = Follower::new(id, params, plan.update, plan.solver.clone());
+            let follower = Follower::new(id, params, plan.update, plan.solver.clone())
+                .with_dynamics(briefing.dynamics);
             match briefing.dump_file(id) {
                 Some(path) => {
                     let dump = ProblemDump::open(&path)

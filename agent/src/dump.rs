@@ -9,16 +9,19 @@
 //! the `update` mode (which sets the collision limit), `max_step` (the solver's per-axis
 //! input box, m), the chosen `input`, the cost `J` it
 //! reached (`cost`) with each term (`f1`..`f4` before their gains, `input_cost = u^T R u`),
-//! and the `status`, `scp_iterations`, `solver_iterations`, `solve_us`.
+//! and the `status`, `scp_iterations`, `solver_iterations`, `solve_us`. Under `double` and
+//! `unicycle` (decision 14 in docs/decisions.md) also the `dynamics` (model and bounds),
+//! the `body` it sensed (`velocity`, `heading`) and the stage's `displacement`; `input` is
+//! then the model's control (an acceleration, or a speed and a turn rate).
 
-use crate::mpc::Solution;
+use crate::mpc::{Motion, Solution};
 use crate::potential::input;
 use serde::{Deserialize, Serialize};
 use std::fs::{File, OpenOptions};
 use std::io::{BufWriter, Write};
 use std::path::Path;
 use tether_common::params::C1InForce;
-use tether_common::{AgentId, Decision, Params, UpdateMode, Vec2, View};
+use tether_common::{AgentId, BodyState, Decision, Dynamics, Params, UpdateMode, Vec2, View};
 
 /// A sensed agent in a problem record (also read back by [`crate::resolve`]).
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -86,8 +89,18 @@ pub struct ProblemRecord<'a> {
     pub update: UpdateMode,
     /// The solver's input box, `|u_x|, |u_y| <= max_step` (m; `SolverSettings::max_step`).
     pub max_step: f64,
-    /// The chosen input (first stage).
+    /// The chosen input (first stage): the model's control.
     pub input: [f64; 2],
+    /// The motion model and its bounds (absent under `single`).
+    #[serde(skip_serializing_if = "Dynamics::is_single")]
+    pub dynamics: Dynamics,
+    /// The body's state the follower sensed (absent under `single`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub body: Option<BodyState>,
+    /// The first stage's displacement the input makes (absent under `single`, where it is
+    /// the input).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub displacement: Option<[f64; 2]>,
     /// The cost it reached.
     pub cost: CostRecord,
     /// `solved`, `iteration_limit`, `fallback`.
@@ -139,6 +152,7 @@ impl ProblemDump {
         params: &Params,
         update: UpdateMode,
         max_step: f64,
+        motion: &Motion,
         s: &Solution,
         d: &Decision,
     ) {
@@ -185,6 +199,9 @@ impl ProblemDump {
             update,
             max_step,
             input: [d.input.x, d.input.y],
+            dynamics: motion.dynamics,
+            body: (!motion.is_single()).then_some(motion.state),
+            displacement: (!motion.is_single()).then(|| [s.inputs[0].x, s.inputs[0].y]),
             cost: CostRecord {
                 total: s.cost,
                 f1: s.terms.f1,

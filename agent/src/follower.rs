@@ -1,13 +1,13 @@
 //! [`Follower`]: one follower's controller, from a view to an input.
 
 use crate::dump::ProblemDump;
-use crate::mpc::{Mpc, Problem, Solution, Stage};
+use crate::mpc::{Motion, Mpc, Problem, Solution, Stage};
 use crate::neighbours::Neighbourhood;
 use crate::potential::{self, Link};
 use crate::state::FollowerState;
 use crate::SolverSettings;
 use std::time::Instant;
-use tether_common::{AgentId, Controller, Decision, Params, UpdateMode, Vec2, View};
+use tether_common::{AgentId, Controller, Decision, Dynamics, Params, UpdateMode, Vec2, View};
 
 /// A follower (thesis 3.2): it knows its id, the parameters and the update mode of the
 /// flock, and from each view only what it senses. It keeps its history and link weights.
@@ -15,6 +15,7 @@ pub struct Follower {
     id: AgentId,
     params: Params,
     update: UpdateMode,
+    dynamics: Dynamics,
     state: FollowerState,
     mpc: Mpc,
     last: Option<Solution>,
@@ -28,11 +29,19 @@ impl Follower {
             id,
             params,
             update,
+            dynamics: Dynamics::default(),
             state: FollowerState::default(),
             mpc: Mpc::new(settings),
             last: None,
             dump: None,
         }
+    }
+
+    /// The same follower with a body of `dynamics` (decision 14 in docs/decisions.md): its
+    /// MPC predicts with that model and answers with its controls.
+    pub fn with_dynamics(mut self, dynamics: Dynamics) -> Self {
+        self.dynamics = dynamics;
+        self
     }
 
     /// Also writes every problem it solves to `dump` (`--dump-problems`).
@@ -57,7 +66,8 @@ impl Follower {
     }
 
     /// One step: odometry into the history, the neighbour sets and triplet rules, the weights
-    /// (2.18)-(2.20), then the MPC (3.27)-(3.28).
+    /// (2.18)-(2.20), then the MPC (3.27)-(3.28) with the follower's motion model; the
+    /// decision's input is the model's first control.
     pub fn step(&mut self, view: &View) -> Decision {
         let started = Instant::now();
         let hood = self.state.observe(view, &self.params);
@@ -81,11 +91,15 @@ impl Follower {
             obstacles: &obstacles,
             stages,
             cohesion: potential::f4::cohesion_scale(&self.params, !obstacles.is_empty()),
+            motion: Motion {
+                dynamics: self.dynamics,
+                state: view.body,
+            },
         };
         let solution = self.mpc.solve(&problem);
         self.state.remember(&hood);
         let decision = Decision {
-            input: solution.inputs[0],
+            input: solution.controls[0],
             status: solution.status,
             scp_iterations: solution.scp_iterations,
             solver_iterations: solution.solver_iterations,
@@ -107,6 +121,7 @@ impl Follower {
                 &self.params,
                 self.update,
                 self.mpc.settings().max_step,
+                &problem.motion,
                 &solution,
                 &decision,
             );
@@ -152,6 +167,11 @@ pub fn stages(
                 others: hood.others.iter().map(|a| at(a.id, a.offset)).collect(),
                 agents: hood.sensed.iter().map(|a| at(a.id, a.offset)).collect(),
                 yields: yields.clone(),
+                link_velocities: hood
+                    .active
+                    .iter()
+                    .map(|a| velocity(a.id, a.offset))
+                    .collect(),
             }
         })
         .collect()

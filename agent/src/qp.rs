@@ -44,6 +44,8 @@ pub struct Qp {
     pub rows: Vec<Row>,
     /// `b0 - a0 . z >= ||(b1 - a1 . z, b2 - a2 . z)||`.
     pub cones: Vec<[Row; 3]>,
+    /// `a . z = b`: a motion model's linearisation (none under the point mass).
+    pub eqs: Vec<Row>,
 }
 
 impl Qp {
@@ -61,6 +63,7 @@ impl Qp {
             q: vec![0.0; n],
             rows: Vec::new(),
             cones: Vec::new(),
+            eqs: Vec::new(),
         }
     }
 
@@ -214,7 +217,7 @@ struct Cached {
 struct Pattern {
     p: (Vec<usize>, Vec<usize>),
     a: (usize, Vec<usize>, Vec<usize>),
-    cones: (usize, usize),
+    cones: (usize, usize, usize),
 }
 
 /// A Clarabel solver kept across subproblems.
@@ -250,7 +253,7 @@ impl QpSolver {
                 && pat.a.0 == a.m
                 && pat.a.1 == a.colptr
                 && pat.a.2 == a.rowval
-                && pat.cones == (qp.rows.len(), qp.cones.len())
+                && pat.cones == (qp.rows.len(), qp.cones.len(), qp.eqs.len())
         };
         if self.reuse && self.cached.as_ref().is_some_and(same) {
             let cached = self.cached.as_mut().expect("checked above");
@@ -265,7 +268,7 @@ impl QpSolver {
             let pattern = Pattern {
                 p: (p.colptr, p.rowval),
                 a: (a.m, a.colptr, a.rowval),
-                cones: (qp.rows.len(), qp.cones.len()),
+                cones: (qp.rows.len(), qp.cones.len(), qp.eqs.len()),
             };
             self.cached = Some(Cached { solver, pattern });
             self.setups += 1;
@@ -304,7 +307,8 @@ pub fn clarabel_settings(settings: &SolverSettings) -> DefaultSettings<f64> {
 
 /// Clarabel's form: `P` upper triangle (every entry of its dense block and diagonal
 /// explicit, so the pattern depends on the shape alone), `A z + s = b`, `s` in the
-/// nonnegative cone for the rows, then one SOC(3) per cone.
+/// nonnegative cone for the rows, then one SOC(3) per cone, then the zero cone of the
+/// equalities (when there are any).
 fn assemble(
     qp: &Qp,
 ) -> (
@@ -328,10 +332,11 @@ fn assemble(
         }
     }
     let p = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
-    let m = qp.rows.len() + 3 * qp.cones.len();
+    let m = qp.rows.len() + 3 * qp.cones.len() + qp.eqs.len();
     let (mut ai, mut aj, mut av) = (Vec::new(), Vec::new(), Vec::new());
     let mut b = Vec::with_capacity(m);
-    for (r, row) in qp.rows.iter().chain(qp.cones.iter().flatten()).enumerate() {
+    let all = qp.rows.iter().chain(qp.cones.iter().flatten());
+    for (r, row) in all.chain(&qp.eqs).enumerate() {
         for &(col, val) in &row.entries {
             ai.push(r);
             aj.push(col);
@@ -345,6 +350,9 @@ fn assemble(
         cones.push(SupportedConeT::NonnegativeConeT(qp.rows.len()));
     }
     cones.extend(qp.cones.iter().map(|_| SupportedConeT::SecondOrderConeT(3)));
+    if !qp.eqs.is_empty() {
+        cones.push(SupportedConeT::ZeroConeT(qp.eqs.len()));
+    }
     (p, a, b, cones)
 }
 

@@ -3,15 +3,17 @@
 //! and obstacles in its local frame, rebuilt as [`crate::Follower`] builds them.
 //!
 //! Only horizon 1 is rebuilt exactly: the predicted stages of longer horizons rest on the
-//! neighbours' last displacements, which a dump line does not hold.
+//! neighbours' last displacements, which a dump line does not hold. A line of a follower
+//! with a body (decision 14 in docs/decisions.md) is rebuilt with its model and the state
+//! it sensed.
 
 use crate::dump::{CircleRecord, SensedRecord};
 use crate::follower::stages;
-use crate::mpc::{Mpc, Problem, Solution};
+use crate::mpc::{Motion, Mpc, Problem, Solution};
 use crate::neighbours::Neighbourhood;
 use crate::potential;
 use serde::Deserialize;
-use tether_common::{AgentId, Circle, Params, SensedAgent, UpdateMode, Vec2};
+use tether_common::{AgentId, BodyState, Circle, Dynamics, Params, SensedAgent, UpdateMode, Vec2};
 use thiserror::Error;
 
 /// The recorded cost of a dump line (its total; the terms are not needed).
@@ -38,8 +40,14 @@ pub struct ProblemLine {
     pub params: Params,
     /// The update mode.
     pub update: UpdateMode,
-    /// The input the recorded solve chose.
+    /// The input the recorded solve chose (the model's control).
     pub input: [f64; 2],
+    /// The motion model (absent: `single`).
+    #[serde(default)]
+    pub dynamics: Dynamics,
+    /// The body's sensed state (absent: `single`).
+    #[serde(default)]
+    pub body: Option<BodyState>,
     /// The cost it reached.
     pub cost: CostLine,
     /// The SCP iterations it took.
@@ -56,8 +64,36 @@ pub enum ResolveError {
 
 impl ProblemLine {
     /// Solves the line's problem with `mpc`, starting (as the follower does) from `previous`,
-    /// the plan of this agent's step before when known.
+    /// the control of this agent's step before when known.
     pub fn solve(&self, mpc: &mut Mpc, previous: Option<Vec2>) -> Result<Solution, ResolveError> {
+        let problem_obstacles = self.circles();
+        let problem = self.problem(&problem_obstacles)?;
+        mpc.start_from(previous.map(|u| vec![u]));
+        Ok(mpc.solve(&problem))
+    }
+
+    /// The follower's motion in the line: its model and sensed state.
+    pub fn motion(&self) -> Motion {
+        Motion {
+            dynamics: self.dynamics,
+            state: self.body.unwrap_or_default(),
+        }
+    }
+
+    /// The sensed circles in the follower's local frame.
+    pub fn circles(&self) -> Vec<Circle> {
+        let own = Vec2::new(self.position[0], self.position[1]);
+        self.obstacles
+            .iter()
+            .map(|c| {
+                let centre = Vec2::new(c.x, c.y) - own;
+                Circle::new(centre.x, centre.y, c.r)
+            })
+            .collect() // JSON holds no NaN or infinity: every circle is finite
+    }
+
+    /// The MPC problem the line records, over the circles `obstacles` ([`Self::circles`]).
+    pub fn problem<'a>(&'a self, obstacles: &'a [Circle]) -> Result<Problem<'a>, ResolveError> {
         if self.params.horizon != 1 {
             return Err(ResolveError::Horizon(self.params.horizon));
         }
@@ -88,25 +124,15 @@ impl ProblemLine {
             .copied()
             .collect();
         let weight = |id| recorded(id).map_or(0.0, |s| s.weight);
-        let obstacles: Vec<Circle> = self
-            .obstacles
-            .iter()
-            .map(|c| {
-                let centre = local(c.x, c.y);
-                Circle::new(centre.x, centre.y, c.r)
-            })
-            .collect(); // JSON holds no NaN or infinity: every circle is finite
-
-        let problem = Problem {
+        Ok(Problem {
             params: &self.params,
             update: self.update,
-            obstacles: &obstacles,
+            obstacles,
             stages: stages(self.agent, &hood, &self.params, weight, |_, _| {
                 Vec2::zeros()
             }),
             cohesion: potential::f4::cohesion_scale(&self.params, !obstacles.is_empty()),
-        };
-        mpc.start_from(previous.map(|u| vec![u]));
-        Ok(mpc.solve(&problem))
+            motion: self.motion(),
+        })
     }
 }

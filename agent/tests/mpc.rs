@@ -1,6 +1,6 @@
 //! The MPC step against a dense brute-force search of the same problem, and its fallback.
 
-use tether_agent::mpc::{Limits, Mpc, Problem, Stage};
+use tether_agent::mpc::{Limits, Motion, Mpc, Problem, Stage};
 use tether_agent::potential::Link;
 use tether_agent::{Follower, SolverSettings};
 use tether_common::{Circle, Controller, Params, SensedAgent, SolveStatus, UpdateMode, Vec2, View};
@@ -88,8 +88,10 @@ fn scp_matches_brute_force_on_small_instances() {
                 others,
                 agents,
                 yields: Vec::new(),
+                link_velocities: Vec::new(),
             }],
             cohesion: 0.1,
+            motion: Motion::single(),
         };
         let limits = Limits::new(&problem, &settings);
         if limits.violation(&[Vec2::zeros()]) > 0.0 {
@@ -158,8 +160,10 @@ fn an_infeasible_start_gives_the_least_violating_input_as_fallback() {
             others: vec![],
             agents: vec![far],
             yields: Vec::new(),
+            link_velocities: Vec::new(),
         }],
         cohesion: 0.1,
+        motion: Motion::single(),
     };
     let s = Mpc::new(settings).solve(&problem);
     assert_eq!(s.status, SolveStatus::Fallback);
@@ -256,8 +260,10 @@ fn a_yielding_follower_keeps_eps_c_more_but_never_past_where_it_stands() {
             others: vec![],
             agents: vec![near, far],
             yields,
+            link_velocities: Vec::new(),
         }],
         cohesion: 0.1,
+        motion: Motion::single(),
     };
     let plain = Limits::new(&problem(Vec::new()), &settings);
     let yielding = Limits::new(&problem(vec![true, true]), &settings);

@@ -3,11 +3,15 @@
 //! What every tether process shares:
 //!
 //! - [`params`]: every symbol of thesis section 3.3, with its meaning, unit, default and validation;
+//! - [`dynamics`]: the agents' motion models (`single`, `double`, `unicycle`), their bounds,
+//!   the state a body carries, and each model's exact step;
 //! - [`geometry`]: the distance routines behind sensing and the potential field (3.15), (3.21)-(3.25);
 //! - [`graph`]: Laplacians of the sensing and neighbour graphs (3.9)-(3.10) and their Fiedler value;
 //! - [`plan`]: the run plan, one typed value from the command line to world.json and the agents;
 //! - [`run_name`]: the one rule of run names;
 //! - [`trajectory`]: the rows of `trajectory.csv`, written and read in one place;
+//! - [`body_record`]: the rows of `body.csv`, the bodies' states and applied inputs under
+//!   `double` and `unicycle`;
 //! - [`view`]: what one agent's sensors give it at one step, and what a controller answers;
 //! - [`wire`]: the same, as fixed-size `#[repr(C)]` messages written in place in shared memory;
 //! - `args` (feature `clap`): the value parsers of every number and name on the command lines;
@@ -18,7 +22,9 @@
 
 #[cfg(feature = "clap")]
 pub mod args;
+pub mod body_record;
 pub mod bounds;
+pub mod dynamics;
 pub mod geometry;
 pub mod graph;
 pub mod ipc;
@@ -29,6 +35,7 @@ pub mod trajectory;
 pub mod view;
 pub mod wire;
 
+pub use dynamics::{BodyState, Dynamics, Model};
 pub use geometry::{Circle, Vec2};
 pub use params::{CohesionScale, LosMargin, Params, ParamsError};
 pub use plan::{Briefing, ControllerKind, Mode, RunPlan, SolverSettings, UpdateMode};

@@ -2,6 +2,7 @@
 //! ([`Decision`]). A view holds only what that agent senses (thesis 3.1.2): no leader flag,
 //! no target, nothing beyond range or occluded.
 
+use crate::dynamics::BodyState;
 use crate::geometry::{Circle, Vec2};
 use serde::{Deserialize, Serialize};
 
@@ -36,6 +37,9 @@ pub struct View {
     pub obstacles: Vec<Circle>,
     /// The agent's absolute position: only in the leader's view (it navigates by it).
     pub own_position: Option<Vec2>,
+    /// Proprioception: the agent's own velocity and heading (its body's state,
+    /// [`BodyState`]); zero under the thesis's point mass, which has none.
+    pub body: BodyState,
 }
 
 impl View {

@@ -5,6 +5,7 @@
 //! [`InputMsg::to_decision`]), which checks every count against its capacity and rejects
 //! non-finite numbers, so a corrupt message is an error, never a panic.
 
+use crate::dynamics::BodyState;
 use crate::geometry::{Circle, Vec2};
 use crate::view::{AgentId, Decision, SensedAgent, SolveStatus, View};
 use iceoryx2::prelude::ZeroCopySend;
@@ -88,6 +89,10 @@ pub struct ViewMsg {
     pub odometry: [f64; 2],
     /// The leader's own position (m), when `has_own_position` is 1.
     pub own_position: [f64; 2],
+    /// Proprioception: the agent's own velocity (m per step, `BodyState::velocity`).
+    pub velocity: [f64; 2],
+    /// Proprioception: the agent's own heading (rad, `BodyState::heading`).
+    pub heading: f64,
     /// 1 when `own_position` is set.
     pub has_own_position: u32,
     /// Entries used in `agents`.
@@ -271,6 +276,8 @@ impl ViewMsg {
         self.agent = view.agent;
         self.kind = kind as u32;
         self.odometry = [view.odometry.x, view.odometry.y];
+        self.velocity = [view.body.velocity.x, view.body.velocity.y];
+        self.heading = view.body.heading;
         if let Some(p) = view.own_position {
             self.own_position = [p.x, p.y];
             self.has_own_position = 1;
@@ -337,6 +344,9 @@ impl ViewMsg {
             0 => None,
             _ => Some(vec2("own position", self.own_position)?),
         };
+        if !self.heading.is_finite() {
+            return Err(WireError::NotFinite { field: "heading" });
+        }
         Ok(View {
             step: self.step,
             agent: self.agent,
@@ -344,6 +354,10 @@ impl ViewMsg {
             agents,
             obstacles,
             own_position,
+            body: BodyState {
+                velocity: vec2("velocity", self.velocity)?,
+                heading: self.heading,
+            },
         })
     }
 }
@@ -465,6 +479,10 @@ mod tests {
             }],
             obstacles: vec![Circle::new(1.0 / 3.0, -2.0, 0.05)],
             own_position: Some(Vec2::new(5.0, 6.0)),
+            body: BodyState {
+                velocity: Vec2::new(0.07, -0.01),
+                heading: -2.5,
+            },
         };
         let mut m = zeroed::<ViewMsg>();
         m.fill(&view, ViewKind::Decide).unwrap();
@@ -498,6 +516,12 @@ mod tests {
         let mut m = zeroed::<ViewMsg>();
         m.odometry = [f64::INFINITY, 0.0];
         assert!(m.to_view().is_err());
+        m.odometry = [0.0, 0.0];
+        m.heading = f64::NAN;
+        assert_eq!(m.to_view(), Err(WireError::NotFinite { field: "heading" }));
+        m.heading = 0.0;
+        m.velocity = [0.0, f64::NEG_INFINITY];
+        assert_eq!(m.to_view(), Err(WireError::NotFinite { field: "velocity" }));
         m.kind = 9;
         assert!(m.kind().is_err());
         let big = View {

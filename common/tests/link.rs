@@ -22,6 +22,7 @@ fn config(run: &str) -> RunConfig {
             params,
             path: vec![[0.0, 0.0], [1.0, 0.0]],
             plan: RunPlan::default(),
+            dynamics: Default::default(),
             dump_dir: None,
         },
     }

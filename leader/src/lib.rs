@@ -7,18 +7,25 @@
 
 mod bounded;
 pub mod cli;
+mod driven;
+pub mod speed;
 
 pub use bounded::BoundedLeader;
+pub use driven::Driven;
 
 use tether_common::geometry::min_clearance;
 use tether_common::{Briefing, Controller, ControllerKind, Decision, SolveStatus, Vec2, View};
 
 /// The leader's controller for `briefing`, the one place that chooses it (the in-process
 /// engine and `tether-leader` both call it): along its path at `u_N` whatever the followers
-/// do, or, in \[2\]'s comparison, bound by the followers' input bounds.
+/// do (with a body, [`Driven`]: as fast as its body lets it, stopping where it must), or, in
+/// \[2\]'s comparison (point masses only), bound by the followers' input bounds.
 pub fn build(briefing: &Briefing) -> Box<dyn Controller> {
     let (path, p) = (briefing.waypoints(), &briefing.params);
     match briefing.plan.controller {
+        ControllerKind::Mpc if !briefing.dynamics.is_single() => {
+            Box::new(Driven::new(path, p.leader_speed, briefing.dynamics).waiting_for(p))
+        }
         ControllerKind::Mpc => Box::new(Leader::new(path, p.leader_speed).waiting_for(p)),
         ControllerKind::Gradient => Box::new(BoundedLeader::new(
             path,
@@ -42,6 +49,15 @@ struct Wait {
 }
 
 impl Wait {
+    /// The option `leader_wait` of `params`, when on.
+    fn of(params: &tether_common::Params) -> Option<Self> {
+        params.leader_wait.then_some(Wait {
+            d_n: params.d_n,
+            d_l: params.d_l,
+            margin: params.leader_wait_margin,
+        })
+    }
+
     /// Whether `input` would carry one of the leader's links (a sensed agent within `D_n`)
     /// farther than `D_n - margin` while lengthening it, or its line of sight nearer than
     /// `D_l + margin` to a sensed obstacle while narrowing it. A link already past a limit
@@ -64,6 +80,19 @@ impl Wait {
                 }
             })
     }
+}
+
+/// The index of the waypoint ending the segment of `path` nearest to `position` (the first
+/// of equally near ones): where a leader that has just seen its position heads for.
+fn locate(path: &[Vec2], position: Vec2) -> usize {
+    let mut best = (f64::INFINITY, 0);
+    for (k, w) in path.windows(2).enumerate() {
+        let d = tether_common::geometry::point_segment_distance(position, w[0], w[1]);
+        if d < best.0 {
+            best = (d, k + 1);
+        }
+    }
+    best.1
 }
 
 /// Follows a polyline at constant speed and stops at its last point.
@@ -94,25 +123,8 @@ impl Leader {
     /// The same leader, holding its step as the option `leader_wait` of `params` says (no
     /// change when it is off).
     pub fn waiting_for(mut self, params: &tether_common::Params) -> Self {
-        self.wait = params.leader_wait.then_some(Wait {
-            d_n: params.d_n,
-            d_l: params.d_l,
-            margin: params.leader_wait_margin,
-        });
+        self.wait = Wait::of(params);
         self
-    }
-
-    /// The index of the waypoint ending the path segment nearest to `position` (the first
-    /// of equally near ones).
-    fn locate(&self, position: Vec2) -> usize {
-        let mut best = (f64::INFINITY, 0);
-        for (k, w) in self.path.windows(2).enumerate() {
-            let d = tether_common::geometry::point_segment_distance(position, w[0], w[1]);
-            if d < best.0 {
-                best = (d, k + 1);
-            }
-        }
-        best.1
     }
 
     /// The target: the path's last point.
@@ -123,7 +135,7 @@ impl Leader {
     /// The input that carries the leader `speed` along the path from `position`: through
     /// as many waypoints as one step reaches, ending at the target.
     pub fn input_from(&mut self, position: Vec2) -> (Vec2, SolveStatus) {
-        let mut next = self.next.unwrap_or_else(|| self.locate(position));
+        let mut next = self.next.unwrap_or_else(|| locate(&self.path, position));
         let mut here = position;
         let mut budget = self.speed;
         while next < self.path.len() {

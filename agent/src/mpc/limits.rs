@@ -6,7 +6,7 @@ use super::problem::Problem;
 use crate::qp::{self, Qp};
 use crate::SolverSettings;
 use tether_common::geometry::{closest_point_on_segment, unit_or_x};
-use tether_common::{UpdateMode, Vec2};
+use tether_common::{Circle, UpdateMode, Vec2};
 
 /// `normal . y_t >= bound`: a keep-out limit as a half-plane.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -95,23 +95,12 @@ impl Limits {
             };
             for (k, &x) in stage.agents.iter().enumerate() {
                 let yields = stage.yields.get(k).copied().unwrap_or(false);
-                let (offset, gap, from) = match problem.update {
-                    UpdateMode::Simultaneous => (0.5 * x, 0.5 * p.d_c, origin),
-                    UpdateMode::Sequential if yields => (x, p.d_c, origin),
-                    UpdateMode::Sequential => (x, p.d_c, y),
-                };
-                let n = unit_or_x(x, from);
-                let bound = n.dot(&offset) + gap + backoff;
-                if yields {
-                    // yielding: eps_c more, but never past where the agent stands (y = 0)
-                    push(n, (bound + p.eps_c).min(bound.max(0.0)));
-                } else {
-                    push(n, bound);
-                }
+                let (n, bound) = collision_plane(problem, x, yields, y, backoff);
+                push(n, bound);
             }
             for c in problem.obstacles {
-                let n = unit_or_x(c.center, y);
-                push(n, n.dot(&c.center) + c.radius + p.d_o + backoff);
+                let (n, bound) = obstacle_plane(problem, c, y, backoff);
+                push(n, bound);
             }
             let end = if sequential { y } else { origin };
             for l in &stage.links {
@@ -175,6 +164,47 @@ impl Limits {
             .map(|b| (ys[b.stage] - b.centre).norm() - b.radius);
         planes.chain(balls).fold(f64::NEG_INFINITY, f64::max)
     }
+}
+
+/// The collision limit (3.2) against the agent sensed at `x` (`yields`: the follower yields
+/// to it, option `abreast_yield`) for a point linearised at `at`, as `n . y >= bound`: in
+/// [`UpdateMode::Simultaneous`] the buffered-Voronoi half-plane `n . (y - x/2) >= D_c/2` of
+/// the current configuration (whatever `at`), in [`UpdateMode::Sequential`] the tangent
+/// `n . (y - x) >= D_c` with `n` from `x` to `at` (to the origin when yielding); the
+/// back-off added. A yielding follower keeps `eps_c` more, but never past where it stands.
+pub fn collision_plane(
+    problem: &Problem,
+    x: Vec2,
+    yields: bool,
+    at: Vec2,
+    backoff: f64,
+) -> (Vec2, f64) {
+    let p = problem.params;
+    let origin = Vec2::zeros();
+    let (offset, gap, from) = match problem.update {
+        UpdateMode::Simultaneous => (0.5 * x, 0.5 * p.d_c, origin),
+        UpdateMode::Sequential if yields => (x, p.d_c, origin),
+        UpdateMode::Sequential => (x, p.d_c, at),
+    };
+    let n = unit_or_x(x, from);
+    let bound = n.dot(&offset) + gap + backoff;
+    if yields {
+        // yielding: eps_c more, but never past where the agent stands (y = 0)
+        (n, (bound + p.eps_c).min(bound.max(0.0)))
+    } else {
+        (n, bound)
+    }
+}
+
+/// The obstacle limit (3.3) of circle `c` for a point linearised at `at`: the tangent to the
+/// circle grown by `D_o` at the point nearest `at`, `n . y >= n . c + r + D_o` (back-off
+/// added).
+pub fn obstacle_plane(problem: &Problem, c: &Circle, at: Vec2, backoff: f64) -> (Vec2, f64) {
+    let n = unit_or_x(c.center, at);
+    (
+        n,
+        n.dot(&c.center) + c.radius + problem.params.d_o + backoff,
+    )
 }
 
 /// How far the agent can get by stage `t` under the input box: `(t+1) max_step sqrt(2)`.

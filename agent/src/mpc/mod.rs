@@ -14,12 +14,18 @@
 //! [`crate::potential`], the convex subproblem and its Clarabel solver in [`crate::qp`]; here:
 //! - [`problem`]: the step's data ([`Problem`], [`Stage`]) and the true cost;
 //! - [`limits`]: the convex safe set ([`Limits`]) and the step's reach ([`reach`]);
+//! - [`model`]: the follower's motion model ([`Motion`]), which ties its controls to the
+//!   stage displacements (decision 14 in docs/decisions.md);
+//! - [`momentum`]: a double integrator's soft limits to stop and to catch up;
 //! - [`scp`]: the SCP loop ([`Mpc`]) and its result ([`Solution`]).
 
 pub mod limits;
+pub mod model;
+pub mod momentum;
 pub mod problem;
 pub mod scp;
 
 pub use limits::{reach, Ball, HalfPlane, Limits};
+pub use model::Motion;
 pub use problem::{Problem, Stage};
 pub use scp::{Mpc, Solution};

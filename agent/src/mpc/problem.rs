@@ -1,5 +1,6 @@
 //! One MPC step's data in the follower's local frame and the true cost `J` (3.27).
 
+use super::model::Motion;
 use crate::potential::{self, input, Link, Surroundings, Terms};
 use tether_common::{Circle, Params, UpdateMode, Vec2};
 
@@ -16,9 +17,13 @@ pub struct Stage {
     pub agents: Vec<Vec2>,
     /// Which of `agents` this follower yields to (option `abreast_yield`; empty: none).
     pub yields: Vec<bool>,
+    /// Each link's last displacement (its velocity, m per step), in the order of `links`,
+    /// for a double integrator's momentum limits (empty: at rest).
+    pub link_velocities: Vec<Vec2>,
 }
 
-/// One MPC step (3.27)-(3.28) over `stages.len()` steps, `x_i^{k+t+1} = x_i^k + sum u`.
+/// One MPC step (3.27)-(3.28) over `stages.len()` steps, `x_i^{k+t+1} = x_i^k + sum u`, the
+/// stage displacements `u` made by the follower's motion model.
 #[derive(Debug, Clone)]
 pub struct Problem<'a> {
     /// The parameters in force (thesis 3.3).
@@ -32,6 +37,8 @@ pub struct Problem<'a> {
     pub stages: Vec<Stage>,
     /// The factor of `f4` (3.26).
     pub cohesion: f64,
+    /// The follower's body: how its controls make its displacements ([`Motion`]).
+    pub motion: Motion,
 }
 
 impl Problem<'_> {

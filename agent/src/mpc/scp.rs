@@ -4,21 +4,27 @@
 //! terms of `J` reserve stage by stage ([`crate::potential::Term`]: for `f2`, `f3` and `f4`),
 //! in the soft solve only one violation `v >= 0` shared by every limit of stage 0, and, for
 //! horizons above 1, one violation `w >= 0` shared by the limits of the predicted stages
-//! (always soft: they rest on extrapolated neighbours).
+//! (always soft: they rest on extrapolated neighbours), and, for a unicycle, its controls
+//! `(v_t, omega_t)` ([`super::model`]).
 
 use super::limits::{reach, Limits};
+use super::model::ControlColumns;
+use super::momentum::Momentum;
 use super::problem::Problem;
 use crate::potential::{StageModel, Terms, TERMS};
 use crate::qp::{Columns, Qp, QpSolver};
 use crate::SolverSettings;
-use nalgebra::Vector2;
 use tether_common::{SolveStatus, Vec2};
 
 /// The result of one MPC step.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Solution {
-    /// The planned inputs, one per stage; the first is applied.
+    /// The planned stage displacements, one per stage (the inputs `u` of (3.1) under the
+    /// point mass).
     pub inputs: Vec<Vec2>,
+    /// The planned controls of the follower's model, one per stage; the first is applied
+    /// (the same as `inputs` under the point mass).
+    pub controls: Vec<Vec2>,
     /// `Solved`, `IterationLimit` or `Fallback`.
     pub status: SolveStatus,
     /// Convex subproblems solved.
@@ -49,6 +55,8 @@ struct Layout {
     v: Option<usize>,
     /// The violation variable of the predicted stages.
     w: Option<usize>,
+    /// A unicycle's control columns.
+    controls: Option<ControlColumns>,
     n: usize,
 }
 
@@ -67,11 +75,13 @@ impl Layout {
             }
         }
         let v = soft.then(|| columns.take());
-        let w = (horizon > 1).then(|| columns.take());
+        let w = (horizon > 1 || problem.motion.has_momentum()).then(|| columns.take());
+        let controls = problem.motion.columns(horizon, &mut columns);
         Self {
             models,
             v,
             w,
+            controls,
             n: columns.count(),
         }
     }
@@ -93,8 +103,9 @@ impl Mpc {
         &self.settings
     }
 
-    /// Sets the plan the next step starts from (shifted by one stage), as if it had been the
-    /// last step's: `None` starts from staying put. For re-solving recorded problems.
+    /// Sets the plan of controls the next step starts from (shifted by one stage), as if it
+    /// had been the last step's: `None` starts from staying put. For re-solving recorded
+    /// problems.
     pub fn start_from(&mut self, plan: Option<Vec<Vec2>>) {
         self.previous = plan;
     }
@@ -125,9 +136,10 @@ impl Mpc {
             .as_ref()
             .unwrap_or(&step.limits)
             .violation(&Problem::positions(&best.inputs));
-        self.previous = Some(best.inputs.clone());
+        self.previous = Some(best.controls.clone());
         Solution {
             inputs: best.inputs,
+            controls: best.controls,
             status,
             scp_iterations: ended.scp,
             solver_iterations: ended.ipm,
@@ -157,7 +169,7 @@ impl Mpc {
         while ended.scp < s.max_iterations {
             ended.scp += 1;
             let here = at_current.as_ref().unwrap_or(&step.limits);
-            let qp = build(step.problem, here, &step.layout, &best.inputs, rho, s);
+            let qp = build(step.problem, here, &step.layout, best, rho, s);
             let result = match self.qp.solve(&qp) {
                 Ok(r) => r,
                 Err(e) => {
@@ -175,10 +187,13 @@ impl Mpc {
                 }
                 continue;
             }
-            let candidate: Vec<Vec2> = (0..h)
-                .map(|t| Vector2::new(result.z[2 * t], result.z[2 * t + 1]))
-                .collect();
-            let moved = largest_move(&candidate, &best.inputs);
+            let motion = &step.problem.motion;
+            let controls = motion.candidate(&result.z, h, step.layout.controls);
+            let candidate = motion.displacements(&controls);
+            let mut moved = largest_move(&candidate, &best.inputs);
+            if step.layout.controls.is_some() {
+                moved = moved.max(largest_move(&controls, &best.controls));
+            }
             if moved < s.step_tolerance {
                 ended.status = SolveStatus::Solved;
                 break;
@@ -189,6 +204,7 @@ impl Mpc {
                 let decrease = (best.merit - m) / best.merit.abs().max(1e-12);
                 *best = Iterate {
                     inputs: candidate,
+                    controls,
                     merit: m,
                     cost: c,
                     terms: tt,
@@ -233,9 +249,11 @@ struct Step<'p, 'a> {
     layout: Layout,
 }
 
-/// An iterate of the SCP loop: its inputs, its merit, and `J` with its terms.
+/// An iterate of the SCP loop: its stage displacements and the controls that make them, its
+/// merit, and `J` with its terms.
 struct Iterate {
     inputs: Vec<Vec2>,
+    controls: Vec<Vec2>,
     merit: f64,
     cost: f64,
     terms: Terms,
@@ -253,9 +271,11 @@ struct Ended {
 impl<'p, 'a> Step<'p, 'a> {
     fn new(problem: &'p Problem<'a>, s: &'p SolverSettings) -> Self {
         let h = problem.stages.len();
-        let limits = Limits::new(problem, s);
-        let zero = vec![Vec2::zeros(); h];
-        let soft = limits.violation(&Problem::positions(&zero)) > 0.0;
+        // where the body comes to if it does nothing it need not (at rest: the current
+        // configuration)
+        let rest = problem.motion.displacements(&problem.motion.rest(h));
+        let limits = Limits::at(problem, s, &Problem::positions(&rest));
+        let soft = limits.violation(&Problem::positions(&rest)) > 0.0;
         let layout = Layout::new(problem, s, soft);
         Self {
             problem,
@@ -279,6 +299,10 @@ impl<'p, 'a> Step<'p, 'a> {
         if self.problem.stages.len() > 1 {
             m += self.s.soft_penalty * self.limits.predicted_violation(&ys).max(0.0);
         }
+        if self.problem.motion.has_momentum() {
+            let backoff = self.s.constraint_backoff;
+            m += self.s.soft_penalty * Momentum::violation(self.problem, inputs, backoff).max(0.0);
+        }
         (m, cost, terms)
     }
 
@@ -289,14 +313,18 @@ impl<'p, 'a> Step<'p, 'a> {
             .then(|| Limits::at(self.problem, self.s, &Problem::positions(inputs)))
     }
 
-    /// Where the loop starts: staying put, or the last plan shifted by one stage when it
-    /// is inside the input box, safe, and of lower merit (never in the soft solve).
+    /// Where the loop starts: at rest ([`super::Motion::rest`]: staying put, or braking),
+    /// or the last plan of controls shifted by one stage when its displacements are inside
+    /// the input box, safe, and of lower merit (never in the soft solve).
     fn start(&self, previous: Option<&[Vec2]>) -> Iterate {
         let h = self.problem.stages.len();
-        let zero = vec![Vec2::zeros(); h];
-        let (merit, cost, terms) = self.merit(&zero);
+        let motion = &self.problem.motion;
+        let rest = motion.rest(h);
+        let inputs = motion.displacements(&rest);
+        let (merit, cost, terms) = self.merit(&inputs);
         let stay = Iterate {
-            inputs: zero,
+            inputs,
+            controls: rest,
             merit,
             cost,
             terms,
@@ -304,8 +332,10 @@ impl<'p, 'a> Step<'p, 'a> {
         let (false, Some(previous)) = (self.soft, previous) else {
             return stay;
         };
-        let mut shifted: Vec<Vec2> = previous.iter().skip(1).copied().collect();
-        shifted.resize(h, *previous.last().unwrap_or(&Vec2::zeros()));
+        let mut controls: Vec<Vec2> = previous.iter().skip(1).copied().collect();
+        controls.resize(h, *previous.last().unwrap_or(&Vec2::zeros()));
+        let controls = motion.admissible(&controls);
+        let shifted = motion.displacements(&controls);
         let inside = shifted.iter().all(|u| u.amax() <= self.s.max_step);
         // (the safe set re-linearised there only when the plan is inside the box)
         if inside
@@ -320,6 +350,7 @@ impl<'p, 'a> Step<'p, 'a> {
             if m < stay.merit {
                 return Iterate {
                     inputs: shifted,
+                    controls,
                     merit: m,
                     cost: c,
                     terms: tt,
@@ -330,18 +361,20 @@ impl<'p, 'a> Step<'p, 'a> {
     }
 }
 
-/// The convex subproblem at the iterate `current` with trust radius `rho`: every term's model
+/// The convex subproblem at the iterate `at` with trust radius `rho`: every term's model
 /// (all stages of one term, then the next), the hard limits, the violation variables' cost,
 /// then the input box and trust region (their intersection, one interval per input). With
 /// `prune_to_trust_region` the rows and cones that cannot bind inside that box are left out.
+/// The motion model's rows come last ([`super::Motion::write`]).
 fn build(
     problem: &Problem,
     limits: &Limits,
     layout: &Layout,
-    current: &[Vec2],
+    at: &Iterate,
     rho: f64,
     s: &SolverSettings,
 ) -> Qp {
+    let current = &at.inputs;
     let mut qp = Qp::with_dense(layout.n, 2 * current.len());
     let ys = Problem::positions(current);
     for planned in &layout.models {
@@ -371,6 +404,12 @@ fn build(
     for (col, &(lo, hi)) in boxes.iter().enumerate() {
         qp.le(vec![(col, 1.0)], hi);
         qp.le(vec![(col, -1.0)], -lo);
+    }
+    problem
+        .motion
+        .write(&mut qp, &at.controls, layout.controls, rho);
+    if let (true, Some(w)) = (problem.motion.has_momentum(), layout.w) {
+        Momentum::at(problem, current, s.constraint_backoff).write(&mut qp, w);
     }
     qp
 }

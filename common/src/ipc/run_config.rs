@@ -71,6 +71,7 @@ mod tests {
                 .map(|k| [k as f64 * 0.123456789, -1.0 / 3.0])
                 .collect(),
             plan: RunPlan::default(),
+            dynamics: Default::default(),
             dump_dir: None,
         }
     }

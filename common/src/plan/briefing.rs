@@ -3,7 +3,7 @@
 //! configuration.
 
 use super::RunPlan;
-use crate::{AgentId, Params, Vec2};
+use crate::{AgentId, Dynamics, Params, Vec2};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -19,6 +19,10 @@ pub struct Briefing {
     pub path: Vec<[f64; 2]>,
     /// How the run goes.
     pub plan: RunPlan,
+    /// The agents' motion model and bounds (the thesis's point mass unless a scenario says
+    /// otherwise).
+    #[serde(default)]
+    pub dynamics: Dynamics,
     /// The folder into which followers write their problems (`--dump-problems`), each its own
     /// `problems-<id>.jsonl`, merged by the world at the end.
     #[serde(default)]

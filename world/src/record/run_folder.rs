@@ -13,6 +13,8 @@ use crate::scenario::Scenario;
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
+use tether_common::body_record::{self, BodyRow, BodyWriter};
+use tether_common::dynamics::Model;
 use tether_common::trajectory::{self, RowStatus, TrajectoryRow, TrajectoryWriter};
 use tether_common::{Mode, UpdateMode};
 
@@ -213,6 +215,8 @@ fn record_file(dir: &Path, name: &str) -> Result<File, RunFolderError> {
 pub struct RunFolder {
     dir: PathBuf,
     trajectory: TrajectoryWriter<BufWriter<File>>,
+    /// `body.csv` and the model, under `double` and `unicycle`.
+    body: Option<(BodyWriter<BufWriter<File>>, Model)>,
     timing: BufWriter<File>,
     events: BufWriter<File>,
     summary: SummaryBuilder,
@@ -234,6 +238,14 @@ impl RunFolder {
         let open = |name: &str| record_file(dir, name).map(BufWriter::new);
         let trajectory = TrajectoryWriter::new(open(trajectory::FILE)?)
             .map_err(|e| RunFolderError::Io(dir.join(trajectory::FILE), e))?;
+        let body = match scenario.dynamics.model {
+            Model::Single => None,
+            model => Some((
+                BodyWriter::new(open(body_record::FILE)?)
+                    .map_err(|e| RunFolderError::Io(dir.join(body_record::FILE), e))?,
+                model,
+            )),
+        };
         let mut timing = open("timing.csv")?;
         let events = open("events.jsonl")?;
         writeln!(timing, "step,id,solve_us,scp_iterations,solver_iterations")
@@ -241,6 +253,7 @@ impl RunFolder {
         Ok(Self {
             dir: dir.to_path_buf(),
             trajectory,
+            body,
             timing,
             events,
             summary: SummaryBuilder::new(scenario, update, mode),
@@ -302,6 +315,9 @@ impl RunFolder {
                     RowStatus::Step(a.status)
                 },
             })?;
+            if let (Some((out, model)), Some(b)) = (&mut self.body, &a.body) {
+                out.write(&BodyRow::new(r.step, a.id, *model, &b.state, b.applied))?;
+            }
             if let Some(d) = &a.decision {
                 writeln!(
                     self.timing,
@@ -311,6 +327,9 @@ impl RunFolder {
             }
         }
         self.trajectory.flush()?;
+        if let Some((out, _)) = &mut self.body {
+            out.flush()?;
+        }
         self.timing.flush()?;
         self.events.flush()
     }

@@ -6,7 +6,7 @@ use crate::scenario::{ExitLine, Scenario};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use tether_common::params::C1InForce;
-use tether_common::{Circle, Params, ParamsError, RunPlan, Vec2};
+use tether_common::{Circle, Dynamics, Params, ParamsError, RunPlan, Vec2};
 use thiserror::Error;
 
 /// One obstacle circle.
@@ -82,6 +82,13 @@ pub struct WorldFile {
     pub leader: u32,
     /// Every agent's start.
     pub initial: Vec<Start>,
+    /// The agents' motion model and bounds; absent for the thesis's point mass (`single`),
+    /// so that its runs' `world.json` are as before.
+    #[serde(default, skip_serializing_if = "Dynamics::is_single")]
+    pub dynamics: Dynamics,
+    /// Every agent's initial heading (rad), absent under `single`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial_heading: Option<f64>,
     /// Seed of the generated formation.
     pub seed: u64,
     /// Step limit: a run still going at this step ends as `timeout`.
@@ -147,6 +154,8 @@ impl WorldFile {
                     y: p.y,
                 })
                 .collect(),
+            dynamics: scenario.dynamics,
+            initial_heading: (!scenario.dynamics.is_single()).then_some(scenario.initial_heading),
             seed: scenario.seed,
             max_steps: scenario.max_steps,
             deadlock_steps: scenario.deadlock_steps,
@@ -204,6 +213,8 @@ impl WorldFile {
             }),
             goal_radius: self.goal_radius,
             initial: self.initial.iter().map(|s| Vec2::new(s.x, s.y)).collect(),
+            dynamics: self.dynamics,
+            initial_heading: self.initial_heading.unwrap_or(0.0),
             max_steps: self.max_steps,
             deadlock_steps: self.deadlock_steps,
             stall_steps: self.stall_steps,
@@ -299,8 +310,15 @@ mod tests {
 
     #[test]
     fn a_scenario_survives_world_json_bit_for_bit() {
-        for name in ["fig3-14", "ch2-open"] {
-            let s = crate::scenario::load(&crate::scenario::Source::from_arg(name), &[]).unwrap();
+        let unicycle = crate::scenario::parse_override("dynamics=unicycle").unwrap();
+        for (name, set) in [
+            ("fig3-14", None),
+            ("ch2-open", None),
+            ("fig3-13", Some(unicycle)),
+        ] {
+            let overrides: Vec<_> = set.into_iter().collect();
+            let s = crate::scenario::load(&crate::scenario::Source::from_arg(name), &overrides)
+                .unwrap();
             let run = RunPlan {
                 mode: tether_common::Mode::Inprocess,
                 ..RunPlan::default()

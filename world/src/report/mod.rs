@@ -10,4 +10,4 @@ pub mod step;
 pub use event::Event;
 pub use fault::{AgentFault, FaultAction, Reply};
 pub use sink::{Memory, Sink};
-pub use step::{AgentStep, Hops, StepRecord, StepTiming};
+pub use step::{AgentStep, BodyStep, Hops, StepRecord, StepTiming};

@@ -4,7 +4,7 @@
 
 use super::fault::AgentFault;
 use crate::truth::GroundTruth;
-use tether_common::{AgentId, Decision, SolveStatus, Vec2};
+use tether_common::{AgentId, BodyState, Decision, SolveStatus, Vec2};
 
 /// What one agent did at one step.
 #[derive(Debug, Clone, PartialEq)]
@@ -13,14 +13,28 @@ pub struct AgentStep {
     pub id: AgentId,
     /// Its position at the start of the step, `x(k)`.
     pub position: Vec2,
-    /// The input applied, `u(k)` (zero when none was).
+    /// The step's displacement `x(k+1) - x(k)`: the input applied, `u(k)` of (3.1), under
+    /// the thesis's point mass (zero when none was).
     pub input: Vec2,
+    /// Under `double` and `unicycle`: the body's state at `x(k)` and the input it applied
+    /// (decision 14 in docs/decisions.md); `None` under `single`.
+    pub body: Option<BodyStep>,
     /// How its decision ended (`frozen` when none was applied).
     pub status: SolveStatus,
     /// Its decision, if it gave one.
     pub decision: Option<Decision>,
     /// Its fault at this step, if any.
     pub fault: Option<AgentFault>,
+}
+
+/// A body's part of one agent's step under `double` or `unicycle`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BodyStep {
+    /// Its velocity and heading at step k.
+    pub state: BodyState,
+    /// The input as applied after saturation (acceleration, or speed and turn rate; zero
+    /// when none was applied: the body then halts).
+    pub applied: Vec2,
 }
 
 /// One step of a run: the state `x(k)` with its ground truth, and what every agent in the

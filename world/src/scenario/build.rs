@@ -10,7 +10,7 @@ use super::file::{CorridorSpec, LeaderSpec, RunSpec, ScenarioFile};
 use super::formation::{self, FormationError};
 use super::initial::{self, InitialFault};
 use super::{walls, ExitLine, Scenario};
-use tether_common::{Params, Vec2};
+use tether_common::{Dynamics, Params, Vec2};
 
 /// Most circles a corridor's walls may have (the obstacles' cap).
 pub const MAX_WALL_CIRCLES: f64 = 200_000.0;
@@ -72,6 +72,11 @@ pub(super) fn build(
     check_sizes(&file, label)?;
     let params = file.params.clone();
     check_params(&params, label)?;
+    let dynamics = Dynamics {
+        model: file.dynamics,
+        body: file.body,
+    };
+    check_dynamics(&dynamics, &params, label)?;
     let c = &file.corridor;
     let (centre, turns) = centre_line(c, label)?;
     let obstacles = if c.walls {
@@ -104,6 +109,8 @@ pub(super) fn build(
         }),
         goal_radius,
         initial,
+        dynamics,
+        initial_heading: route.heading0.y.atan2(route.heading0.x),
         max_steps: 0,
         deadlock_steps: r.deadlock_steps,
         stall_steps: r.stall_steps,
@@ -184,6 +191,15 @@ fn check_params(params: &Params, label: &str) -> Result<(), ScenarioError> {
             .unwrap_or("params")
             .trim_end_matches(':')
             .to_string();
+        invalid(label, &field, text)
+    })
+}
+
+/// The bodies' bounds (decision 14), the error blamed on the field it names.
+fn check_dynamics(d: &Dynamics, params: &Params, label: &str) -> Result<(), ScenarioError> {
+    d.validate(params.leader_speed, params.d_s).map_err(|e| {
+        let text = e.to_string();
+        let field = text.split_whitespace().next().unwrap_or("body").to_string();
         invalid(label, &field, text)
     })
 }

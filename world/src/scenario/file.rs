@@ -2,6 +2,7 @@
 //! keys; every field not given takes the documented default.
 
 use serde::{Deserialize, Serialize};
+use tether_common::dynamics::{Body, Model};
 use tether_common::Params;
 
 /// A scenario file as written, before presets, defaults and overrides are resolved.
@@ -24,6 +25,13 @@ pub struct ScenarioFile {
     /// The controller parameters (thesis 3.3); missing keys take the preset's values.
     #[serde(default)]
     pub params: Params,
+    /// The agents' motion model: `single` (the thesis's point mass, the default), `double`
+    /// or `unicycle` (decision 14 in docs/decisions.md).
+    #[serde(default)]
+    pub dynamics: Model,
+    /// The bounds of the agents' bodies under `double` and `unicycle`.
+    #[serde(default)]
+    pub body: Body,
     /// The followers' initial positions.
     #[serde(default)]
     pub formation: FormationSpec,

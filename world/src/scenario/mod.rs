@@ -19,7 +19,7 @@ pub use load::{load, load_str, parse_override, presets, Override, OverrideError,
 
 use serde::Serialize;
 use std::path::PathBuf;
-use tether_common::{Briefing, Circle, Params, RunPlan, Vec2};
+use tether_common::{Briefing, Circle, Dynamics, Params, RunPlan, Vec2};
 
 /// A line the whole flock must pass for a corridor run to be `reached` (decision 7 in
 /// docs/decisions.md): a point is past it when `(x - point) . direction > 0`.
@@ -63,6 +63,11 @@ pub struct Scenario {
     pub goal_radius: f64,
     /// Initial positions, index = id - 1 (the leader last).
     pub initial: Vec<Vec2>,
+    /// The agents' motion model and bounds (decision 14 in docs/decisions.md).
+    pub dynamics: Dynamics,
+    /// Every agent's initial heading (rad): the first leg's direction; every body starts at
+    /// rest.
+    pub initial_heading: f64,
     /// Step limit: a run still going at this step ends as `timeout`.
     pub max_steps: u64,
     /// K of the deadlock outcome.
@@ -115,6 +120,7 @@ impl Scenario {
             params: self.params.clone(),
             path: self.path.iter().map(|p| [p.x, p.y]).collect(),
             plan: plan.clone(),
+            dynamics: self.dynamics,
             dump_dir,
         }
     }

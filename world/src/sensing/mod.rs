@@ -247,6 +247,7 @@ impl<'a> Sensors<'a> {
             agents,
             obstacles,
             own_position: leader.then_some(x),
+            body: Default::default(),
         }
     }
 }

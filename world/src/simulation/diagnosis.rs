@@ -22,7 +22,7 @@
 use crate::report::StepRecord;
 use crate::sensing::Sensors;
 use serde::Serialize;
-use tether_agent::mpc::{Limits, Problem, Stage};
+use tether_agent::mpc::{Limits, Motion, Problem, Stage};
 use tether_agent::potential::Link;
 use tether_common::geometry::min_clearance;
 use tether_common::graph::{self, Edge};
@@ -351,8 +351,11 @@ pub fn binding(ctx: &Context, moved: &Moved, id: AgentId, decision: &Decision) -
                 others: Vec::new(),
                 agents: agents.to_vec(),
                 yields: Vec::new(),
+                link_velocities: Vec::new(),
             }],
             cohesion: 0.0,
+            // the limits are on positions, whatever the body
+            motion: Motion::single(),
         };
         Limits::new(&problem, ctx.solver)
     };

@@ -52,6 +52,7 @@ pub(crate) fn record(
                     id: i as AgentId + 1,
                     position: x,
                     input: Vec2::zeros(),
+                    body: None,
                     status: d.status,
                     decision: Some(d),
                     fault: None,

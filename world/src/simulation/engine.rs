@@ -1,4 +1,5 @@
-//! The world loop: sense, decide, apply `x(k+1) = x(k) + u(k)` (3.1), measure, judge.
+//! The world loop: sense, decide, apply `x(k+1) = x(k) + u(k)` (3.1) (or the exact step of
+//! the scenario's motion model, [`tether_common::dynamics::step`]), measure, judge.
 //!
 //! The loop is the same whether the agents run in this process
 //! ([`InProcess`](crate::flock::InProcess)) or as processes (the runtime's flock): it only
@@ -10,15 +11,16 @@
 use crate::flock::{Flock, Pipelined};
 use crate::outcome::RunEnd;
 use crate::outcome::{Outcome, Referee};
-use crate::report::{AgentFault, FaultAction, Reply};
+use crate::report::{AgentFault, BodyStep, FaultAction, Reply};
 use crate::report::{AgentStep, Event, Sink, StepRecord, StepTiming};
 use crate::scenario::Scenario;
 use crate::sensing::index::AgentIndex;
 use crate::sensing::Sensors;
 use crate::truth::GroundTruth;
+use tether_common::dynamics::{self, BodyState};
 use tether_common::ipc::monotonic_ns;
 use tether_common::plan::{Detection, FaultKind};
-use tether_common::{AgentId, SolveStatus, UpdateMode, Vec2, View};
+use tether_common::{AgentId, Decision, SolveStatus, UpdateMode, Vec2, View};
 
 /// A flock whose decide calls are timed.
 struct Timed<'f> {
@@ -77,6 +79,8 @@ pub struct World<'s> {
     positions: Vec<Vec2>,
     /// Each agent's displacement since its previous view (its odometry).
     moved: Vec<Vec2>,
+    /// Each body's velocity and heading (all at rest and zero under `single`).
+    bodies: Vec<BodyState>,
     present: Vec<bool>,
     inactive: Vec<Vec<AgentId>>,
     referee: Referee,
@@ -99,6 +103,14 @@ impl<'s> World<'s> {
             update,
             positions: scenario.initial.clone(),
             moved: vec![Vec2::zeros(); n],
+            bodies: vec![
+                if scenario.dynamics.is_single() {
+                    BodyState::default()
+                } else {
+                    BodyState::at_rest(scenario.initial_heading)
+                };
+                n
+            ],
             present: vec![true; n],
             inactive: vec![Vec::new(); n],
             referee: Referee::new(n),
@@ -127,7 +139,7 @@ impl<'s> World<'s> {
 
     fn view(&self, id: AgentId) -> View {
         let i = id as usize - 1;
-        self.sensors.view(
+        let mut view = self.sensors.view(
             Some(&self.index),
             Some(&self.near[i]),
             self.step,
@@ -136,7 +148,9 @@ impl<'s> World<'s> {
             &self.present,
             self.moved[i],
             id == self.scenario.leader(),
-        )
+        );
+        view.body = self.bodies[i];
+        view
     }
 
     fn leader_arrived(&self) -> bool {
@@ -254,40 +268,88 @@ impl<'s> World<'s> {
     }
 
     fn idle(&self, id: AgentId, status: SolveStatus) -> AgentStep {
+        let i = id as usize - 1;
         AgentStep {
             id,
-            position: self.positions[id as usize - 1],
+            position: self.positions[i],
             input: Vec2::zeros(),
+            body: self.body_step(i, Vec2::zeros()),
             status,
             decision: None,
             fault: None,
         }
     }
 
-    /// Applies one reply to agent `id`; returns its record.
-    fn apply(&mut self, id: AgentId, position: Vec2, reply: Reply) -> AgentStep {
-        let i = id as usize - 1;
-        // An input is applied only when finite and within the sensing range: no agent can
-        // move further than it sees in one step. Anything else is quarantined.
+    /// Agent `i`'s body at this step with the input it applied, under `double` and
+    /// `unicycle`.
+    fn body_step(&self, i: usize, applied: Vec2) -> Option<BodyStep> {
+        (!self.scenario.dynamics.is_single()).then(|| BodyStep {
+            state: self.bodies[i],
+            applied,
+        })
+    }
+
+    /// Which input of a reply is applied: a finite one, and under `single` one within the
+    /// sensing range (no agent moves further than it sees in one step; the other models'
+    /// bounds saturate it, [`dynamics::step`]). Anything else is quarantined: no input.
+    fn admit(
+        &self,
+        reply: Reply,
+    ) -> (
+        Option<Vec2>,
+        SolveStatus,
+        Option<Decision>,
+        Option<AgentFault>,
+    ) {
         let limit = self.scenario.params.d_s;
-        let (input, status, decision, fault) = match reply {
-            Ok(d) if d.input.iter().all(|c| c.is_finite()) && d.input.norm() <= limit => {
-                (d.input, d.status, Some(d), None)
+        let single = self.scenario.dynamics.is_single();
+        match reply {
+            Ok(d)
+                if d.input.iter().all(|c| c.is_finite())
+                    && (!single || d.input.norm() <= limit) =>
+            {
+                (Some(d.input), d.status, Some(d), None)
             }
             Ok(d) => {
-                let detail = format!(
-                    "input ({}, {}) is not finite or longer than D_s = {limit}",
-                    d.input.x, d.input.y
-                );
+                let detail = if single {
+                    format!(
+                        "input ({}, {}) is not finite or longer than D_s = {limit}",
+                        d.input.x, d.input.y
+                    )
+                } else {
+                    format!("input ({}, {}) is not finite", d.input.x, d.input.y)
+                };
                 let fault = AgentFault::new(
                     FaultKind::InvalidInput,
                     detail,
                     Detection::InputCheck,
                     FaultAction::Skip,
                 );
-                (Vec2::zeros(), SolveStatus::Frozen, Some(d), Some(fault))
+                (None, SolveStatus::Frozen, Some(d), Some(fault))
             }
-            Err(fault) => (Vec2::zeros(), SolveStatus::Frozen, None, Some(fault)),
+            Err(fault) => (None, SolveStatus::Frozen, None, Some(fault)),
+        }
+    }
+
+    /// Applies one reply to agent `id`; returns its record. Under `single` the input is the
+    /// displacement (3.1); under the other models it drives the body's exact step, and a
+    /// body whose input is not applied halts.
+    fn apply(&mut self, id: AgentId, position: Vec2, reply: Reply) -> AgentStep {
+        let i = id as usize - 1;
+        let (command, status, decision, fault) = self.admit(reply);
+        let (input, body) = if self.scenario.dynamics.is_single() {
+            (command.unwrap_or_else(Vec2::zeros), None)
+        } else {
+            let state = self.bodies[i];
+            let (displacement, after, applied) = match command {
+                Some(c) => {
+                    let m = dynamics::step(&self.scenario.dynamics, &state, c);
+                    (m.displacement, m.state, m.applied)
+                }
+                None => (Vec2::zeros(), dynamics::halt(&state), Vec2::zeros()),
+            };
+            self.bodies[i] = after;
+            (displacement, Some(BodyStep { state, applied }))
         };
         self.positions[i] += input;
         self.index.moved(i, self.positions[i]);
@@ -296,6 +358,7 @@ impl<'s> World<'s> {
             id,
             position,
             input,
+            body,
             status,
             decision,
             fault,

@@ -10,8 +10,9 @@
 use crate::wire::Zeroed;
 use thiserror::Error;
 
-/// The version of tether's Zenoh protocol this build speaks.
-pub const PROTOCOL: u32 = 1;
+/// The version of tether's Zenoh protocol this build speaks: 2 since views carry the agent's
+/// own velocity and heading (issue 32).
+pub const PROTOCOL: u32 = 2;
 
 /// For tests only: the protocol version this process speaks instead of [`PROTOCOL`].
 pub const VERSION_OVERRIDE: &str = "TETHER_ZENOH_TEST_PROTOCOL";
