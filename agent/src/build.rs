@@ -13,6 +13,10 @@ pub enum BuildError {
     /// The id is N, the leader's: `tether-leader` serves it.
     #[error("id {0} is the leader: start tether-leader instead")]
     Leader(AgentId),
+    /// The plan's controller cannot drive the briefing's bodies (the \[2\] baseline under
+    /// `double` or `unicycle`).
+    #[error(transparent)]
+    Refused(#[from] tether_common::plan::PlanError),
     /// The problem dump (`--dump-problems`) cannot be opened.
     #[error("problem dump {}: {source}", path.display())]
     Dump {
@@ -30,6 +34,7 @@ pub fn build(id: AgentId, briefing: &Briefing) -> Result<Box<dyn Controller>, Bu
         return Err(BuildError::Leader(id));
     }
     let plan = &briefing.plan;
+    plan.check_dynamics(&briefing.dynamics)?;
     let params = briefing.params.clone();
     Ok(match plan.controller {
         ControllerKind::Gradient => Box::new(Gradient::new(id, params, plan.update)),

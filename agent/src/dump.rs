@@ -14,7 +14,7 @@
 //! the `body` it sensed (`velocity`, `heading`) and the stage's `displacement`; `input` is
 //! then the model's control (an acceleration, or a speed and a turn rate).
 
-use crate::mpc::{Motion, Solution};
+use crate::mpc::{Problem, Solution};
 use crate::potential::input;
 use serde::{Deserialize, Serialize};
 use std::fs::{File, OpenOptions};
@@ -36,6 +36,10 @@ pub struct SensedRecord {
     pub active: bool,
     /// Its link weight `w_ij` (0 unless active).
     pub weight: f64,
+    /// Under a body, an active link's last displacement (m per step, the follower's
+    /// estimate of its velocity); absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<[f64; 2]>,
 }
 
 /// An obstacle circle in a problem record (also read back by [`crate::resolve`]).
@@ -152,7 +156,7 @@ impl ProblemDump {
         params: &Params,
         update: UpdateMode,
         max_step: f64,
-        motion: &Motion,
+        problem: &Problem,
         s: &Solution,
         d: &Decision,
     ) {
@@ -174,6 +178,7 @@ impl ProblemDump {
                     neighbour,
                     active,
                     weight,
+                    velocity: link_velocity(problem, a.id),
                 }
             })
             .collect();
@@ -199,9 +204,9 @@ impl ProblemDump {
             update,
             max_step,
             input: [d.input.x, d.input.y],
-            dynamics: motion.dynamics,
-            body: (!motion.is_single()).then_some(motion.state),
-            displacement: (!motion.is_single()).then(|| [s.inputs[0].x, s.inputs[0].y]),
+            dynamics: problem.motion.dynamics,
+            body: (!problem.motion.is_single()).then_some(problem.motion.state),
+            displacement: (!problem.motion.is_single()).then(|| [s.inputs[0].x, s.inputs[0].y]),
             cost: CostRecord {
                 total: s.cost,
                 f1: s.terms.f1,
@@ -221,4 +226,15 @@ impl ProblemDump {
             self.failed = true;
         }
     }
+}
+
+/// Under a body, the last displacement of the active link `id` in `problem` (stage 0).
+fn link_velocity(problem: &Problem, id: AgentId) -> Option<[f64; 2]> {
+    if problem.motion.is_single() {
+        return None;
+    }
+    let stage = problem.stages.first()?;
+    let k = stage.links.iter().position(|l| l.id == id)?;
+    let v = stage.link_velocities.get(k)?;
+    Some([v.x, v.y])
 }

@@ -82,6 +82,7 @@ impl Follower {
             self.id,
             &hood,
             &self.params,
+            Moves::of(&self.dynamics, self.update),
             |id| self.state.weights.get(id),
             velocity,
         );
@@ -121,13 +122,34 @@ impl Follower {
                 &self.params,
                 self.update,
                 self.mpc.settings().max_step,
-                &problem.motion,
+                &problem,
                 &solution,
                 &decision,
             );
         }
         self.last = Some(solution);
         decision
+    }
+}
+
+/// Whether the follower has a body, and its update order: which of its links move before its
+/// step lands ([`Stage::link_moves`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Moves {
+    /// The thesis's point mass: none is moved on.
+    Single,
+    /// A body (`double`, `unicycle`) in this update order.
+    Body(UpdateMode),
+}
+
+impl Moves {
+    /// Of a follower of `dynamics` updating in `update` order.
+    pub fn of(dynamics: &Dynamics, update: UpdateMode) -> Self {
+        if dynamics.is_single() {
+            Self::Single
+        } else {
+            Self::Body(update)
+        }
     }
 }
 
@@ -139,6 +161,7 @@ pub fn stages(
     id: AgentId,
     hood: &Neighbourhood,
     params: &Params,
+    motion: Moves,
     weight: impl Fn(AgentId) -> f64,
     velocity: impl Fn(AgentId, Vec2) -> Vec2,
 ) -> Vec<Stage> {
@@ -172,6 +195,17 @@ pub fn stages(
                     .iter()
                     .map(|a| velocity(a.id, a.offset))
                     .collect(),
+                link_moves: match motion {
+                    Moves::Single => Vec::new(),
+                    Moves::Body(update) => hood
+                        .active
+                        .iter()
+                        .map(|a| match update {
+                            UpdateMode::Sequential if a.id < id => Vec2::zeros(),
+                            _ => velocity(a.id, a.offset),
+                        })
+                        .collect(),
+                },
             }
         })
         .collect()

@@ -8,7 +8,7 @@
 //! it sensed.
 
 use crate::dump::{CircleRecord, SensedRecord};
-use crate::follower::stages;
+use crate::follower::{stages, Moves};
 use crate::mpc::{Motion, Mpc, Problem, Solution};
 use crate::neighbours::Neighbourhood;
 use crate::potential;
@@ -128,9 +128,18 @@ impl ProblemLine {
             params: &self.params,
             update: self.update,
             obstacles,
-            stages: stages(self.agent, &hood, &self.params, weight, |_, _| {
-                Vec2::zeros()
-            }),
+            stages: stages(
+                self.agent,
+                &hood,
+                &self.params,
+                Moves::of(&self.dynamics, self.update),
+                weight,
+                |id, _| {
+                    recorded(id)
+                        .and_then(|s| s.velocity)
+                        .map_or(Vec2::zeros(), |v| Vec2::new(v[0], v[1]))
+                },
+            ),
             cohesion: potential::f4::cohesion_scale(&self.params, !obstacles.is_empty()),
             motion: self.motion(),
         })

@@ -14,11 +14,15 @@
 
 use crate::speed::{Cap, Planner, Rule, AT};
 use crate::Wait;
-use tether_common::dynamics::{wrap, Dynamics, Model};
+use tether_common::dynamics::{wrap, Dynamics, Model, ARRIVAL};
 use tether_common::{Controller, Decision, SolveStatus, Vec2, View};
 
 /// A turn of the path sharper than this (rad) is one the body stops at.
 const TURN: f64 = 1e-9;
+
+/// The share of the body's acceleration limit the leader speeds up and brakes at under
+/// `double`: its followers, who see it move a step late, need room to match it.
+pub const LEADER_ACCEL_SHARE: f64 = 0.5;
 
 /// The leader with a body or a profile.
 #[derive(Debug, Clone)]
@@ -40,7 +44,7 @@ impl Driven {
         let planner = match dynamics.model {
             Model::Double => Planner {
                 rule: Rule::Ramp,
-                accel: dynamics.body.max_accel,
+                accel: LEADER_ACCEL_SHARE * dynamics.body.max_accel,
             },
             Model::Single | Model::Unicycle => Planner {
                 rule: Rule::Held,
@@ -58,9 +62,16 @@ impl Driven {
         }
     }
 
-    /// The same leader, holding its step as the option `leader_wait` of `params` says.
+    /// The same leader, holding its step as the option `leader_wait` of `params` says;
+    /// under `unicycle` always (decision 14): its followers, like it, turn in place before
+    /// they can follow it round a corner, and a leader that goes on meanwhile splits the
+    /// flock (fig3-14 in simultaneous order: disconnected at step 90 without the wait,
+    /// reached with it).
     pub fn waiting_for(mut self, params: &tether_common::Params) -> Self {
-        self.wait = Wait::of(params);
+        self.wait = match self.dynamics.model {
+            Model::Unicycle => Some(Wait::always(params)),
+            Model::Single | Model::Double => Wait::of(params),
+        };
         self
     }
 
@@ -132,8 +143,15 @@ impl Driven {
         let mut next = self
             .next
             .unwrap_or_else(|| crate::locate(&self.path, position));
-        // a waypoint it stands on is behind it
-        while next < self.path.len() && (self.path[next] - position).norm() < AT {
+        // a waypoint it stands on is behind it (the target within the world's tolerance)
+        let near = |k: usize| {
+            if k + 1 == self.path.len() {
+                ARRIVAL
+            } else {
+                AT
+            }
+        };
+        while next < self.path.len() && (self.path[next] - position).norm() < near(next) {
             next += 1;
         }
         let Some(&towards) = self.path.get(next) else {

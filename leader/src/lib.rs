@@ -51,11 +51,16 @@ struct Wait {
 impl Wait {
     /// The option `leader_wait` of `params`, when on.
     fn of(params: &tether_common::Params) -> Option<Self> {
-        params.leader_wait.then_some(Wait {
+        params.leader_wait.then(|| Self::always(params))
+    }
+
+    /// The wait of `params` whatever `leader_wait` says.
+    fn always(params: &tether_common::Params) -> Self {
+        Wait {
             d_n: params.d_n,
             d_l: params.d_l,
             margin: params.leader_wait_margin,
-        })
+        }
     }
 
     /// Whether `input` would carry one of the leader's links (a sensed agent within `D_n`)

@@ -26,8 +26,8 @@ pub use cmd::{
     leader_cmd, lines, stderr, stdout, wait_for_exit, WorldCmd,
 };
 pub use records::{
-    assert_checks, json, outcome, summary, trajectory, trajectory_bytes, trajectory_sha256,
-    wait_for_lines, write_trajectory, RowStatus, TrajectoryRow,
+    assert_checks, file_sha256, json, outcome, summary, trajectory, trajectory_bytes,
+    trajectory_sha256, wait_for_lines, write_trajectory, RowStatus, TrajectoryRow,
 };
 pub use rng::Rng;
 pub use run::{

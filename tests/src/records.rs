@@ -31,6 +31,14 @@ pub fn trajectory_sha256(dir: &Path) -> String {
     format!("{:x}", Sha256::digest(trajectory_bytes(dir)))
 }
 
+/// The SHA-256 of the file `name` of the run folder `dir` (hex).
+pub fn file_sha256(dir: &Path, name: &str) -> String {
+    use sha2::{Digest, Sha256};
+    let path = dir.join(name);
+    let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    format!("{:x}", Sha256::digest(bytes))
+}
+
 /// Writes `rows` to `DIR/trajectory.csv` with the world's own writer.
 pub fn write_trajectory(dir: &Path, rows: &[TrajectoryRow]) {
     let path = trajectory_path(dir);

@@ -110,11 +110,13 @@ impl Limits {
                     push(a, a.dot(&c.center) + c.radius + p.d_l + backoff);
                 }
             }
-            for l in &stage.links {
-                if l.position.norm() + reach >= p.d_n - backoff {
+            for (k, l) in stage.links.iter().enumerate() {
+                // (3.4) about where the neighbour will be (a body: moved on, decision 14)
+                let centre = l.position + stage.link_moves.get(k).copied().unwrap_or_default();
+                if centre.norm() + reach >= p.d_n - backoff {
                     limits.balls.push(Ball {
                         stage: t,
-                        centre: l.position,
+                        centre,
                         radius: p.d_n - backoff,
                     });
                 }

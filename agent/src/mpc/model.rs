@@ -128,6 +128,17 @@ impl Motion {
         self.admissible(&raw)
     }
 
+    /// The cost of a plan's controls beyond `J`: under `unicycle`, `turn_cost sum_t
+    /// omega_t^2` (decision 14: a chord turned through `omega` heads `omega/2` past its own
+    /// direction, so without it the heading swings from side to side); 0 otherwise.
+    pub fn control_cost(&self, controls: &[Vec2]) -> f64 {
+        if self.dynamics.model != Model::Unicycle {
+            return 0.0;
+        }
+        let c = self.dynamics.body.turn_cost;
+        controls.iter().map(|u| c * u.y * u.y).sum()
+    }
+
     /// The unicycle's control columns, taken after the others.
     pub fn columns(&self, horizon: usize, columns: &mut Columns) -> Option<ControlColumns> {
         (self.dynamics.model == Model::Unicycle).then(|| {
@@ -253,6 +264,8 @@ impl Motion {
                 }
                 qp.eqs.push(Row { entries: e, b: rhs });
             }
+            // turn_cost omega_t^2 = 1/2 (2 turn_cost) omega_t^2
+            qp.p[(col(t, 1), col(t, 1))] += 2.0 * b.turn_cost;
             for (k, centre, reach, bound) in
                 [(0, v, rho, b.max_speed), (1, w, rho_w, b.max_turn_rate)]
             {

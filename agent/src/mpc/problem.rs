@@ -20,6 +20,12 @@ pub struct Stage {
     /// Each link's last displacement (its velocity, m per step), in the order of `links`,
     /// for a double integrator's momentum limits (empty: at rest).
     pub link_velocities: Vec<Vec2>,
+    /// Under a body (`double`, `unicycle`): how far each link, in the order of `links`, is
+    /// expected to move before the follower's step lands, its last displacement when it moves
+    /// with the follower or after it (simultaneous: all; sequential: higher ids), else zero;
+    /// the link limit (3.4) is kept about the neighbour moved on by it (decision 14). Empty
+    /// under the point mass: the thesis's limit about where the neighbour is.
+    pub link_moves: Vec<Vec2>,
 }
 
 /// One MPC step (3.27)-(3.28) over `stages.len()` steps, `x_i^{k+t+1} = x_i^k + sum u`, the

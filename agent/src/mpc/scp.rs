@@ -126,16 +126,20 @@ impl Mpc {
         let step = Step::new(problem, &settings);
         let mut best = step.start(self.previous.as_deref());
         let ended = self.descend(&step, &mut best);
-        let status = if step.soft {
-            SolveStatus::Fallback
-        } else {
-            ended.status
-        };
         let violation = ended
             .accepted_in
             .as_ref()
             .unwrap_or(&step.limits)
             .violation(&Problem::positions(&best.inputs));
+        // A body that cannot stay put safely (its neighbours moved on, its momentum) but
+        // found a safe input has solved its step (decision 14); the point mass keeps the
+        // thesis's reading, a soft start is a deadlock step.
+        let rescued = !problem.motion.is_single() && violation <= 0.0;
+        let status = if step.soft && !rescued {
+            SolveStatus::Fallback
+        } else {
+            ended.status
+        };
         self.previous = Some(best.controls.clone());
         Solution {
             inputs: best.inputs,
@@ -198,7 +202,7 @@ impl Mpc {
                 ended.status = SolveStatus::Solved;
                 break;
             }
-            let (m, c, tt) = step.merit(&candidate);
+            let (m, c, tt) = step.merit(&candidate, &controls);
             let safe = step.soft || here.violation(&Problem::positions(&candidate)) <= accept_tol;
             if safe && m < best.merit {
                 let decrease = (best.merit - m) / best.merit.abs().max(1e-12);
@@ -287,10 +291,12 @@ impl<'p, 'a> Step<'p, 'a> {
         }
     }
 
-    /// The merit the SCP decreases: J, plus the penalties of the soft solve and of the
-    /// predicted stages; with J and its terms for the result.
-    fn merit(&self, inputs: &[Vec2]) -> (f64, f64, Terms) {
+    /// The merit the SCP decreases: J (with a unicycle's turn cost,
+    /// [`super::Motion::control_cost`]), plus the penalties of the soft solve and of the
+    /// predicted stages; with that cost and J's terms for the result.
+    fn merit(&self, inputs: &[Vec2], controls: &[Vec2]) -> (f64, f64, Terms) {
         let (cost, terms) = self.problem.cost(inputs);
+        let cost = cost + self.problem.motion.control_cost(controls);
         let ys = Problem::positions(inputs);
         let mut m = cost;
         if self.soft {
@@ -321,7 +327,7 @@ impl<'p, 'a> Step<'p, 'a> {
         let motion = &self.problem.motion;
         let rest = motion.rest(h);
         let inputs = motion.displacements(&rest);
-        let (merit, cost, terms) = self.merit(&inputs);
+        let (merit, cost, terms) = self.merit(&inputs, &rest);
         let stay = Iterate {
             inputs,
             controls: rest,
@@ -346,7 +352,7 @@ impl<'p, 'a> Step<'p, 'a> {
                 .violation(&Problem::positions(&shifted))
                 <= 0.0
         {
-            let (m, c, tt) = self.merit(&shifted);
+            let (m, c, tt) = self.merit(&shifted, &controls);
             if m < stay.merit {
                 return Iterate {
                     inputs: shifted,

@@ -21,6 +21,11 @@ use crate::Vec2;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+/// How near its target the leader has arrived (m) under `double` and `unicycle`: a body
+/// lands on a point through its own rounded steps, so it is at the target within this
+/// (under `single` the leader lands on it exactly, and the world asks 1e-9 as before).
+pub const ARRIVAL: f64 = 1e-6;
+
 /// The motion model of every agent of a scenario (scenario key `dynamics`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, Hash)]
 #[serde(rename_all = "snake_case")]
@@ -58,6 +63,9 @@ pub struct Body {
     pub max_accel: f64,
     /// `|omega| <= max_turn_rate` (rad per step): the unicycle's turn rate. Default 0.5.
     pub max_turn_rate: f64,
+    /// The unicycle's turn cost: its MPC adds `turn_cost omega^2` per stage to `J`
+    /// (decision 14), so that its heading does not swing. Default 0 (off).
+    pub turn_cost: f64,
 }
 
 impl Default for Body {
@@ -66,6 +74,7 @@ impl Default for Body {
             max_speed: 0.15,
             max_accel: 0.05,
             max_turn_rate: 0.5,
+            turn_cost: 0.0,
         }
     }
 }
@@ -124,6 +133,14 @@ pub enum DynamicsError {
         /// The value it was given.
         value: f64,
     },
+    /// A weight that is negative or not finite.
+    #[error("body.{field} = {value} must be a finite number, not negative")]
+    Negative {
+        /// The weight, by its scenario-file name.
+        field: &'static str,
+        /// The value it was given.
+        value: f64,
+    },
     /// The leader is an agent of the same body: its speed must be within the body's.
     #[error("params.leader_speed = {speed} exceeds body.max_speed = {max} (the leader has the agents' body under dynamics = \"{model}\")")]
     LeaderTooFast {
@@ -150,6 +167,16 @@ impl Dynamics {
         self.model == Model::Single
     }
 
+    /// How near its target the leader must be to have arrived (m): 1e-9 under `single` (it
+    /// lands exactly), [`ARRIVAL`] with a body.
+    pub fn arrival(&self) -> f64 {
+        if self.is_single() {
+            1e-9
+        } else {
+            ARRIVAL
+        }
+    }
+
     /// Checks the bounds the model uses (none under `single`): each positive and finite,
     /// the speed within the sensing range `d_s`, and the leader's speed `u_N` within it.
     pub fn validate(&self, leader_speed: f64, d_s: f64) -> Result<(), DynamicsError> {
@@ -166,6 +193,12 @@ impl Dynamics {
             if !(value.is_finite() && value > 0.0) {
                 return Err(DynamicsError::NotPositive { field, value });
             }
+        }
+        if self.model == Model::Unicycle && !(b.turn_cost.is_finite() && b.turn_cost >= 0.0) {
+            return Err(DynamicsError::Negative {
+                field: "turn_cost",
+                value: b.turn_cost,
+            });
         }
         if b.max_speed > d_s {
             return Err(DynamicsError::BeyondSensing {

@@ -163,6 +163,12 @@ pub enum PlanError {
     /// Only the MPC solves problems to dump.
     #[error("--dump-problems dumps MPC problems: the gradient controller solves none")]
     DumpNeedsMpc,
+    /// The \[2\] baseline moves point masses: it has no adaptation to a body (decision 14).
+    #[error("--controller gradient (the [2] baseline) moves point masses only: it has no adaptation to dynamics = \"{model}\"; use dynamics = \"single\" or --controller mpc")]
+    BaselineNeedsPointMass {
+        /// The scenario's model (`dynamics`).
+        model: &'static str,
+    },
     /// A solver setting out of its range.
     #[error(transparent)]
     Solver(#[from] SettingsError),
@@ -203,6 +209,18 @@ impl RunPlan {
             .filter(|f| f.agent == id)
             .copied()
             .collect()
+    }
+
+    /// Checks that the plan's controller can drive bodies of `dynamics`: the \[2\] baseline
+    /// (`--controller gradient`) only the thesis's point mass (decision 14: its inputs are
+    /// displacements bounded per step, with no reading for an acceleration or a heading).
+    pub fn check_dynamics(&self, dynamics: &crate::Dynamics) -> Result<(), PlanError> {
+        if self.controller == ControllerKind::Gradient && !dynamics.is_single() {
+            return Err(PlanError::BaselineNeedsPointMass {
+                model: dynamics.model.as_str(),
+            });
+        }
+        Ok(())
     }
 
     /// Checks that the plan can run a flock of `agents`: faults only in processes mode and
@@ -307,6 +325,14 @@ mod tests {
             ..RunPlan::default()
         };
         assert_eq!(dump.validate(5), Err(PlanError::DumpNeedsMpc));
+        let body = crate::Dynamics {
+            model: crate::Model::Unicycle,
+            ..Default::default()
+        };
+        let e = dump.check_dynamics(&body).unwrap_err().to_string();
+        assert!(e.contains("dynamics = \"unicycle\""), "{e}");
+        assert_eq!(dump.check_dynamics(&Default::default()), Ok(()));
+        assert_eq!(RunPlan::default().check_dynamics(&body), Ok(()));
         let mut hold = RunPlan {
             restart_hold_ms: Some(400),
             ..RunPlan::default()

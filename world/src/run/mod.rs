@@ -64,6 +64,7 @@ pub fn execute(
 ) -> Result<Summary, RunError> {
     let dir = &output.dir;
     plan.validate(scenario.agents())?;
+    plan.check_dynamics(&scenario.dynamics)?;
     // Start the flock before touching the run folder, so a flock that cannot start leaves
     // nothing half-written.
     record::refuse_occupied(dir, output.force)?;

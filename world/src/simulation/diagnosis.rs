@@ -352,6 +352,7 @@ pub fn binding(ctx: &Context, moved: &Moved, id: AgentId, decision: &Decision) -
                 agents: agents.to_vec(),
                 yields: Vec::new(),
                 link_velocities: Vec::new(),
+                link_moves: Vec::new(),
             }],
             cohesion: 0.0,
             // the limits are on positions, whatever the body

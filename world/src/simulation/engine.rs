@@ -155,7 +155,7 @@ impl<'s> World<'s> {
 
     fn leader_arrived(&self) -> bool {
         let leader = self.scenario.agents() - 1;
-        (self.positions[leader] - self.scenario.target).norm() < 1e-9
+        (self.positions[leader] - self.scenario.target).norm() < self.scenario.dynamics.arrival()
     }
 
     /// Runs to the end, or until `stop` says so (checked between steps).
