@@ -230,7 +230,7 @@ impl ProblemDump {
 
 /// Under a body, the last displacement of the active link `id` in `problem` (stage 0).
 fn link_velocity(problem: &Problem, id: AgentId) -> Option<[f64; 2]> {
-    if problem.motion.is_single() {
+    if problem.motion.is_single() && !problem.params.predict_links {
         return None;
     }
     let stage = problem.stages.first()?;

@@ -82,7 +82,7 @@ impl Follower {
             self.id,
             &hood,
             &self.params,
-            Moves::of(&self.dynamics, self.update),
+            Moves::of(&self.dynamics, self.update, self.params.predict_links),
             |id| self.state.weights.get(id),
             velocity,
         );
@@ -143,9 +143,10 @@ pub enum Moves {
 }
 
 impl Moves {
-    /// Of a follower of `dynamics` updating in `update` order.
-    pub fn of(dynamics: &Dynamics, update: UpdateMode) -> Self {
-        if dynamics.is_single() {
+    /// Of a follower of `dynamics` updating in `update` order (with `predict_links`, a point
+    /// mass's links are moved on as a body's are).
+    pub fn of(dynamics: &Dynamics, update: UpdateMode, predict_links: bool) -> Self {
+        if dynamics.is_single() && !predict_links {
             Self::Single
         } else {
             Self::Body(update)

@@ -132,7 +132,7 @@ impl ProblemLine {
                 self.agent,
                 &hood,
                 &self.params,
-                Moves::of(&self.dynamics, self.update),
+                Moves::of(&self.dynamics, self.update, self.params.predict_links),
                 weight,
                 |id, _| {
                     recorded(id)

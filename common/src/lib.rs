@@ -8,6 +8,7 @@
 //! - [`geometry`]: the distance routines behind sensing and the potential field (3.15), (3.21)-(3.25);
 //! - [`graph`]: Laplacians of the sensing and neighbour graphs (3.9)-(3.10) and their Fiedler value;
 //! - [`plan`]: the run plan, one typed value from the command line to world.json and the agents;
+//! - [`profile`]: the leader's speed profile along its path (`leader.profile`);
 //! - [`run_name`]: the one rule of run names;
 //! - [`trajectory`]: the rows of `trajectory.csv`, written and read in one place;
 //! - [`body_record`]: the rows of `body.csv`, the bodies' states and applied inputs under
@@ -30,6 +31,7 @@ pub mod graph;
 pub mod ipc;
 pub mod params;
 pub mod plan;
+pub mod profile;
 pub mod run_name;
 pub mod trajectory;
 pub mod view;

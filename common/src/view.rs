@@ -80,6 +80,8 @@ pub enum SolveStatus {
     /// The leader held its step so as not to stretch a link past `D_n` minus its margin
     /// (option `leader_wait`).
     Waiting = 6,
+    /// The leader holds a stop of its speed profile (`leader.profile.stops`).
+    Stopped = 7,
 }
 
 impl SolveStatus {
@@ -93,6 +95,7 @@ impl SolveStatus {
             Self::Arrived => "arrived",
             Self::Frozen => "frozen",
             Self::Waiting => "waiting",
+            Self::Stopped => "stopped",
         }
     }
 
@@ -113,6 +116,7 @@ impl SolveStatus {
             4 => Self::Arrived,
             5 => Self::Frozen,
             6 => Self::Waiting,
+            7 => Self::Stopped,
             _ => return None,
         })
     }

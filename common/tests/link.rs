@@ -23,6 +23,7 @@ fn config(run: &str) -> RunConfig {
             path: vec![[0.0, 0.0], [1.0, 0.0]],
             plan: RunPlan::default(),
             dynamics: Default::default(),
+            profile: None,
             dump_dir: None,
         },
     }

@@ -1,6 +1,7 @@
 //! [`Driven`]: the leader on its path when its speed cannot change at will (decision 14 in
 //! docs/decisions.md): a body (`double`: an acceleration limit and no turn at speed;
-//! `unicycle`: a heading to turn in place), and later a speed profile. Its speed along the
+//! `unicycle`: a heading to turn in place), or a speed profile (`leader.profile`,
+//! [`crate::schedule`]: its pieces cap the speed, its stops are held for their steps). Its speed along the
 //! path comes from [`crate::speed`], its body's input from the model:
 //!
 //! - `single`: the displacement along the path, as [`crate::Leader`]'s;
@@ -12,9 +13,11 @@
 //! Under `double` and `unicycle` it stops at every turn of its path, where its body could
 //! not follow the corner, and so stays on the path exactly; both stop at the target.
 
+use crate::schedule::Schedule;
 use crate::speed::{Cap, Planner, Rule, AT};
 use crate::Wait;
 use tether_common::dynamics::{wrap, Dynamics, Model, ARRIVAL};
+use tether_common::profile::Profile;
 use tether_common::{Controller, Decision, SolveStatus, Vec2, View};
 
 /// A turn of the path sharper than this (rad) is one the body stops at.
@@ -36,22 +39,28 @@ pub struct Driven {
     /// Under `single`, the speed of its last step (its body holds none).
     last_speed: f64,
     wait: Option<Wait>,
+    /// Its speed profile on the path.
+    schedule: Schedule,
 }
 
 impl Driven {
-    /// A leader with `dynamics` on `path` (its target last) at `speed` m per step.
-    pub fn new(path: Vec<Vec2>, speed: f64, dynamics: Dynamics) -> Self {
+    /// A leader with `dynamics` on `path` (its target last) at `speed` m per step, or as
+    /// `profile` says; it changes speed at the profile's `accel` at most, and under
+    /// `double` at [`LEADER_ACCEL_SHARE`] of the body's at most.
+    pub fn new(path: Vec<Vec2>, speed: f64, dynamics: Dynamics, profile: Profile) -> Self {
+        let schedule = Schedule::new(profile, &path);
         let planner = match dynamics.model {
             Model::Double => Planner {
                 rule: Rule::Ramp,
-                accel: LEADER_ACCEL_SHARE * dynamics.body.max_accel,
+                accel: (LEADER_ACCEL_SHARE * dynamics.body.max_accel).min(schedule.accel()),
             },
             Model::Single | Model::Unicycle => Planner {
                 rule: Rule::Held,
-                accel: f64::INFINITY,
+                accel: schedule.accel(),
             },
         };
         Self {
+            schedule,
             path,
             speed,
             dynamics,
@@ -165,9 +174,17 @@ impl Driven {
             return (turn, SolveStatus::Path);
         }
         let s = self.current_speed(view, direction);
-        let mut s2 = self
-            .planner
-            .next_speed(s, self.speed, &self.caps(position, next));
+        let here = self.schedule.distance(&self.path, position, next);
+        if self.schedule.hold(here, s <= AT) {
+            self.next = Some(next);
+            self.last_speed = 0.0;
+            return (self.stay(view), SolveStatus::Stopped);
+        }
+        let mut caps = self.caps(position, next);
+        caps.extend(self.schedule.caps(here, self.speed));
+        caps.sort_by(|a, b| a.at.total_cmp(&b.at));
+        let cap = self.schedule.speed_at(here, self.speed);
+        let mut s2 = self.planner.next_speed(s, cap, &caps);
         let mut length = self.planner.length(s, s2);
         let (mut to, mut after) = self.walk(position, next, length);
         let mut status = SolveStatus::Path;

@@ -8,6 +8,7 @@
 mod bounded;
 pub mod cli;
 mod driven;
+pub mod schedule;
 pub mod speed;
 
 pub use bounded::BoundedLeader;
@@ -18,13 +19,15 @@ use tether_common::{Briefing, Controller, ControllerKind, Decision, SolveStatus,
 
 /// The leader's controller for `briefing`, the one place that chooses it (the in-process
 /// engine and `tether-leader` both call it): along its path at `u_N` whatever the followers
-/// do (with a body, [`Driven`]: as fast as its body lets it, stopping where it must), or, in
+/// do (with a body or a speed profile, [`Driven`]: as fast as its body and profile let it,
+/// stopping where it must), or, in
 /// \[2\]'s comparison (point masses only), bound by the followers' input bounds.
 pub fn build(briefing: &Briefing) -> Box<dyn Controller> {
     let (path, p) = (briefing.waypoints(), &briefing.params);
     match briefing.plan.controller {
-        ControllerKind::Mpc if !briefing.dynamics.is_single() => {
-            Box::new(Driven::new(path, p.leader_speed, briefing.dynamics).waiting_for(p))
+        ControllerKind::Mpc if !briefing.dynamics.is_single() || briefing.profile.is_some() => {
+            let profile = briefing.profile.clone().unwrap_or_default();
+            Box::new(Driven::new(path, p.leader_speed, briefing.dynamics, profile).waiting_for(p))
         }
         ControllerKind::Mpc => Box::new(Leader::new(path, p.leader_speed).waiting_for(p)),
         ControllerKind::Gradient => Box::new(BoundedLeader::new(

@@ -86,8 +86,9 @@ impl Referee {
     /// agent that is not in the world.
     pub fn observe(&mut self, scenario: &Scenario, inputs: &[Option<(Vec2, SolveStatus)>]) {
         let threshold = scenario.stall_fraction * scenario.params.leader_speed;
-        let mut all_still = true;
         let leader = inputs.len() - 1;
+        // a flock that stands still while its leader holds a stop of its profile is not stalled
+        let mut all_still = !matches!(inputs[leader], Some((_, SolveStatus::Stopped)));
         for (i, d) in inputs.iter().enumerate() {
             let Some((u, status)) = d else { continue };
             self.fallback_streak[i] = if *status == SolveStatus::Fallback {

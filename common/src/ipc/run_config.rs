@@ -72,6 +72,7 @@ mod tests {
                 .collect(),
             plan: RunPlan::default(),
             dynamics: Default::default(),
+            profile: None,
             dump_dir: None,
         }
     }

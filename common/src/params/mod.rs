@@ -104,6 +104,13 @@ pub struct Params {
     /// two followers side by side the lower id falls back and the other goes first. Default
     /// `false`.
     pub abreast_yield: bool,
+    /// Links kept about where the neighbour will be (not in the thesis; issue 32): the link
+    /// limit (3.4) about each active neighbour moved on by its last displacement when it
+    /// moves with or after the follower, as it always is under a body (decision 14 in
+    /// docs/decisions.md), so that two followers that both keep a link at `D_n` while moving
+    /// apart no longer break it. Default `false` (absent from records when off).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub predict_links: bool,
 }
 
 impl Default for Params {
@@ -207,6 +214,7 @@ impl Params {
             leader_wait: false,
             leader_wait_margin: 0.02,
             abreast_yield: false,
+            predict_links: false,
         }
     }
 

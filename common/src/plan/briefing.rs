@@ -23,6 +23,9 @@ pub struct Briefing {
     /// otherwise).
     #[serde(default)]
     pub dynamics: Dynamics,
+    /// The leader's speed profile (`leader.profile`), if the scenario has one.
+    #[serde(default)]
+    pub profile: Option<crate::profile::Profile>,
     /// The folder into which followers write their problems (`--dump-problems`), each its own
     /// `problems-<id>.jsonl`, merged by the world at the end.
     #[serde(default)]

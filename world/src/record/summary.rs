@@ -269,7 +269,10 @@ impl Sink for SummaryBuilder {
             if let Some(d) = &a.decision {
                 if !matches!(
                     d.status,
-                    SolveStatus::Path | SolveStatus::Arrived | SolveStatus::Waiting
+                    SolveStatus::Path
+                        | SolveStatus::Arrived
+                        | SolveStatus::Waiting
+                        | SolveStatus::Stopped
                 ) {
                     let us = d.solve_us.max(0.0);
                     self.solve.saturating_record(us.round() as u64);

@@ -86,6 +86,9 @@ pub struct WorldFile {
     /// so that its runs' `world.json` are as before.
     #[serde(default, skip_serializing_if = "Dynamics::is_single")]
     pub dynamics: Dynamics,
+    /// The leader's speed profile (`leader.profile`), absent without one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub profile: Option<tether_common::profile::Profile>,
     /// Every agent's initial heading (rad), absent under `single`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub initial_heading: Option<f64>,
@@ -155,6 +158,7 @@ impl WorldFile {
                 })
                 .collect(),
             dynamics: scenario.dynamics,
+            profile: scenario.profile.clone(),
             initial_heading: (!scenario.dynamics.is_single()).then_some(scenario.initial_heading),
             seed: scenario.seed,
             max_steps: scenario.max_steps,
@@ -214,6 +218,7 @@ impl WorldFile {
             goal_radius: self.goal_radius,
             initial: self.initial.iter().map(|s| Vec2::new(s.x, s.y)).collect(),
             dynamics: self.dynamics,
+            profile: self.profile.clone(),
             initial_heading: self.initial_heading.unwrap_or(0.0),
             max_steps: self.max_steps,
             deadlock_steps: self.deadlock_steps,

@@ -77,6 +77,7 @@ pub(super) fn build(
         body: file.body,
     };
     check_dynamics(&dynamics, &params, label)?;
+    let profile = check_profile(file.leader.profile.as_ref(), &dynamics, &params, label)?;
     let c = &file.corridor;
     let (centre, turns) = centre_line(c, label)?;
     let obstacles = if c.walls {
@@ -84,7 +85,12 @@ pub(super) fn build(
     } else {
         Vec::new()
     };
-    let route = Route::along(&file.leader, &centre, label)?;
+    let past_flock = file
+        .leader
+        .target_past_flock
+        .unwrap_or(file.preset == super::file::Preset::Chapter3Balanced);
+    let flock = past_flock.then_some((params.agents - 1) as f64 * params.d_r);
+    let route = Route::along(&file.leader, &centre, flock, label)?;
     let initial = starts(&file, &params, &route, label)?;
     let goal_radius = file
         .goal
@@ -110,6 +116,7 @@ pub(super) fn build(
         goal_radius,
         initial,
         dynamics,
+        profile,
         initial_heading: route.heading0.y.atan2(route.heading0.x),
         max_steps: 0,
         deadlock_steps: r.deadlock_steps,
@@ -204,6 +211,34 @@ fn check_dynamics(d: &Dynamics, params: &Params, label: &str) -> Result<(), Scen
     })
 }
 
+/// The leader's speed profile, checked, with its speeds within the body's `max_speed`
+/// (`D_s` under `single`): the error names the field.
+fn check_profile(
+    profile: Option<&tether_common::profile::Profile>,
+    d: &Dynamics,
+    params: &Params,
+    label: &str,
+) -> Result<Option<tether_common::profile::Profile>, ScenarioError> {
+    let Some(profile) = profile else {
+        return Ok(None);
+    };
+    let max = if d.is_single() {
+        params.d_s
+    } else {
+        d.body.max_speed
+    };
+    profile.validate(max).map_err(|e| {
+        let text = e.to_string();
+        let field = text
+            .split_whitespace()
+            .next()
+            .unwrap_or("leader.profile")
+            .to_string();
+        invalid(label, &field, text)
+    })?;
+    Ok(Some(profile.clone()))
+}
+
 /// The corridor's centre line (decision 8) and its turns as `(angle, length)`.
 fn centre_line(
     c: &CorridorSpec,
@@ -248,16 +283,26 @@ struct Route {
 }
 
 impl Route {
-    fn along(l: &LeaderSpec, centre: &[Vec2], label: &str) -> Result<Self, ScenarioError> {
+    /// The route of `l` along `centre`, with the target past a flock `flock` m long
+    /// (`(N - 1) D_r`) when given (`leader.target_past_flock`).
+    fn along(
+        l: &LeaderSpec,
+        centre: &[Vec2],
+        flock: Option<f64>,
+        label: &str,
+    ) -> Result<Self, ScenarioError> {
         non_negative(label, "leader.start_before", l.start_before)?;
         non_negative(label, "leader.target_beyond", l.target_beyond)?;
+        let beyond = flock.map_or(l.target_beyond, |f| {
+            l.target_beyond.max(f + super::file::PAST_FLOCK)
+        });
         let heading0 = (centre[1] - centre[0]).normalize();
         let n = centre.len();
         let heading_end = (centre[n - 1] - centre[n - 2]).normalize();
         let start = centre[0] - heading0 * l.start_before;
-        let target = centre[n - 1] + heading_end * l.target_beyond;
+        let target = centre[n - 1] + heading_end * beyond;
         let mut path: Vec<Vec2> = centre.to_vec();
-        if l.target_beyond > 0.0 {
+        if beyond > 0.0 {
             path.push(target);
         }
         if l.start_before == 0.0 {
@@ -345,10 +390,13 @@ fn step_limit(scenario: &Scenario, r: &RunSpec, label: &str) -> Result<u64, Scen
         Some(0) => return Err(invalid(label, "run.max_steps", "0 must be at least 1")),
         Some(m) => m,
         None => {
-            (1.3 * length / scenario.params.leader_speed)
-                .ceil()
-                .min(1e12) as u64
-                + 200
+            let (slowest, held) = scenario
+                .profile
+                .as_ref()
+                .map_or((scenario.params.leader_speed, 0), |p| {
+                    (p.slowest(scenario.params.leader_speed), p.held_steps())
+                });
+            (1.3 * length / slowest).ceil().min(1e12) as u64 + 200 + held
         }
     };
     if max_steps > MAX_STEPS {

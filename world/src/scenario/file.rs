@@ -5,6 +5,10 @@ use serde::{Deserialize, Serialize};
 use tether_common::dynamics::{Body, Model};
 use tether_common::Params;
 
+/// How far past the flock's length `(N - 1) D_r` the target lies with
+/// `leader.target_past_flock` (m).
+pub const PAST_FLOCK: f64 = 1.0;
+
 /// A scenario file as written, before presets, defaults and overrides are resolved.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -190,6 +194,14 @@ pub struct LeaderSpec {
     pub start_before: f64,
     /// The target lies this far past the end of the centre line, straight on (m). Default 3.
     pub target_beyond: f64,
+    /// The target at least the flock's length `(N - 1) D_r` plus [`PAST_FLOCK`] m past the
+    /// end of the centre line (issue 32): a leader that stops while its tail is still in the
+    /// corridor splits a long flock. Default: on under the balanced set (`preset =
+    /// "chapter3-balanced"`, where it changes nothing at N = 5: 4 x 0.5 + 1 = 3 m), off
+    /// otherwise.
+    pub target_past_flock: Option<bool>,
+    /// The leader's speed profile along its path (issue 32); none: `u_N` throughout.
+    pub profile: Option<tether_common::profile::Profile>,
 }
 
 impl Default for LeaderSpec {
@@ -197,6 +209,8 @@ impl Default for LeaderSpec {
         Self {
             start_before: 0.1,
             target_beyond: 3.0,
+            target_past_flock: None,
+            profile: None,
         }
     }
 }

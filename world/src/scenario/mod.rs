@@ -65,6 +65,8 @@ pub struct Scenario {
     pub initial: Vec<Vec2>,
     /// The agents' motion model and bounds (decision 14 in docs/decisions.md).
     pub dynamics: Dynamics,
+    /// The leader's speed profile (`leader.profile`), if any.
+    pub profile: Option<tether_common::profile::Profile>,
     /// Every agent's initial heading (rad): the first leg's direction; every body starts at
     /// rest.
     pub initial_heading: f64,
@@ -121,6 +123,7 @@ impl Scenario {
             path: self.path.iter().map(|p| [p.x, p.y]).collect(),
             plan: plan.clone(),
             dynamics: self.dynamics,
+            profile: self.profile.clone(),
             dump_dir,
         }
     }

@@ -79,7 +79,10 @@ impl Sink for Timings {
         for d in r.agents.iter().filter_map(|a| a.decision.as_ref()) {
             if !matches!(
                 d.status,
-                SolveStatus::Path | SolveStatus::Arrived | SolveStatus::Waiting
+                SolveStatus::Path
+                    | SolveStatus::Arrived
+                    | SolveStatus::Waiting
+                    | SolveStatus::Stopped
             ) {
                 self.us.push(d.solve_us);
                 self.scp.push(u64::from(d.scp_iterations));
