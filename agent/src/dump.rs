@@ -9,16 +9,19 @@
 //! the `update` mode (which sets the collision limit), `max_step` (the solver's per-axis
 //! input box, m), the chosen `input`, the cost `J` it
 //! reached (`cost`) with each term (`f1`..`f4` before their gains, `input_cost = u^T R u`),
-//! and the `status`, `scp_iterations`, `solver_iterations`, `solve_us`.
+//! and the `status`, `scp_iterations`, `solver_iterations`, `solve_us`. Under `double` and
+//! `unicycle` (decision 14 in docs/decisions.md) also the `dynamics` (model and bounds),
+//! the `body` it sensed (`velocity`, `heading`) and the stage's `displacement`; `input` is
+//! then the model's control (an acceleration, or a speed and a turn rate).
 
-use crate::mpc::Solution;
+use crate::mpc::{Problem, Solution};
 use crate::potential::input;
 use serde::{Deserialize, Serialize};
 use std::fs::{File, OpenOptions};
 use std::io::{BufWriter, Write};
 use std::path::Path;
 use tether_common::params::C1InForce;
-use tether_common::{AgentId, Decision, Params, UpdateMode, Vec2, View};
+use tether_common::{AgentId, BodyState, Decision, Dynamics, Params, UpdateMode, Vec2, View};
 
 /// A sensed agent in a problem record (also read back by [`crate::resolve`]).
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -33,6 +36,10 @@ pub struct SensedRecord {
     pub active: bool,
     /// Its link weight `w_ij` (0 unless active).
     pub weight: f64,
+    /// Under a body, an active link's last displacement (m per step, the follower's
+    /// estimate of its velocity); absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<[f64; 2]>,
 }
 
 /// An obstacle circle in a problem record (also read back by [`crate::resolve`]).
@@ -86,8 +93,18 @@ pub struct ProblemRecord<'a> {
     pub update: UpdateMode,
     /// The solver's input box, `|u_x|, |u_y| <= max_step` (m; `SolverSettings::max_step`).
     pub max_step: f64,
-    /// The chosen input (first stage).
+    /// The chosen input (first stage): the model's control.
     pub input: [f64; 2],
+    /// The motion model and its bounds (absent under `single`).
+    #[serde(skip_serializing_if = "Dynamics::is_single")]
+    pub dynamics: Dynamics,
+    /// The body's state the follower sensed (absent under `single`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub body: Option<BodyState>,
+    /// The first stage's displacement the input makes (absent under `single`, where it is
+    /// the input).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub displacement: Option<[f64; 2]>,
     /// The cost it reached.
     pub cost: CostRecord,
     /// `solved`, `iteration_limit`, `fallback`.
@@ -139,6 +156,7 @@ impl ProblemDump {
         params: &Params,
         update: UpdateMode,
         max_step: f64,
+        problem: &Problem,
         s: &Solution,
         d: &Decision,
     ) {
@@ -160,6 +178,7 @@ impl ProblemDump {
                     neighbour,
                     active,
                     weight,
+                    velocity: link_velocity(problem, a.id),
                 }
             })
             .collect();
@@ -185,6 +204,9 @@ impl ProblemDump {
             update,
             max_step,
             input: [d.input.x, d.input.y],
+            dynamics: problem.motion.dynamics,
+            body: (!problem.motion.is_single()).then_some(problem.motion.state),
+            displacement: (!problem.motion.is_single()).then(|| [s.inputs[0].x, s.inputs[0].y]),
             cost: CostRecord {
                 total: s.cost,
                 f1: s.terms.f1,
@@ -204,4 +226,15 @@ impl ProblemDump {
             self.failed = true;
         }
     }
+}
+
+/// Under a body, the last displacement of the active link `id` in `problem` (stage 0).
+fn link_velocity(problem: &Problem, id: AgentId) -> Option<[f64; 2]> {
+    if problem.motion.is_single() && !problem.params.predict_links {
+        return None;
+    }
+    let stage = problem.stages.first()?;
+    let k = stage.links.iter().position(|l| l.id == id)?;
+    let v = stage.link_velocities.get(k)?;
+    Some([v.x, v.y])
 }

@@ -1,13 +1,13 @@
 //! [`Follower`]: one follower's controller, from a view to an input.
 
 use crate::dump::ProblemDump;
-use crate::mpc::{Mpc, Problem, Solution, Stage};
+use crate::mpc::{Motion, Mpc, Problem, Solution, Stage};
 use crate::neighbours::Neighbourhood;
 use crate::potential::{self, Link};
 use crate::state::FollowerState;
 use crate::SolverSettings;
 use std::time::Instant;
-use tether_common::{AgentId, Controller, Decision, Params, UpdateMode, Vec2, View};
+use tether_common::{AgentId, Controller, Decision, Dynamics, Params, UpdateMode, Vec2, View};
 
 /// A follower (thesis 3.2): it knows its id, the parameters and the update mode of the
 /// flock, and from each view only what it senses. It keeps its history and link weights.
@@ -15,6 +15,7 @@ pub struct Follower {
     id: AgentId,
     params: Params,
     update: UpdateMode,
+    dynamics: Dynamics,
     state: FollowerState,
     mpc: Mpc,
     last: Option<Solution>,
@@ -28,11 +29,19 @@ impl Follower {
             id,
             params,
             update,
+            dynamics: Dynamics::default(),
             state: FollowerState::default(),
             mpc: Mpc::new(settings),
             last: None,
             dump: None,
         }
+    }
+
+    /// The same follower with a body of `dynamics` (decision 14 in docs/decisions.md): its
+    /// MPC predicts with that model and answers with its controls.
+    pub fn with_dynamics(mut self, dynamics: Dynamics) -> Self {
+        self.dynamics = dynamics;
+        self
     }
 
     /// Also writes every problem it solves to `dump` (`--dump-problems`).
@@ -57,7 +66,8 @@ impl Follower {
     }
 
     /// One step: odometry into the history, the neighbour sets and triplet rules, the weights
-    /// (2.18)-(2.20), then the MPC (3.27)-(3.28).
+    /// (2.18)-(2.20), then the MPC (3.27)-(3.28) with the follower's motion model; the
+    /// decision's input is the model's first control.
     pub fn step(&mut self, view: &View) -> Decision {
         let started = Instant::now();
         let hood = self.state.observe(view, &self.params);
@@ -72,6 +82,7 @@ impl Follower {
             self.id,
             &hood,
             &self.params,
+            Moves::of(&self.dynamics, self.update, self.params.predict_links),
             |id| self.state.weights.get(id),
             velocity,
         );
@@ -81,11 +92,15 @@ impl Follower {
             obstacles: &obstacles,
             stages,
             cohesion: potential::f4::cohesion_scale(&self.params, !obstacles.is_empty()),
+            motion: Motion {
+                dynamics: self.dynamics,
+                state: view.body,
+            },
         };
         let solution = self.mpc.solve(&problem);
         self.state.remember(&hood);
         let decision = Decision {
-            input: solution.inputs[0],
+            input: solution.controls[0],
             status: solution.status,
             scp_iterations: solution.scp_iterations,
             solver_iterations: solution.solver_iterations,
@@ -107,12 +122,35 @@ impl Follower {
                 &self.params,
                 self.update,
                 self.mpc.settings().max_step,
+                &problem,
                 &solution,
                 &decision,
             );
         }
         self.last = Some(solution);
         decision
+    }
+}
+
+/// Whether the follower has a body, and its update order: which of its links move before its
+/// step lands ([`Stage::link_moves`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Moves {
+    /// The thesis's point mass: none is moved on.
+    Single,
+    /// A body (`double`, `unicycle`) in this update order.
+    Body(UpdateMode),
+}
+
+impl Moves {
+    /// Of a follower of `dynamics` updating in `update` order (with `predict_links`, a point
+    /// mass's links are moved on as a body's are).
+    pub fn of(dynamics: &Dynamics, update: UpdateMode, predict_links: bool) -> Self {
+        if dynamics.is_single() && !predict_links {
+            Self::Single
+        } else {
+            Self::Body(update)
+        }
     }
 }
 
@@ -124,6 +162,7 @@ pub fn stages(
     id: AgentId,
     hood: &Neighbourhood,
     params: &Params,
+    motion: Moves,
     weight: impl Fn(AgentId) -> f64,
     velocity: impl Fn(AgentId, Vec2) -> Vec2,
 ) -> Vec<Stage> {
@@ -152,6 +191,22 @@ pub fn stages(
                 others: hood.others.iter().map(|a| at(a.id, a.offset)).collect(),
                 agents: hood.sensed.iter().map(|a| at(a.id, a.offset)).collect(),
                 yields: yields.clone(),
+                link_velocities: hood
+                    .active
+                    .iter()
+                    .map(|a| velocity(a.id, a.offset))
+                    .collect(),
+                link_moves: match motion {
+                    Moves::Single => Vec::new(),
+                    Moves::Body(update) => hood
+                        .active
+                        .iter()
+                        .map(|a| match update {
+                            UpdateMode::Sequential if a.id < id => Vec2::zeros(),
+                            _ => velocity(a.id, a.offset),
+                        })
+                        .collect(),
+                },
             }
         })
         .collect()
