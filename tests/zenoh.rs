@@ -305,7 +305,7 @@ fn another_run_another_version_and_a_taken_id_are_refused_and_the_run_goes_on() 
     assert!(
         e.contains("protocol version mismatch")
             && e.contains("protocol 99")
-            && e.contains("the world 1"),
+            && e.contains("the world 2"),
         "{e}"
     );
     // the followers first, agent 2 logging when it has joined and said hello; the run

@@ -32,7 +32,7 @@ const INPUT_SCALE: f64 = 1e6;
 
 /// The names of the status codes of the data: `SolveStatus`'s own codes, then `end` for the
 /// final state.
-const STATUSES: [&str; 8] = [
+const STATUSES: [&str; 9] = [
     "solved",
     "iteration_limit",
     "fallback",
@@ -40,11 +40,12 @@ const STATUSES: [&str; 8] = [
     "arrived",
     "frozen",
     "waiting",
+    "stopped",
     "end",
 ];
 
 /// The code of the final state's `end`.
-const END: u8 = 7;
+const END: u8 = 8;
 
 /// What the page is given: every array indexed by frame, per agent where it says so.
 #[derive(Serialize)]
@@ -69,7 +70,7 @@ struct Data<'a> {
     uy: Vec<Vec<Option<i64>>>,
     /// `status[i][t]`: an index into `statuses`.
     status: Vec<Vec<Option<u8>>>,
-    statuses: [&'static str; 8],
+    statuses: [&'static str; 9],
     fiedler: Vec<f64>,
     /// Per frame, `[i0, j0, i1, j1, ...]`: active links, deactivated links, and lines of sight
     /// that are not `G_n` edges.
