@@ -27,8 +27,8 @@ impl Motors {
         Self { noise, seed, gains }
     }
 
-    /// What moves agent `id` at `step` when it decided `u`: `g_i u + n`, the input exactly
-    /// when the motors are perfect.
+    /// What agent `id`'s motors apply at `step` when it commanded `u` (a displacement under
+    /// `single`, a body's control otherwise): `g_i u + n`, `u` exactly when they are perfect.
     pub fn applied(&self, id: AgentId, step: u64, u: Vec2) -> Vec2 {
         if self.noise.is_perfect() {
             return u;

@@ -51,6 +51,7 @@ mod tests {
             agents: Vec::new(),
             obstacles: Vec::new(),
             own_position: None,
+            body: Default::default(),
         }
     }
 

@@ -54,6 +54,7 @@ mod tests {
                 .collect(),
             obstacles: vec![Circle::new(1.0, 1.0, 0.1); 20],
             own_position: None,
+            body: Default::default(),
         }
     }
 

@@ -27,7 +27,7 @@ use tether_agent::potential::Link;
 use tether_common::geometry::min_clearance;
 use tether_common::graph::{self, Edge};
 use tether_common::{AgentId, Circle, Decision, Params, SolveStatus, SolverSettings};
-use tether_common::{UpdateMode, Vec2};
+use tether_common::{UpdateMode, Vec2, View};
 
 /// How close to its (backed-off) boundary a hard limit must be to count as binding (m).
 /// Clarabel's interior-point iterates stop about 1e-8 m inside an active constraint, so
@@ -306,19 +306,17 @@ pub struct Moved<'a> {
     pub after: &'a [Vec2],
 }
 
-/// The hard limit that bound follower `id` at its new position `x_i(k)`, its safe set
-/// rebuilt from the view it decided on at step `k-1` (see the module's doc) and its
-/// decision `decision` (whose weights name its active links).
-pub fn binding(ctx: &Context, moved: &Moved, id: AgentId, decision: &Decision) -> Binding {
+/// The view follower `id` decided on at step `k-1`, as its sensors gave it (without the
+/// scenario's noise): in sequential mode the lower ids had already moved.
+fn sensed_view(ctx: &Context, moved: &Moved, id: AgentId) -> View {
     let i = id as usize - 1;
-    // the positions the follower sensed: in sequential mode the lower ids had already moved
     let sensed: Vec<Vec2> = (0..moved.before.len())
         .map(|j| match ctx.update {
             UpdateMode::Sequential if j < i => moved.after[j],
             _ => moved.before[j],
         })
         .collect();
-    let view = Sensors::new(ctx.params, ctx.obstacles).view(
+    Sensors::new(ctx.params, ctx.obstacles).view(
         None,
         None,
         0,
@@ -327,7 +325,15 @@ pub fn binding(ctx: &Context, moved: &Moved, id: AgentId, decision: &Decision) -
         moved.present,
         Vec2::zeros(),
         false,
-    );
+    )
+}
+
+/// The hard limit that bound follower `id` at its new position `x_i(k)`, its safe set
+/// rebuilt from the view it decided on at step `k-1` (see the module's doc) and its
+/// decision `decision` (whose weights name its active links).
+pub fn binding(ctx: &Context, moved: &Moved, id: AgentId, decision: &Decision) -> Binding {
+    let i = id as usize - 1;
+    let view = sensed_view(ctx, moved, id);
     let y = moved.after[i] - moved.before[i];
     let circles = view.finite_obstacles();
     let agents: Vec<Vec2> = view.agents.iter().map(|a| a.offset).collect();
