@@ -3,7 +3,7 @@
 //! FIFO or a huge file is refused at once, named, instead of read until memory runs out.
 
 use std::io::Read;
-use std::os::unix::fs::{FileTypeExt, OpenOptionsExt};
+use std::os::unix::fs::OpenOptionsExt;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
@@ -52,24 +52,10 @@ pub fn read_text(path: &Path) -> Result<String, InputError> {
         .open(path)
         .map_err(io)?;
     let meta = file.metadata().map_err(io)?;
-    let t = meta.file_type();
-    if !t.is_file() {
-        let kind = if t.is_dir() {
-            "a folder"
-        } else if t.is_char_device() {
-            "a character device"
-        } else if t.is_block_device() {
-            "a block device"
-        } else if t.is_fifo() {
-            "a FIFO"
-        } else if t.is_socket() {
-            "a socket"
-        } else {
-            "not a file"
-        };
+    if !meta.file_type().is_file() {
         return Err(InputError::NotRegular {
             path: path.to_path_buf(),
-            kind,
+            kind: crate::output::kind_of(&meta),
         });
     }
     if meta.len() > MAX_INPUT_BYTES {
