@@ -19,16 +19,17 @@
 
 mod affinity;
 mod children;
+mod exposure;
 mod hold;
 
 use crate::flock::{Flock, Pipelined};
 use crate::report::Event;
 use crate::report::{AgentFault, FaultAction, Hops, Reply};
 use children::Children;
+use exposure::exposure;
 use std::collections::BTreeSet;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
-use tether_common::ipc::zenoh::ZenohSettings;
 use tether_common::ipc::Remote;
 use tether_common::ipc::{
     self, Awaited, CreateError, Inbox, Liveness, Received, RunConfig, StepError, WorldEnd,
@@ -78,41 +79,6 @@ impl Launch {
 
 /// How long one wait for hellos lasts before the world looks whether a signal came.
 const HELLO_SLICE: Duration = Duration::from_millis(100);
-
-/// Whether the world may listen as `settings` say: on loopback, or with mutual TLS, or when
-/// `insecure` accepts that anyone who reaches the endpoint can join (said on stderr).
-fn exposure(settings: &ZenohSettings, insecure: bool) -> Result<(), StartError> {
-    let endpoint = settings.endpoint.clone();
-    if settings.keys.is_some() && !endpoint.starts_with("tls/") {
-        return Err(StartError::KeysNeedTls { endpoint });
-    }
-    if is_loopback(&endpoint) || settings.mutual_tls() {
-        return Ok(());
-    }
-    if !insecure {
-        return Err(StartError::Exposed { endpoint });
-    }
-    eprintln!(
-        "tether-world: listening on {endpoint} without mutual TLS (--insecure): any host that \
-         reaches it can read and forge this run's messages"
-    );
-    Ok(())
-}
-
-/// Whether an endpoint (`tcp/HOST:PORT`, `tls/[IPv6]:PORT`) names a host of the loopback
-/// range (127.0.0.0/8, ::1, localhost).
-pub fn is_loopback(endpoint: &str) -> bool {
-    let address = endpoint.split_once('/').map_or(endpoint, |(_, a)| a);
-    let address = address.split('#').next().unwrap_or_default();
-    let host = match address.rsplit_once(':') {
-        Some((host, _port)) => host.trim_start_matches('[').trim_end_matches(']'),
-        None => address,
-    };
-    host == "localhost"
-        || host
-            .parse::<std::net::IpAddr>()
-            .is_ok_and(|ip| ip.is_loopback())
-}
 
 /// Why the flock could not be started.
 #[derive(Debug, Error)]
