@@ -34,4 +34,6 @@ pub mod wire;
 pub use geometry::{Circle, Vec2};
 pub use params::{CohesionScale, LosMargin, Params, ParamsError};
 pub use plan::{Briefing, ControllerKind, Mode, RunPlan, SolverSettings, UpdateMode};
-pub use view::{AgentId, Controller, Decision, SensedAgent, SolveStatus, View};
+pub use view::{
+    AgentId, Answer, Controller, ControllerFailure, Decision, SensedAgent, SolveStatus, View,
+};

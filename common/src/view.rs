@@ -140,4 +140,18 @@ pub struct Decision {
 pub trait Controller: Send {
     /// Decide the input for this view.
     fn decide(&mut self, view: &View) -> Decision;
+
+    /// Decide, or say why this controller could not (a Python controller that raised): the
+    /// world records the failure as the agent's fault of that step and the run goes on.
+    fn try_decide(&mut self, view: &View) -> Answer {
+        Ok(self.decide(view))
+    }
 }
+
+/// A controller's answer to one view: its decision, or why it gave none.
+pub type Answer = Result<Decision, ControllerFailure>;
+
+/// Why a controller gave no decision, in words (`ZeroDivisionError: division by zero`).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("the controller failed: {0}")]
+pub struct ControllerFailure(pub String);

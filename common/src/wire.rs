@@ -6,7 +6,7 @@
 //! non-finite numbers, so a corrupt message is an error, never a panic.
 
 use crate::geometry::{Circle, Vec2};
-use crate::view::{AgentId, Decision, SensedAgent, SolveStatus, View};
+use crate::view::{AgentId, Answer, ControllerFailure, Decision, SensedAgent, SolveStatus, View};
 use iceoryx2::prelude::ZeroCopySend;
 use thiserror::Error;
 
@@ -17,6 +17,8 @@ use thiserror::Error;
 pub const MAX_SENSED: usize = 64;
 /// Most obstacle circles one view can hold (the per-view cap of circles, likewise).
 pub const MAX_CIRCLES: usize = 512;
+/// Bytes of a failed controller's reason (UTF-8) in an [`InputMsg`]; a longer one is cut.
+pub const REASON_BYTES: usize = 256;
 /// Bytes of the run configuration (JSON) in [`ConfigMsg`].
 pub const CONFIG_BYTES: usize = 64 * 1024;
 
@@ -110,6 +112,8 @@ pub enum InputKind {
     Hello = 0,
     /// A decision for `step`.
     Decision = 1,
+    /// No decision for `step`: the controller failed, for the reason in `reason`.
+    Failure = 2,
 }
 
 /// Agent to world: a [`Decision`] with the agent's timestamps of the step.
@@ -152,6 +156,12 @@ pub struct InputMsg {
     pub inactive: [u32; MAX_SENSED],
     /// The active neighbours with their link weights `w_ij`; the first `n_weights` are used.
     pub weights: [WireWeight; MAX_SENSED],
+    /// Bytes used in `reason` (a [`InputKind::Failure`] only).
+    pub n_reason: u32,
+    /// Padding, zero.
+    pub pad_reason: u32,
+    /// Why the controller failed, UTF-8; the first `n_reason` bytes are used.
+    pub reason: [u8; REASON_BYTES],
 }
 
 /// World to every agent, once: the run's configuration as JSON (see `ipc::RunConfig`).
@@ -209,6 +219,9 @@ pub enum WireError {
         /// How many a message holds.
         capacity: usize,
     },
+    /// The agent's controller gave no decision (a failure message).
+    #[error(transparent)]
+    Failed(ControllerFailure),
     /// The configuration is not valid UTF-8 JSON of the right shape.
     #[error("run configuration: {0}")]
     Config(String),
@@ -349,6 +362,24 @@ impl ViewMsg {
 }
 
 impl InputMsg {
+    /// Writes a controller's answer into this (zeroed) message: its decision, or its failure
+    /// with the reason (cut to [`REASON_BYTES`] at a character boundary).
+    pub fn fill_answer(&mut self, step: u64, agent: AgentId, answer: &Answer) {
+        let failure = match answer {
+            Ok(d) => return self.fill(step, agent, d),
+            Err(ControllerFailure(reason)) => reason,
+        };
+        self.step = step;
+        self.agent = agent;
+        self.kind = InputKind::Failure as u32;
+        let mut n = failure.len().min(REASON_BYTES);
+        while !failure.is_char_boundary(n) {
+            n -= 1;
+        }
+        self.reason[..n].copy_from_slice(&failure.as_bytes()[..n]);
+        self.n_reason = n as u32;
+    }
+
     /// Writes a decision into this (zeroed) message.
     pub fn fill(&mut self, step: u64, agent: AgentId, d: &Decision) {
         self.step = step;
@@ -374,6 +405,7 @@ impl InputMsg {
         match self.kind {
             0 => Ok(InputKind::Hello),
             1 => Ok(InputKind::Decision),
+            2 => Ok(InputKind::Failure),
             code => Err(WireError::Code {
                 field: "input kind",
                 code,
@@ -387,6 +419,11 @@ impl InputMsg {
     /// (2.18)-(2.20). Garbage written over the message by a peer fails here, and the world
     /// records it as an invalid input.
     pub fn to_decision(&self) -> Result<Decision, WireError> {
+        if self.kind == InputKind::Failure as u32 {
+            let n = count("n_reason", self.n_reason, REASON_BYTES)?;
+            let reason = String::from_utf8_lossy(&self.reason[..n]).into_owned();
+            return Err(WireError::Failed(ControllerFailure(reason)));
+        }
         let status = u8::try_from(self.status)
             .ok()
             .and_then(SolveStatus::from_code)
@@ -585,5 +622,38 @@ mod tests {
             .is_err());
         m.len = u32::MAX;
         assert!(m.text().is_err());
+    }
+
+    #[test]
+    fn the_layout_is_the_one_docs_protocol_md_gives() {
+        use std::mem::{offset_of, size_of};
+        assert_eq!(size_of::<ViewMsg>(), 13_896);
+        assert_eq!(offset_of!(ViewMsg, agents), 72);
+        assert_eq!(offset_of!(ViewMsg, obstacles), 1608);
+        assert_eq!(size_of::<InputMsg>(), 1640);
+        assert_eq!(offset_of!(InputMsg, input), 24);
+        assert_eq!(offset_of!(InputMsg, inactive), 96);
+        assert_eq!(offset_of!(InputMsg, weights), 352);
+        assert_eq!(offset_of!(InputMsg, n_reason), 1376);
+        assert_eq!(offset_of!(InputMsg, reason), 1384);
+    }
+
+    #[test]
+    fn a_failure_carries_its_reason_cut_at_a_character() {
+        let mut m = zeroed::<InputMsg>();
+        let failure = ControllerFailure("ZeroDivisionError: division by zero".into());
+        m.fill_answer(7, 2, &Err(failure.clone()));
+        assert_eq!((m.kind().unwrap(), m.step, m.agent), (InputKind::Failure, 7, 2));
+        assert_eq!(m.to_decision().unwrap_err(), WireError::Failed(failure));
+        let long = ControllerFailure("é".repeat(200));
+        let mut m = zeroed::<InputMsg>();
+        m.fill_answer(1, 2, &Err(long));
+        let Err(WireError::Failed(ControllerFailure(cut))) = m.to_decision() else {
+            panic!("a failure");
+        };
+        assert_eq!(cut, "é".repeat(REASON_BYTES / 2));
+        let mut m = zeroed::<InputMsg>();
+        m.fill_answer(1, 2, &Ok(Decision::default()));
+        assert!(m.to_decision().is_ok());
     }
 }

@@ -3,7 +3,7 @@
 //! [`FaultInjector`], a controller that wraps the agent's own. The link knows nothing of them.
 
 use crate::plan::{FaultPlan, PlannedFault};
-use crate::view::{AgentId, Controller, Decision, View};
+use crate::view::{AgentId, Answer, Controller, Decision, View};
 use std::time::Duration;
 
 /// Agent `id`'s controller with its planned faults played: at a planned stall it sleeps
@@ -25,6 +25,10 @@ impl FaultInjector {
 
 impl Controller for FaultInjector {
     fn decide(&mut self, view: &View) -> Decision {
+        self.try_decide(view).unwrap_or_default()
+    }
+
+    fn try_decide(&mut self, view: &View) -> Answer {
         let id = self.id;
         let planned = self
             .plans
@@ -35,12 +39,14 @@ impl Controller for FaultInjector {
             tracing::info!(id, step = view.step, ms, "injected stall");
             std::thread::sleep(Duration::from_millis(ms));
         }
-        let mut decision = self.inner.decide(view);
+        let mut answer = self.inner.try_decide(view);
         if planned == Some(PlannedFault::Corrupt) {
             tracing::info!(id, step = view.step, "injected corrupt input");
+            let mut decision = answer.unwrap_or_default();
             decision.input = crate::Vec2::new(f64::NAN, f64::INFINITY);
+            answer = Ok(decision);
         }
-        decision
+        answer
     }
 }
 

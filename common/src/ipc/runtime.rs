@@ -36,7 +36,7 @@ pub fn serve(
         let decision = {
             let _solve =
                 tracing::debug_span!("solve", agent = end.id(), step = view.step).entered();
-            controller.decide(&view)
+            controller.try_decide(&view)
         };
         let solve_end_ns = monotonic_ns();
         let stamps = Stamps {
@@ -178,7 +178,7 @@ pub fn exit_code(who: &str, ended: Result<(), AgentError>) -> std::process::Exit
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::view::{Decision, View};
+    use crate::view::{Answer, Decision, View};
     use std::collections::VecDeque;
 
     /// A scripted world: hands out `orders`, records the answers.
@@ -194,8 +194,9 @@ mod tests {
         fn next_order(&mut self) -> Result<Order, ServeError> {
             self.orders.pop_front().expect("the script ran out")
         }
-        fn answer(&mut self, step: u64, d: &Decision, stamps: Stamps) -> Result<(), ServeError> {
-            self.answers.push((step, d.clone(), stamps));
+        fn answer(&mut self, step: u64, d: &Answer, stamps: Stamps) -> Result<(), ServeError> {
+            self.answers
+                .push((step, d.clone().expect("a decision"), stamps));
             Ok(())
         }
     }

@@ -8,7 +8,7 @@
 
 use super::error::{ServeError, StepError};
 use crate::plan::Detection;
-use crate::view::{AgentId, Decision, View};
+use crate::view::{AgentId, Answer, Decision, View};
 use crate::wire::{InputKind, InputMsg, WireError};
 use std::time::Duration;
 
@@ -64,7 +64,10 @@ impl Inbox {
     pub fn take(&mut self, id: AgentId, awaited: Awaited, m: &InputMsg) {
         let wanted = match awaited {
             Awaited::Hello => m.kind == InputKind::Hello as u32,
-            Awaited::Input(step) => m.kind == InputKind::Decision as u32 && m.step == step,
+            Awaited::Input(step) => {
+                let answer = [InputKind::Decision as u32, InputKind::Failure as u32];
+                answer.contains(&m.kind) && m.step == step
+            }
         };
         if m.agent != id || !wanted || self.input.is_some() {
             self.rejected += 1;
@@ -184,6 +187,7 @@ pub trait AgentEnd {
     /// view is malformed.
     fn next_order(&mut self) -> Result<Order, ServeError>;
 
-    /// Sends `decision` for `step`, with `stamps` and the send time, and wakes the world.
-    fn answer(&mut self, step: u64, decision: &Decision, stamps: Stamps) -> Result<(), ServeError>;
+    /// Sends `answer` (a decision, or the controller's failure) for `step`, with `stamps` and
+    /// the send time, and wakes the world.
+    fn answer(&mut self, step: u64, answer: &Answer, stamps: Stamps) -> Result<(), ServeError>;
 }

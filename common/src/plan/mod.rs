@@ -19,6 +19,7 @@ pub use solver::{SettingsError, SolverSettings, MAX_SOLVER_ITERATIONS};
 
 use crate::AgentId;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::time::Duration;
 use thiserror::Error;
 
@@ -128,6 +129,10 @@ pub struct RunPlan {
     /// them).
     #[serde(default)]
     pub solver: SolverSettings,
+    /// The commands started in place of `tether-agent` (`tether-leader`) for their ids
+    /// (`--agent ID=COMMAND`), each as its words; absent when none.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub commands: BTreeMap<AgentId, Vec<String>>,
 }
 
 impl Default for RunPlan {
@@ -145,6 +150,7 @@ impl Default for RunPlan {
             dump_problems: false,
             controller: ControllerKind::default(),
             solver: SolverSettings::default(),
+            commands: BTreeMap::new(),
         }
     }
 }
@@ -163,6 +169,20 @@ pub enum PlanError {
     /// Only the MPC solves problems to dump.
     #[error("--dump-problems dumps MPC problems: the gradient controller solves none")]
     DumpNeedsMpc,
+    /// Commands start processes; the in-process engine has none.
+    #[error("--agent {0}=...: commands start agent processes, so they need --mode processes")]
+    CommandsNeedProcesses(AgentId),
+    /// A command for an agent the run does not have.
+    #[error("--agent {agent}=...: no agent {agent} in this run (ids 1..={agents})")]
+    NoCommandAgent {
+        /// The id given.
+        agent: AgentId,
+        /// Number of agents N in the run, the leader included.
+        agents: usize,
+    },
+    /// An agent's command without a program.
+    #[error("--agent {0}=: the command is empty")]
+    EmptyCommand(AgentId),
     /// A solver setting out of its range.
     #[error(transparent)]
     Solver(#[from] SettingsError),
@@ -221,6 +241,7 @@ impl RunPlan {
         if self.dump_problems && self.controller == ControllerKind::Gradient {
             return Err(PlanError::DumpNeedsMpc);
         }
+        self.validate_commands(agents)?;
         let named = self
             .kills
             .iter()
@@ -234,6 +255,22 @@ impl RunPlan {
                     step,
                     agents,
                 });
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks the commands of `--agent`: in processes mode, non-empty, for agents that exist.
+    fn validate_commands(&self, agents: usize) -> Result<(), PlanError> {
+        for (&id, words) in &self.commands {
+            if self.mode == Mode::Inprocess {
+                return Err(PlanError::CommandsNeedProcesses(id));
+            }
+            if words.is_empty() {
+                return Err(PlanError::EmptyCommand(id));
+            }
+            if id == 0 || id as usize > agents {
+                return Err(PlanError::NoCommandAgent { agent: id, agents });
             }
         }
         Ok(())

@@ -51,6 +51,26 @@ pub(super) fn parse_at(arg: &str) -> Result<(u32, u64), String> {
     Ok((id, step))
 }
 
+/// `--agent ID=COMMAND`: the id and the command's words, split as a POSIX shell would
+/// (quotes, backslashes), with no shell run.
+pub(super) fn parse_agent(arg: &str) -> Result<(u32, Vec<String>), String> {
+    let (id, command) = arg.split_once('=').ok_or_else(|| {
+        format!(
+            "{arg:?}: expected ID=COMMAND, e.g. 3='python3 -m tether.agent --controller my:Ctl'"
+        )
+    })?;
+    let id = id
+        .trim()
+        .parse()
+        .map_err(|_| format!("{arg:?}: agent id {id:?} is not a number"))?;
+    let words = shlex::split(command)
+        .ok_or_else(|| format!("{arg:?}: unbalanced quotes in {command:?}"))?;
+    if words.is_empty() {
+        return Err(format!("{arg:?}: the command is empty"));
+    }
+    Ok((id, words))
+}
+
 pub(super) fn parse_stall(arg: &str) -> Result<(u32, u64, u64), String> {
     let (at, ms) = arg
         .split_once(':')

@@ -12,7 +12,7 @@ use crate::outcome::Outcome;
 use crate::scenario::{self, Override, Scenario, Source};
 use crate::truth::GroundTruth;
 use clap::{Parser, Subcommand};
-use flags::{outcome_parser, parse_at, parse_chaos, parse_stall, parse_threads};
+use flags::{outcome_parser, parse_agent, parse_at, parse_chaos, parse_stall, parse_threads};
 use std::path::{Path, PathBuf};
 use tether_common::args;
 use tether_common::plan::FaultPolicy;
@@ -282,6 +282,11 @@ pub struct RunArgs {
     /// `tether-world export RUN_DIR --mcap FILE` does).
     #[arg(long, value_name = "FILE")]
     pub mcap: Option<PathBuf>,
+    /// Start COMMAND for agent ID instead of tether-agent (tether-leader for the leader), split
+    /// into words as a shell would but with no shell; the run, the id and how to join come in
+    /// its environment (TETHER_RUN, TETHER_ID, ...: docs/protocol.md). Repeatable.
+    #[arg(long = "agent", value_name = "ID=COMMAND", value_parser = parse_agent)]
+    pub agents: Vec<(u32, Vec<String>)>,
     /// SIGKILL agent ID's process at step STEP (processes mode; repeatable).
     #[arg(long, value_name = "ID@STEP", value_parser = parse_at)]
     pub kill: Vec<(u32, u64)>,

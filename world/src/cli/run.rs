@@ -128,6 +128,7 @@ impl RunArgs {
             dump_problems: self.dump_problems,
             controller: self.controller,
             solver: SolverSettings::default(),
+            commands: self.agents.iter().cloned().collect(),
         }
     }
 

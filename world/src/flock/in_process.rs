@@ -5,11 +5,15 @@
 //! trajectory, whatever the number of threads.
 
 use super::Flock;
-use crate::report::{Hops, Reply};
+use crate::report::{AgentFault, FaultAction, Hops, Reply};
 use rayon::prelude::*;
 use tether_agent::BuildError;
 use tether_common::ipc::monotonic_ns;
-use tether_common::{AgentId, Briefing, Controller, Decision, View};
+use tether_common::plan::{Detection, FaultKind};
+use tether_common::{AgentId, Answer, Briefing, Controller, View};
+
+/// Controllers given in place of the built ones, by agent id.
+pub type Custom = std::collections::BTreeMap<AgentId, Box<dyn Controller>>;
 
 /// The controllers of a run, called directly: the in-process engine.
 pub struct InProcess {
@@ -34,9 +38,17 @@ impl InProcess {
     /// 1..N-1 by [`tether_agent::build`], the leader N by [`tether_leader::build`]. They
     /// decide on the calling thread (see [`Self::with_threads`]).
     pub fn new(briefing: &Briefing) -> Result<Self, BuildError> {
+        Self::with_controllers(briefing, Custom::new())
+    }
+
+    /// The same, with the controllers of `custom` in place of the built ones for their ids
+    /// (a Python controller, say); ids beyond the flock are ignored.
+    pub fn with_controllers(briefing: &Briefing, mut custom: Custom) -> Result<Self, BuildError> {
         let controllers = (1..=briefing.agents as AgentId)
             .map(|id| {
-                if id == briefing.leader() {
+                if let Some(c) = custom.remove(&id) {
+                    Ok(c)
+                } else if id == briefing.leader() {
                     Ok(tether_leader::build(briefing))
                 } else {
                     tether_agent::build(id, briefing)
@@ -77,9 +89,9 @@ impl InProcess {
 
 /// One controller's decision on `view`, with its stamps. No transport: sent = received =
 /// solve start, solve end = sent back = received.
-fn decide_one(controller: &mut dyn Controller, view: &View) -> (Decision, Hops) {
+fn decide_one(controller: &mut dyn Controller, view: &View) -> (Answer, Hops) {
     let start = monotonic_ns();
-    let d = controller.decide(view);
+    let d = controller.try_decide(view);
     let end = monotonic_ns();
     let hops = Hops {
         agent: view.agent,
@@ -91,7 +103,7 @@ fn decide_one(controller: &mut dyn Controller, view: &View) -> (Decision, Hops) 
 
 impl Flock for InProcess {
     fn decide(&mut self, views: &[View]) -> Vec<Reply> {
-        let done: Vec<(Decision, Hops)> = match &self.pool {
+        let done: Vec<(Answer, Hops)> = match &self.pool {
             Some(pool) if views.len() > 1 => {
                 // each view's own controller, borrowed once: a view naming an agent twice
                 // or none is decided on this thread, in order, afterwards
@@ -104,7 +116,7 @@ impl Flock for InProcess {
                         slot.take().map(|c| (v, c))
                     })
                     .collect();
-                let parallel: Vec<Option<(Decision, Hops)>> = pool.install(|| {
+                let parallel: Vec<Option<(Answer, Hops)>> = pool.install(|| {
                     work.into_par_iter()
                         .map(|w| w.map(|(v, c)| decide_one(c.as_mut(), v)))
                         .collect()
@@ -127,7 +139,14 @@ impl Flock for InProcess {
         done.into_iter()
             .map(|(d, hops)| {
                 self.hops.push(hops);
-                Ok(d)
+                d.map_err(|failure| {
+                    AgentFault::new(
+                        FaultKind::InvalidInput,
+                        failure.to_string(),
+                        Detection::InputCheck,
+                        FaultAction::Skip,
+                    )
+                })
             })
             .collect()
     }

@@ -136,6 +136,16 @@ pub enum StartError {
         /// Why.
         source: std::io::Error,
     },
+    /// An `--agent` command that would not start.
+    #[error("--agent {id}={command}: cannot start it: {source}")]
+    SpawnCommand {
+        /// The agent.
+        id: AgentId,
+        /// The command's words.
+        command: String,
+        /// Why.
+        source: std::io::Error,
+    },
     /// A planned kill of an agent that may be on another host.
     #[error("--kill {agent}@{step}: agent {agent} comes over Zenoh from a process this world did not start, which it cannot signal (kill it where it runs, or run without --attach)")]
     RemoteKill {
@@ -233,7 +243,7 @@ impl Processes {
         // cleans dead runs and checks the machine's limits first
         let link = ipc::open_world(&config, launch.remote.as_ref())?;
         // (the children learn the CPUs to go round before the world takes its own)
-        let children = Children::new(launch, n);
+        let children = Children::new(launch, n, &briefing.plan.commands);
         let cpus = affinity::allowed();
         let unpin = (launch.pin && !cpus.is_empty() && affinity::pin(cpus[0])).then_some(cpus);
         let mut flock = Self {

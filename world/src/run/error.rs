@@ -28,6 +28,11 @@ pub enum RunError {
     /// Agents over Zenoh asked of an in-process run.
     #[error("--listen and --remote need --mode processes")]
     RemoteNeedsProcesses,
+    /// Controllers given as objects (from Python) asked of a run in processes mode.
+    #[error(
+        "controllers given as objects run in-process only: give processes an --agent ID=COMMAND"
+    )]
+    CustomNeedsInprocess,
     /// The configuration does not fit the message that carries it to the agents.
     #[error(transparent)]
     ConfigSize(#[from] ConfigSizeError),

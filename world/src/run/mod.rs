@@ -7,6 +7,7 @@ mod error;
 
 pub use error::RunError;
 
+use crate::flock::in_process::Custom;
 use crate::flock::processes::{Launch, Processes, StartError};
 use crate::flock::{Flock, InProcess};
 use crate::progress::Progress;
@@ -62,6 +63,18 @@ pub fn execute(
     launch: &Launch,
     output: &Output,
 ) -> Result<Summary, RunError> {
+    execute_with(scenario, plan, launch, output, Custom::new())
+}
+
+/// [`execute`] with the controllers of `custom` in place of the built ones for their ids:
+/// in-process only ([`RunError::CustomNeedsInprocess`]).
+pub fn execute_with(
+    scenario: &Scenario,
+    plan: &RunPlan,
+    launch: &Launch,
+    output: &Output,
+    custom: Custom,
+) -> Result<Summary, RunError> {
     let dir = &output.dir;
     plan.validate(scenario.agents())?;
     // Start the flock before touching the run folder, so a flock that cannot start leaves
@@ -70,11 +83,14 @@ pub fn execute(
     if launch.remote.is_some() && plan.mode != Mode::Processes {
         return Err(RunError::RemoteNeedsProcesses);
     }
+    if !custom.is_empty() && plan.mode != Mode::Inprocess {
+        return Err(RunError::CustomNeedsInprocess);
+    }
     let briefing = scenario.briefing(plan, dump_dir(plan, output)?);
     if plan.mode == Mode::Processes {
         tether_common::ipc::RunConfig::check_fits(&briefing)?;
     }
-    let mut flock = start_flock(&briefing, plan.mode, launch, output)?;
+    let mut flock = start_flock(&briefing, plan.mode, launch, output, custom)?;
     if let Some(signal) = crate::signals::received() {
         return Err(RunError::Interrupted { signal });
     }
@@ -135,6 +151,7 @@ fn start_flock(
     mode: Mode,
     launch: &Launch,
     output: &Output,
+    custom: Custom,
 ) -> Result<Box<dyn Flock>, RunError> {
     Ok(match mode {
         Mode::Inprocess => {
@@ -146,9 +163,11 @@ fn start_flock(
             let threads = output.threads.unwrap_or_else(|| {
                 std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
             });
-            let engine = InProcess::new(briefing).map_err(|source| RunError::Build {
-                dir: output.dir.clone(),
-                source,
+            let engine = InProcess::with_controllers(briefing, custom).map_err(|source| {
+                RunError::Build {
+                    dir: output.dir.clone(),
+                    source,
+                }
             })?;
             Box::new(engine.with_threads(threads)?)
         }

@@ -15,7 +15,7 @@ use super::names::{self, input_service, view_service, CONFIG, INBOX, PROBE_NODE}
 use crate::ipc::error::{ConnectError, ServeError};
 use crate::ipc::run_config::RunConfig;
 use crate::ipc::transport::{monotonic_ns, AgentEnd, Order, Stamps};
-use crate::view::{AgentId, Decision};
+use crate::view::{AgentId, Answer};
 use crate::wire::{ConfigMsg, InputKind, InputMsg, ViewKind, ViewMsg};
 use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
@@ -145,10 +145,10 @@ impl AgentEnd for Iceoryx2Agent {
         }
     }
 
-    fn answer(&mut self, step: u64, decision: &Decision, stamps: Stamps) -> Result<(), ServeError> {
+    fn answer(&mut self, step: u64, answer: &Answer, stamps: Stamps) -> Result<(), ServeError> {
         let id = self.id;
         self.input.send(|out: &mut InputMsg| {
-            out.fill(step, id, decision);
+            out.fill_answer(step, id, answer);
             out.received_ns = stamps.received_ns;
             out.solve_start_ns = stamps.solve_start_ns;
             out.solve_end_ns = stamps.solve_end_ns;

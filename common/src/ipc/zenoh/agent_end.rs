@@ -17,7 +17,7 @@ use crate::ipc::error::{ConnectError, ServeError};
 use crate::ipc::run_config::RunConfig;
 use crate::ipc::transport::{monotonic_ns, AgentEnd, Order, Stamps};
 use crate::run_name::check_run_name;
-use crate::view::{AgentId, Decision};
+use crate::view::{AgentId, Answer};
 use crate::wire::{InputKind, InputMsg, ViewKind};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
@@ -292,9 +292,9 @@ impl AgentEnd for ZenohAgent {
         }
     }
 
-    fn answer(&mut self, step: u64, decision: &Decision, stamps: Stamps) -> Result<(), ServeError> {
+    fn answer(&mut self, step: u64, answer: &Answer, stamps: Stamps) -> Result<(), ServeError> {
         let mut out = envelope::zeroed::<InputMsg>();
-        out.fill(step, self.id, decision);
+        out.fill_answer(step, self.id, answer);
         out.received_ns = stamps.received_ns;
         out.solve_start_ns = stamps.solve_start_ns;
         out.solve_end_ns = stamps.solve_end_ns;

@@ -16,8 +16,9 @@ use crate::wire::Zeroed;
 use thiserror::Error;
 
 /// The version of tether's Zenoh protocol this build speaks: 2 since joins have a key per
-/// id and views and inputs a ticket.
-pub const PROTOCOL: u32 = 2;
+/// id and views and inputs a ticket, 3 since an input may be a controller's failure (with
+/// its reason).
+pub const PROTOCOL: u32 = 3;
 
 /// What the world gives an agent that joined: 16 bytes no one else knows, carried by every
 /// view and input of that agent.

@@ -1,14 +1,27 @@
 //! The agent processes the world started itself: spawned (the leader as `tether-leader`,
-//! followers as `tether-agent`), asked whether they live (`waitpid`), and reaped at the end.
+//! followers as `tether-agent`, or the command `--agent ID=COMMAND` gave for the id, with
+//! how to join in its environment: [`ENV_RUN`], ...), asked whether they live (`waitpid`),
+//! and reaped at the end.
 
 use super::{Launch, StartError};
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 use tether_common::ipc::Liveness;
 use tether_common::plan::Detection;
 use tether_common::AgentId;
+
+/// The run an agent process joins (what `tether-agent` gets as `--run`).
+pub const ENV_RUN: &str = "TETHER_RUN";
+/// Its id (`--id`; the leader's too).
+pub const ENV_ID: &str = "TETHER_ID";
+/// The world's Zenoh endpoint, for an agent that joins over Zenoh (`--connect`).
+pub const ENV_CONNECT: &str = "TETHER_CONNECT";
+/// The Zenoh configuration file it builds on (`--zenoh-config`).
+pub const ENV_ZENOH_CONFIG: &str = "TETHER_ZENOH_CONFIG";
+/// Its bundle of the run's keystore (`--keys`).
+pub const ENV_KEYS: &str = "TETHER_KEYS";
 
 /// The children of one run, by agent id.
 pub(super) struct Children {
@@ -20,14 +33,21 @@ pub(super) struct Children {
     /// The keystore whose bundle each remote agent gets (`--keys KEYS/agent-<id>`).
     keystore: Option<PathBuf>,
     bin_dir: Option<PathBuf>,
+    /// The commands of `--agent`, by id.
+    commands: BTreeMap<AgentId, Vec<String>>,
     /// With `--pin`: the CPUs agents go round ([`super::affinity`]).
     cpus: Option<Vec<usize>>,
     list: Vec<(AgentId, Child)>,
 }
 
 impl Children {
-    /// None yet, for a run of `agents` agents started as `launch` says.
-    pub(super) fn new(launch: &Launch, agents: usize) -> Self {
+    /// None yet, for a run of `agents` agents started as `launch` says, `commands` in place
+    /// of the agent binaries for their ids.
+    pub(super) fn new(
+        launch: &Launch,
+        agents: usize,
+        commands: &BTreeMap<AgentId, Vec<String>>,
+    ) -> Self {
         let remote = launch.remote.as_ref();
         let mut connect = Vec::new();
         if let Some(r) = remote {
@@ -47,6 +67,7 @@ impl Children {
                 .as_ref()
                 .map(|k| std::path::absolute(k).unwrap_or_else(|_| k.clone())),
             bin_dir: launch.bin_dir.clone(),
+            commands: commands.clone(),
             cpus: Some(super::affinity::allowed()).filter(|c| launch.pin && !c.is_empty()),
             list: Vec::new(),
         }
@@ -73,6 +94,9 @@ impl Children {
     /// leader (id N), `tether-agent --run R --id ID` for a follower, and for a remote agent
     /// `--connect ENDPOINT` (and `--zenoh-config FILE`).
     fn program(&self, id: AgentId) -> (PathBuf, Vec<String>) {
+        if let Some((program, args)) = self.commands.get(&id).and_then(|w| w.split_first()) {
+            return (PathBuf::from(program), args.to_vec());
+        }
         let leader = id as usize == self.agents;
         let path = self.bin_dir().join(if leader {
             "tether-leader"
@@ -93,13 +117,38 @@ impl Children {
         (path, args)
     }
 
+    /// What agent `id`'s process finds in its environment: the flags of `tether-agent` as
+    /// variables, for any program.
+    fn env(&self, id: AgentId) -> Vec<(&'static str, String)> {
+        let mut env = vec![(ENV_RUN, self.run.clone()), (ENV_ID, id.to_string())];
+        if self.is_remote(id) {
+            let flag = |name: &str| {
+                let k = self.connect.iter().position(|w| w == name)?;
+                self.connect.get(k + 1).cloned()
+            };
+            env.extend(flag("--connect").map(|v| (ENV_CONNECT, v)));
+            env.extend(flag("--zenoh-config").map(|v| (ENV_ZENOH_CONFIG, v)));
+            if let Some(keys) = &self.keystore {
+                let bundle = keys.join(format!("agent-{id}"));
+                env.push((ENV_KEYS, bundle.display().to_string()));
+            }
+        }
+        env
+    }
+
     /// The shell command that starts agent `id` by hand, as attach mode prints it: the
-    /// binary's absolute path, then its flags, each quoted for a POSIX shell if it needs it.
+    /// binary's absolute path, then its flags, each quoted for a POSIX shell if it needs it;
+    /// an `--agent` command behind its environment.
     pub(super) fn command_line(&self, id: AgentId) -> String {
         let (path, args) = self.program(id);
-        std::iter::once(path.display().to_string())
-            .chain(args)
-            .map(|word| shell_quote(&word))
+        let env = match self.commands.contains_key(&id) {
+            true => self.env(id),
+            false => Vec::new(),
+        };
+        env.into_iter()
+            .map(|(k, v)| format!("{k}={}", shell_quote(&v)))
+            .chain(std::iter::once(shell_quote(&path.display().to_string())))
+            .chain(args.iter().map(|a| shell_quote(a)))
             .collect::<Vec<_>>()
             .join(" ")
     }
@@ -108,7 +157,7 @@ impl Children {
     pub(super) fn spawn(&mut self, id: AgentId) -> Result<(), StartError> {
         let (path, args) = self.program(id);
         let mut cmd = Command::new(&path);
-        cmd.args(&args);
+        cmd.args(&args).envs(self.env(id));
         // Its own process group: a Ctrl-C on the terminal reaches the world only, which then
         // stops the flock in order.
         std::os::unix::process::CommandExt::process_group(&mut cmd, 0);
@@ -139,9 +188,16 @@ impl Children {
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .spawn()
-            .map_err(|source| StartError::Spawn {
-                path: path.display().to_string(),
-                source,
+            .map_err(|source| match self.commands.get(&id) {
+                Some(words) => StartError::SpawnCommand {
+                    id,
+                    command: words.join(" "),
+                    source,
+                },
+                None => StartError::Spawn {
+                    path: path.display().to_string(),
+                    source,
+                },
             })?;
         self.list.retain(|(i, _)| *i != id);
         self.list.push((id, child));
@@ -223,7 +279,13 @@ mod tests {
     fn attach_commands_name_absolute_binaries_and_the_run() {
         let mut launch = Launch::new("demo13");
         launch.bin_dir = Some(PathBuf::from("some dir"));
-        let c = Children::new(&launch, 5);
+        let commands =
+            BTreeMap::from([(3, vec!["python3".into(), "-m".into(), "my agent".into()])]);
+        let c = Children::new(&launch, 5, &commands);
+        assert_eq!(
+            c.command_line(3),
+            "TETHER_RUN=demo13 TETHER_ID=3 python3 -m 'my agent'"
+        );
         let dir = std::env::current_dir().unwrap().join("some dir");
         let bin = |name: &str| shell_quote(&dir.join(name).display().to_string());
         assert!(
