@@ -643,7 +643,10 @@ mod tests {
         let mut m = zeroed::<InputMsg>();
         let failure = ControllerFailure("ZeroDivisionError: division by zero".into());
         m.fill_answer(7, 2, &Err(failure.clone()));
-        assert_eq!((m.kind().unwrap(), m.step, m.agent), (InputKind::Failure, 7, 2));
+        assert_eq!(
+            (m.kind().unwrap(), m.step, m.agent),
+            (InputKind::Failure, 7, 2)
+        );
         assert_eq!(m.to_decision().unwrap_err(), WireError::Failed(failure));
         let long = ControllerFailure("é".repeat(200));
         let mut m = zeroed::<InputMsg>();

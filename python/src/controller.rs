@@ -5,7 +5,9 @@
 //! [`ControllerFailure`], named by the exception's type and message.
 
 use pyo3::prelude::*;
-use tether_common::{Answer, Controller, ControllerFailure, Decision, SolveStatus, Vec2, View};
+use tether_common::{
+    Answer, Briefing, Controller, ControllerFailure, Decision, SolveStatus, Vec2, View,
+};
 
 /// The tuple a Python controller is handed for `view`.
 type ViewTuple = (
@@ -51,6 +53,14 @@ fn view_tuple(view: &View) -> ViewTuple {
         circles,
         view.own_position.map(|p| (p.x, p.y)),
     )
+}
+
+/// `briefing` as the JSON a Python `setup` gets: the briefing, and `params.c1_in_force`,
+/// the number `c1` stands for (`params.c1` may be `"rule"`).
+pub fn briefing_json(briefing: &Briefing) -> Result<String, serde_json::Error> {
+    let mut v = serde_json::to_value(briefing)?;
+    v["params"]["c1_in_force"] = briefing.params.c1().into();
+    serde_json::to_string(&v)
 }
 
 /// The failure of a Python exception: `Type: message`.

@@ -21,7 +21,6 @@ use pyo3::prelude::*;
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(serve::serve, m)?)?;
-    m.add_function(wrap_pyfunction!(serve::serve_builtin, m)?)?;
     m.add_function(wrap_pyfunction!(run::run, m)?)?;
     m.add_function(wrap_pyfunction!(run::default_plan, m)?)?;
     m.add_function(wrap_pyfunction!(run::briefing, m)?)?;

@@ -2,7 +2,7 @@
 //! would, then [`tether_world::run::execute_with`], Python controllers in place of the
 //! built ones in-process (processes take theirs as `--agent` commands, in the plan).
 
-use crate::controller::PyController;
+use crate::controller::{briefing_json, PyController};
 use crate::error::Error;
 use pyo3::prelude::*;
 use std::collections::BTreeMap;
@@ -32,7 +32,7 @@ fn load(name: &str, overrides: &[String]) -> Result<Scenario, Error> {
 #[pyfunction]
 pub fn briefing(scenario: &str, overrides: Vec<String>) -> PyResult<String> {
     let s = load(scenario, &overrides)?;
-    Ok(serde_json::to_string(&s.briefing(&RunPlan::default(), None)).map_err(Error::Plan)?)
+    Ok(briefing_json(&s.briefing(&RunPlan::default(), None)).map_err(Error::Plan)?)
 }
 
 /// Runs `scenario` (a preset or a file) with `overrides` (`key=value`) as `plan` (JSON of
@@ -57,7 +57,7 @@ pub fn run(
 ) -> PyResult<()> {
     let scenario = load(scenario, &overrides)?;
     let plan: RunPlan = serde_json::from_str(plan).map_err(Error::Plan)?;
-    let briefing = serde_json::to_string(&scenario.briefing(&plan, None)).map_err(Error::Plan)?;
+    let briefing = briefing_json(&scenario.briefing(&plan, None)).map_err(Error::Plan)?;
     let mut custom: BTreeMap<AgentId, Box<dyn Controller>> = BTreeMap::new();
     for (id, (decide, setup)) in controllers {
         if let Some(setup) = setup {

@@ -1,10 +1,10 @@
 //! An agent process in Python: [`serve`] joins a run as `tether-agent` (or `tether-leader`)
 //! does, with [`tether_common::ipc::run_agent`], and hands each view to a Python
-//! controller; [`serve_builtin`] runs the Rust controller there instead (what `tether.run`
-//! starts for the agents it has no Python controller for). The GIL is released while the
+//! controller, or runs the Rust controller there (what `tether.run` starts for the agents
+//! it has no Python controller for). The GIL is released while the
 //! agent waits for views; it is taken for each decision only.
 
-use crate::controller::{failure, PyController};
+use crate::controller::{briefing_json, failure, PyController};
 use crate::error::Error;
 use pyo3::prelude::*;
 use std::path::PathBuf;
@@ -45,14 +45,15 @@ fn live(
 }
 
 /// Serves run `run` as agent `id` (`None`: the leader, whose id the configuration tells)
-/// with the Python callable `decide`; `setup`, if given, is called first with the
-/// briefing as JSON. Returns when the world says stop.
+/// with the Python callable `decide` (`setup`, if given, called first with the briefing as
+/// JSON), or, without `decide`, with the Rust controller the briefing names, exactly as
+/// `tether-agent` (`tether-leader`) would. Returns when the world says stop.
 #[pyfunction]
 #[pyo3(signature = (decide, setup, run, id, connect=None, zenoh_config=None, keys=None, connect_timeout=10.0))]
 #[allow(clippy::too_many_arguments)]
 pub fn serve(
     py: Python<'_>,
-    decide: Py<PyAny>,
+    decide: Option<Py<PyAny>>,
     setup: Option<Py<PyAny>>,
     run: String,
     id: Option<AgentId>,
@@ -63,36 +64,21 @@ pub fn serve(
 ) -> PyResult<()> {
     let join = join_args(run, connect, zenoh_config, keys, connect_timeout);
     let make = move |config: &RunConfig| -> Result<Box<dyn Controller>, String> {
+        let b = &config.briefing;
+        let Some(decide) = decide else {
+            return match id {
+                Some(id) if id != b.leader() => {
+                    tether_agent::build(id, b).map_err(|e| e.to_string())
+                }
+                _ => Ok(tether_leader::build(b)),
+            };
+        };
         if let Some(setup) = setup {
-            let json = serde_json::to_string(&config.briefing).map_err(|e| e.to_string())?;
+            let json = briefing_json(b).map_err(|e| e.to_string())?;
             Python::with_gil(|py| setup.call1(py, (json,)).map(drop))
                 .map_err(|e| Python::with_gil(|py| failure(py, &e).to_string()))?;
         }
         Ok(Box::new(PyController::new(decide)))
-    };
-    Ok(live(py, &join, id, make)?)
-}
-
-/// Serves run `run` as agent `id` (`None`: the leader) with the Rust controller the
-/// briefing names, exactly as `tether-agent` (`tether-leader`) would.
-#[pyfunction]
-#[pyo3(signature = (run, id, connect=None, zenoh_config=None, keys=None, connect_timeout=10.0))]
-pub fn serve_builtin(
-    py: Python<'_>,
-    run: String,
-    id: Option<AgentId>,
-    connect: Option<String>,
-    zenoh_config: Option<String>,
-    keys: Option<String>,
-    connect_timeout: f64,
-) -> PyResult<()> {
-    let join = join_args(run, connect, zenoh_config, keys, connect_timeout);
-    let make = move |config: &RunConfig| -> Result<Box<dyn Controller>, String> {
-        let b = &config.briefing;
-        match id {
-            Some(id) if id != b.leader() => tether_agent::build(id, b).map_err(|e| e.to_string()),
-            _ => Ok(tether_leader::build(b)),
-        }
     };
     Ok(live(py, &join, id, make)?)
 }

@@ -47,10 +47,10 @@ def main(argv=None):
             run = _env(a.run, "TETHER_RUN")
             if run is None:
                 raise ValueError("no --run and TETHER_RUN is not set")
-            _native.serve_builtin(run, _env(a.id, "TETHER_ID", int),
-                                  connect=_env(None, "TETHER_CONNECT"),
-                                  zenoh_config=_env(None, "TETHER_ZENOH_CONFIG"),
-                                  keys=_env(None, "TETHER_KEYS"))
+            _native.serve(None, None, run, _env(a.id, "TETHER_ID", int),
+                          connect=_env(None, "TETHER_CONNECT"),
+                          zenoh_config=_env(None, "TETHER_ZENOH_CONFIG"),
+                          keys=_env(None, "TETHER_KEYS"))
         else:
             controller = _load(a.controller) if a.controller else _unpickle(a.pickle)
             serve(controller, run=a.run, id=a.id)
