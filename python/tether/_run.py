@@ -59,7 +59,7 @@ def _read(dir):
 
 def run(scenario, set=None, controllers=None, mode="inprocess", out=None, controller="mpc",
         kill=(), on_fault=None, restart_hold_ms=None, deadline_ms=None, agents=None,
-        profile=False, trace=None, force=False, quiet=True):
+        profile=False, trace=None, force=False, quiet=True, threads=1):
     """Runs ``scenario`` (a preset name or a scenario file) with ``set`` overrides
     (``{"corridor.half_width": 0.2}``) and returns a ``Run``: the folder, the trajectory
     (pandas) and the summary (dict).
@@ -71,7 +71,8 @@ def run(scenario, set=None, controllers=None, mode="inprocess", out=None, contro
     (``--builtin``) unless ``agents`` gives an id its own command (a list of words). The
     same controllers give the same ``trajectory.csv``, byte for byte, in both modes.
     ``kill`` (``[(id, step)]``), ``on_fault``, ``restart_hold_ms`` and ``deadline_ms`` are
-    the flags of ``tether-world run``.
+    the flags of ``tether-world run``; ``threads``, the in-process engine's (the same
+    trajectory whatever their number).
     """
     controllers = dict(controllers or {})
     overrides = [f"{k}={v if not isinstance(v, bool) else str(v).lower()}"
@@ -90,7 +91,7 @@ def run(scenario, set=None, controllers=None, mode="inprocess", out=None, contro
             commands = {int(k): list(v) for k, v in (agents or {}).items()}
             native = {int(id): _callables(c) for id, c in controllers.items()}
         plan = _plan(mode, controller, kill, on_fault, restart_hold_ms, deadline_ms, commands)
-        _native.run(scenario, overrides, json.dumps(plan), out, native,
+        _native.run(scenario, overrides, json.dumps(plan), out, native, threads=int(threads),
                     profile=profile, trace=trace, force=force, quiet=quiet)
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
