@@ -170,7 +170,7 @@ pub enum PlanError {
     #[error("--dump-problems dumps MPC problems: the gradient controller solves none")]
     DumpNeedsMpc,
     /// Commands start processes; the in-process engine has none.
-    #[error("--agent {0}=...: commands start agent processes, so they need --mode processes")]
+    #[error("--agent {0}=... (or the scenario's [agents] table): commands start agent processes, so they need --mode processes")]
     CommandsNeedProcesses(AgentId),
     /// A command for an agent the run does not have.
     #[error("--agent {agent}=...: no agent {agent} in this run (ids 1..={agents})")]

@@ -128,7 +128,12 @@ impl RunArgs {
             dump_problems: self.dump_problems,
             controller: self.controller,
             solver: SolverSettings::default(),
-            commands: self.agents.iter().cloned().collect(),
+            commands: scenario
+                .commands
+                .clone()
+                .into_iter()
+                .chain(self.agents.iter().cloned())
+                .collect(),
         }
     }
 

@@ -213,6 +213,8 @@ impl WorldFile {
             deadlock_steps: self.deadlock_steps,
             stall_steps: self.stall_steps,
             stall_fraction: self.stall_fraction,
+            // the plan holds the commands the run started (`run.commands`)
+            commands: Default::default(),
             overrides: self.overrides.clone(),
         })
     }

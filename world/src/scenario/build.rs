@@ -10,6 +10,7 @@ use super::file::{CorridorSpec, LeaderSpec, RunSpec, ScenarioFile};
 use super::formation::{self, FormationError};
 use super::initial::{self, InitialFault};
 use super::{walls, ExitLine, Scenario};
+use std::collections::BTreeMap;
 use tether_common::{Params, Vec2};
 
 /// Most circles a corridor's walls may have (the obstacles' cap).
@@ -109,10 +110,43 @@ pub(super) fn build(
         stall_steps: r.stall_steps,
         stall_fraction: r.stall_fraction,
         overrides: Vec::new(),
+        commands: commands(&file, label)?,
     };
     scenario.max_steps = step_limit(&scenario, r, label)?;
     check_initial_state(&scenario, label)?;
     Ok(scenario)
+}
+
+/// The `[agents]` table as commands by id: each key an agent id of the flock, each
+/// command split into words as `--agent` splits it.
+fn commands(
+    file: &ScenarioFile,
+    label: &str,
+) -> Result<BTreeMap<tether_common::AgentId, Vec<String>>, ScenarioError> {
+    let n = file.params.agents;
+    file.agents
+        .iter()
+        .map(|(key, command)| {
+            let field = format!("agents.{key}");
+            let id = key
+                .parse::<tether_common::AgentId>()
+                .ok()
+                .filter(|&id| id >= 1 && id as usize <= n)
+                .ok_or_else(|| {
+                    invalid(label, &field, format!("{key:?} is not an agent id 1..={n}"))
+                })?;
+            let words = shlex::split(command)
+                .filter(|w| !w.is_empty())
+                .ok_or_else(|| {
+                    invalid(
+                        label,
+                        &field,
+                        format!("{command:?}: an empty command or unbalanced quotes"),
+                    )
+                })?;
+            Ok((id, words))
+        })
+        .collect()
 }
 
 /// Most characters of a scenario's name.

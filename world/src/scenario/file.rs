@@ -38,6 +38,10 @@ pub struct ScenarioFile {
     /// When a run stops.
     #[serde(default)]
     pub run: RunSpec,
+    /// Commands started instead of `tether-agent` (`tether-leader`) for their ids in
+    /// processes mode, as `--agent ID=COMMAND` does (`2 = "python3 my_agent.py"`).
+    #[serde(default)]
+    pub agents: std::collections::BTreeMap<String, String>,
 }
 
 /// A named parameter set (see `tether_common::Params`).

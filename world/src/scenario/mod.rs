@@ -73,6 +73,9 @@ pub struct Scenario {
     pub stall_fraction: f64,
     /// The `--set` overrides it was loaded with, as `key=value` in the order given.
     pub overrides: Vec<String>,
+    /// Its `[agents]` table: the command (as words) started for each of these ids in
+    /// processes mode; `--agent` replaces an id's.
+    pub commands: std::collections::BTreeMap<tether_common::AgentId, Vec<String>>,
 }
 
 impl Scenario {
