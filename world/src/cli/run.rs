@@ -128,6 +128,12 @@ impl RunArgs {
             dump_problems: self.dump_problems,
             controller: self.controller,
             solver: SolverSettings::default(),
+            commands: scenario
+                .commands
+                .clone()
+                .into_iter()
+                .chain(self.agents.iter().cloned())
+                .collect(),
         }
     }
 

@@ -11,6 +11,7 @@ use super::formation::{self, FormationError};
 use super::initial::{self, InitialFault};
 use super::{walls, ExitLine, Scenario};
 use crate::imperfection::Imperfection;
+use std::collections::BTreeMap;
 use tether_common::{Dynamics, Params, Vec2};
 
 /// Most circles a corridor's walls may have (the obstacles' cap).
@@ -128,11 +129,44 @@ pub(super) fn build(
             sensing: file.sensing,
             actuation: file.actuation,
         },
+        commands: commands(&file, label)?,
     };
     check_imperfection(&scenario.imperfection, label)?;
     scenario.max_steps = step_limit(&scenario, r, label)?;
     check_initial_state(&scenario, label)?;
     Ok(scenario)
+}
+
+/// The `[agents]` table as commands by id: each key an agent id of the flock, each
+/// command split into words as `--agent` splits it.
+fn commands(
+    file: &ScenarioFile,
+    label: &str,
+) -> Result<BTreeMap<tether_common::AgentId, Vec<String>>, ScenarioError> {
+    let n = file.params.agents;
+    file.agents
+        .iter()
+        .map(|(key, command)| {
+            let field = format!("agents.{key}");
+            let id = key
+                .parse::<tether_common::AgentId>()
+                .ok()
+                .filter(|&id| id >= 1 && id as usize <= n)
+                .ok_or_else(|| {
+                    invalid(label, &field, format!("{key:?} is not an agent id 1..={n}"))
+                })?;
+            let words = shlex::split(command)
+                .filter(|w| !w.is_empty())
+                .ok_or_else(|| {
+                    invalid(
+                        label,
+                        &field,
+                        format!("{command:?}: an empty command or unbalanced quotes"),
+                    )
+                })?;
+            Ok((id, words))
+        })
+        .collect()
 }
 
 /// Most characters of a scenario's name.

@@ -57,6 +57,10 @@ pub struct ScenarioFile {
     /// What the motors get wrong (all off by default).
     #[serde(default)]
     pub actuation: ActuationNoise,
+    /// Commands started instead of `tether-agent` (`tether-leader`) for their ids in
+    /// processes mode, as `--agent ID=COMMAND` does (`2 = "python3 my_agent.py"`).
+    #[serde(default)]
+    pub agents: std::collections::BTreeMap<String, String>,
 }
 
 /// A named parameter set (see `tether_common::Params`).

@@ -83,6 +83,9 @@ pub struct Scenario {
     pub overrides: Vec<String>,
     /// Its sensors' and motors' imperfections, drawn from `seed` (none by default).
     pub imperfection: Imperfection,
+    /// Its `[agents]` table: the command (as words) started for each of these ids in
+    /// processes mode; `--agent` replaces an id's.
+    pub commands: std::collections::BTreeMap<tether_common::AgentId, Vec<String>>,
 }
 
 impl Scenario {

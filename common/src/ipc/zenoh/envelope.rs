@@ -17,8 +17,9 @@ use thiserror::Error;
 
 /// The version of tether's Zenoh protocol this build speaks: 2 since joins have a key per
 /// id and views and inputs a ticket, 3 since views carry the agent's own velocity and
-/// heading (issue 32).
-pub const PROTOCOL: u32 = 3;
+/// heading (issue 32), 4 since an input may be a controller's failure with its reason
+/// (issue 29).
+pub const PROTOCOL: u32 = 4;
 
 /// What the world gives an agent that joined: 16 bytes no one else knows, carried by every
 /// view and input of that agent.
