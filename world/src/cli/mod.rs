@@ -616,7 +616,9 @@ fn draw(arg: &str, out: &std::path::Path, overrides: &[Override]) -> Result<(), 
         .iter()
         .map(|&(i, j)| (i as u32 + 1, j as u32 + 1))
         .collect();
-    crate::plot::initial_state(out, &crate::plot::scene(&s), &positions, &links)
+    let heading =
+        (s.dynamics.model != tether_common::dynamics::Model::Single).then_some(s.initial_heading);
+    crate::plot::initial_state(out, &crate::plot::scene(&s), &positions, &links, heading)
         .map_err(|e| e.to_string())?;
     println!("{}", out.display());
     Ok(())

@@ -9,6 +9,7 @@ use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::Path;
+use tether_common::dynamics::Model;
 
 /// The message and schema encodings of every channel.
 const JSON: &str = "json";
@@ -85,7 +86,8 @@ fn event_step(dir: &Path, number: usize, event: &Value) -> Result<u64, ExportErr
 /// Writes `playback`, read from `dir`, into `out` (see [`super::mcap`]).
 fn write_all(out: &mut Out, playback: &Playback, dir: &Path) -> Result<(), ExportError> {
     let scene_channel = out.channel("/scene", scene::SCHEMA_NAME, &scene::schema()?)?;
-    let agent_schema = state::agent_schema();
+    let body = playback.scenario.dynamics.model != Model::Single;
+    let agent_schema = state::agent_schema(body);
     let mut agents = BTreeMap::new();
     for id in 1..=playback.scenario.agents() as u32 {
         let channel = out.channel(&state::agent_topic(id), state::AGENT_SCHEMA, &agent_schema)?;

@@ -7,9 +7,10 @@
 //!
 //! Channels, all JSON with a JSON schema:
 //! - `/scene` (`foxglove.SceneUpdate`, see [`scene`]): obstacles, agents, links and the
-//!   leader's path at every step;
+//!   leader's path at every step (and the bodies' headings and velocities);
 //! - `/agents/<id>/state` (`tether.AgentState`, see [`state`]): position, input and status
-//!   of agent `id` at every step it is present;
+//!   of agent `id` at every step it is present, and under `double` and `unicycle` its
+//!   body's velocity and heading;
 //! - `/events` (`tether.Event`): every line of `events.jsonl` at its step.
 
 pub mod mcap;

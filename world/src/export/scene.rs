@@ -34,6 +34,11 @@ const ACTIVE_LINK: Rgba = [0.15, 0.70, 0.30, 1.0];
 const INACTIVE_LINK: Rgba = [0.90, 0.15, 0.15, 0.8];
 const PATH: Rgba = [0.95, 0.50, 0.05, 0.6];
 const LABEL: Rgba = [1.0, 1.0, 1.0, 1.0];
+const HEADING: Rgba = [0.10, 0.10, 0.10, 1.0];
+const VELOCITY: Rgba = [0.60, 0.10, 0.70, 1.0];
+
+/// A body's velocity is drawn as the displacement over this many steps at that velocity.
+pub const VELOCITY_STEPS: f64 = 10.0;
 
 /// `value` with every `{"$ref": "#/$defs/NAME"}` replaced by the definition `NAME`,
 /// recursively.
@@ -156,6 +161,35 @@ fn link_points(frame: &Frame, links: &[(u32, u32)], z: f64) -> Vec<Value> {
         .collect()
 }
 
+/// Under `double` and `unicycle`, the `headings` (from each agent's centre, d_c along its
+/// heading) and `velocities` (its velocity times [`VELOCITY_STEPS`]) line lists at height
+/// `z`; nothing for point masses, whose scenes stay as they were.
+fn body_entities(frame: &Frame, d_c: f64, z: f64, ns: u64) -> Vec<Value> {
+    let bodies: Vec<(Vec2, tether_common::BodyState)> = frame
+        .agents
+        .iter()
+        .filter_map(|a| Some((a.position, a.body?)))
+        .collect();
+    if bodies.is_empty() {
+        return Vec::new();
+    }
+    let list = |end: &dyn Fn(&tether_common::BodyState) -> Vec2, c: Rgba| {
+        let points = bodies
+            .iter()
+            .flat_map(|(p, b)| [point(*p, z), point(*p + end(b), z)])
+            .collect();
+        vec![("lines", vec![line(2, points, c)])]
+    };
+    vec![
+        entity("headings", ns, list(&|b| b.facing() * d_c, HEADING)),
+        entity(
+            "velocities",
+            ns,
+            list(&|b| b.velocity * VELOCITY_STEPS, VELOCITY),
+        ),
+    ]
+}
+
 /// The scenes of one playback: what never moves (the obstacles and the leader's path) is
 /// built once, each step's scene around it.
 pub struct Scene<'a> {
@@ -203,7 +237,8 @@ impl<'a> Scene<'a> {
     /// at the collision distance; the leader in its own colour; ids as labels), `links` (the
     /// active links of `G_n`, G_sigma, as a line list), `inactive_links` (links some follower
     /// deactivated by the triplet rules (2.8)-(2.15), another line list) and `leader_path`
-    /// (the leader's start and waypoints, a line strip).
+    /// (the leader's start and waypoints, a line strip); under a body also `headings` and
+    /// `velocities` ([`body_entities`]).
     pub fn update(&self, frame: &Frame, ns: u64) -> Value {
         let playback = self.playback;
         let d_c = playback.scenario.params.d_c;
@@ -238,7 +273,7 @@ impl<'a> Scene<'a> {
                 })
             })
             .collect();
-        let entities = vec![
+        let mut entities = vec![
             entity("obstacles", ns, vec![("cylinders", self.cylinders.clone())]),
             entity("agents", ns, vec![("spheres", spheres), ("texts", labels)]),
             entity(
@@ -267,6 +302,7 @@ impl<'a> Scene<'a> {
                 vec![("lines", vec![line(0, self.path.clone(), PATH)])],
             ),
         ];
+        entities.extend(body_entities(frame, d_c, z, ns));
         json!({ "deletions": [], "entities": entities })
     }
 }
@@ -333,6 +369,7 @@ mod tests {
             position: Vec2::new(x, 0.25),
             input: Vec2::new(0.05, 0.0),
             status: SolveStatus::Solved,
+            body: None,
         };
         let frame = Frame {
             step: 12,

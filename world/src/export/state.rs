@@ -1,7 +1,8 @@
 //! The JSON channels beside the scene: `/agents/<id>/state`, one message per agent per step,
 //! and `/events`, every line of `events.jsonl` at its step. Both carry a small JSON schema of
 //! their own so that Foxglove's panels (Raw Messages, Plot, State Transitions) know the
-//! fields.
+//! fields. Under `double` and `unicycle` an agent's state also carries its body's velocity
+//! and heading.
 
 use crate::record::playback::AgentState;
 use serde_json::{json, Value};
@@ -29,9 +30,10 @@ fn xy(title: &str) -> Value {
     })
 }
 
-/// The JSON schema of [`agent_state`]'s messages.
-pub fn agent_schema() -> Value {
-    json!({
+/// The JSON schema of [`agent_state`]'s messages; with `body` (a `double` or `unicycle`
+/// run) also the body's velocity, speed and heading.
+pub fn agent_schema(body: bool) -> Value {
+    let mut schema = json!({
         "title": AGENT_SCHEMA,
         "description": "One agent at step k: position x_i(k), input u_i(k) (x(k+1) = x(k) + u(k), (3.1)) and the status of its decision",
         "type": "object",
@@ -45,7 +47,14 @@ pub fn agent_schema() -> Value {
             "status": { "type": "string", "description": "solved, iteration_limit, fallback, path, arrived, frozen, waiting, or end at the final state" },
         },
         "required": ["step", "id", "leader", "position", "input", "input_norm", "status"],
-    })
+    });
+    if body {
+        let p = &mut schema["properties"];
+        p["velocity"] = xy("the body's velocity v_i(k) (m per step)");
+        p["speed"] = json!({ "type": "number", "description": "|v_i(k)| (m per step)" });
+        p["heading"] = json!({ "type": "number", "description": "the heading theta_i(k) (rad, from the x axis)" });
+    }
+    schema
 }
 
 /// The JSON schema of the event messages: an `events.jsonl` line, whose fields depend on its
@@ -64,10 +73,11 @@ pub fn event_schema() -> Value {
 }
 
 /// Agent `a`'s state message at step `step`; at the run's final state (`last`), which has no
-/// decision, the status is `end`, as in `trajectory.csv`.
+/// decision, the status is `end`, as in `trajectory.csv`. An agent with a body also gets
+/// its velocity, speed and heading (`body.csv`).
 pub fn agent_state(step: u64, a: &AgentState, leader: u32, last: bool) -> Value {
     let status = if last { "end" } else { a.status.as_str() };
-    json!({
+    let mut m = json!({
         "step": step,
         "id": a.id,
         "leader": a.id == leader,
@@ -75,5 +85,11 @@ pub fn agent_state(step: u64, a: &AgentState, leader: u32, last: bool) -> Value 
         "input": { "x": a.input.x, "y": a.input.y },
         "input_norm": a.input.norm(),
         "status": status,
-    })
+    });
+    if let Some(b) = &a.body {
+        m["velocity"] = json!({ "x": b.velocity.x, "y": b.velocity.y });
+        m["speed"] = json!(b.velocity.norm());
+        m["heading"] = json!(b.heading);
+    }
+    m
 }

@@ -6,7 +6,7 @@ use crate::report::StepRecord;
 use crate::scenario::Scenario;
 use crate::simulation::diagnosis::Disconnection;
 use std::path::Path;
-use tether_common::{Circle, Vec2};
+use tether_common::{BodyState, Circle, Vec2};
 
 /// One agent in a [`Frame`].
 #[derive(Debug, Clone, PartialEq)]
@@ -17,6 +17,8 @@ pub struct AgentAt {
     pub position: Vec2,
     /// Its input `u_i(k)` (m per step).
     pub input: Vec2,
+    /// Its body (velocity and heading), under `double` and `unicycle`.
+    pub body: Option<BodyState>,
 }
 
 /// What the plots need of one step of a run.
@@ -115,6 +117,7 @@ pub fn frames(steps: &[StepRecord]) -> Vec<Frame> {
                         id: a.id,
                         position: a.position,
                         input: a.input,
+                        body: a.body.as_ref().map(|b| b.state),
                     })
                     .collect(),
                 links,

@@ -1,25 +1,29 @@
 //! A scenario before it runs: the scene, the agents at their initial positions and the
 //! sensing links between them.
 
+use super::bodies;
 use super::data::{finite, scene_bounds};
 use super::draw::{
     bounds_of_chart, colour_map, draw_agent, draw_scene, draw_target, map_chart, map_size, note,
     render, sensing_link, PlotError, FONT,
 };
 use super::figures::Scene;
+use super::figures::{AgentAt, Frame};
 use super::legend::{emptiest_corner, Legend};
 use plotters::prelude::{EmptyElement, IntoFont, PathElement, Text, BLACK};
 use std::collections::BTreeMap;
 use std::path::Path;
-use tether_common::Vec2;
+use tether_common::{BodyState, Vec2};
 
 /// Writes `path`: the scene with the agents at their initial positions (labelled with their
-/// ids) and the sensing links as thin lines, to check a scenario before running it.
+/// ids) and the sensing links as thin lines, to check a scenario before running it. With a
+/// `heading` (a body, at rest), each agent's heading tick too.
 pub fn initial_state(
     path: &Path,
     scene: &Scene,
     positions: &[(u32, Vec2)],
     sensing_links: &[(u32, u32)],
+    heading: Option<f64>,
 ) -> Result<(), PlotError> {
     let mut bounds = scene_bounds(scene);
     positions.iter().for_each(|&(_, p)| bounds.add((p.x, p.y)));
@@ -44,6 +48,9 @@ pub fn initial_state(
         let style = sensing_link();
         chart.draw_series(links.map(|(a, b)| PathElement::new(vec![a, b], style)))?;
         draw_target(&mut chart, scene.target)?;
+        if let Some(h) = heading {
+            bodies::draw(&mut chart, &at_rest(positions, h))?;
+        }
         for (&id, &p) in &at {
             draw_agent(&mut chart, p, id == scene.leader, colours[&id])?;
             let label = Text::new(
@@ -66,7 +73,26 @@ pub fn initial_state(
         legend.followers = at.keys().any(|&id| id != scene.leader);
         legend.leader = at.contains_key(&scene.leader);
         legend.dots = true;
+        legend.headings = heading.is_some() && !at.is_empty();
         let corner = emptiest_corner(bounds_of_chart(&chart), &occupied);
         legend.draw(&mut chart, corner)
     })
+}
+
+/// The agents at `positions` as a frame of bodies at rest facing `heading`.
+fn at_rest(positions: &[(u32, Vec2)], heading: f64) -> Frame {
+    Frame {
+        step: 0,
+        agents: positions
+            .iter()
+            .map(|&(id, position)| AgentAt {
+                id,
+                position,
+                input: Vec2::zeros(),
+                body: Some(BodyState::at_rest(heading)),
+            })
+            .collect(),
+        links: Vec::new(),
+        fiedler: f64::NAN,
+    }
 }

@@ -1,6 +1,7 @@
 //! The legend of a map (which entries it has and how each looks) and where a legend goes:
 //! the corner with the least data in it.
 
+use super::bodies::{HEADING, VELOCITY, VELOCITY_STEPS};
 use super::data::{finite, Bounds};
 use super::draw::{
     active_link, sensing_link, DrawResult, Map, BROKEN, CENTRE_LINE, FOLLOWERS, FONT, LEADER,
@@ -28,6 +29,10 @@ pub(super) struct Legend {
     pub(super) ids: Vec<(u32, RGBColor)>,
     /// The dashed red broken link of a disconnection.
     pub(super) broken: bool,
+    /// The bodies' heading ticks.
+    pub(super) headings: bool,
+    /// The bodies' velocity lines.
+    pub(super) velocities: bool,
 }
 
 impl Legend {
@@ -87,6 +92,13 @@ impl Legend {
         }
         if self.broken {
             entry(chart, "link that broke", dashed(BROKEN.stroke_width(3)))?;
+        }
+        if self.headings {
+            entry(chart, "heading", line(HEADING.stroke_width(2)))?;
+        }
+        if self.velocities {
+            let label = format!("velocity x {VELOCITY_STEPS} steps");
+            entry(chart, &label, line(VELOCITY.stroke_width(2)))?;
         }
         if self.sensing {
             entry(chart, "sensing links", line(sensing_link()))?;

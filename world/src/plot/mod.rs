@@ -3,7 +3,8 @@
 //! The pictures of a run, in the manner of the thesis's figures 3.12–3.14 (written by
 //! [`run_plots`] from the [`Scene`] and [`Frame`]s of [`scene`] and [`frames`]):
 //! - [`snapshots()`]: the scene (obstacles at true scale, corridor centre line, target), every
-//!   agent's trajectory and a handful of snapshots of the flock with its active links;
+//!   agent's trajectory and a handful of snapshots of the flock with its active links (and,
+//!   under `double` and `unicycle`, each body's heading and velocity);
 //! - [`fiedler()`]: the Fiedler value (algebraic connectivity) against the step `k`;
 //! - [`inputs()`]: each agent's input magnitude `|u|` against the step `k`;
 //! - [`initial_state`]: the scene with the agents at their initial positions and the sensing
@@ -18,6 +19,7 @@
 //! Non-finite values are skipped; empty inputs give a picture that says so.
 
 mod any_sweep;
+mod bodies;
 mod data;
 mod draw;
 mod failures;

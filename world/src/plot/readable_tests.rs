@@ -41,6 +41,7 @@ fn standing(frames: u64, agents: u32) -> Vec<Frame> {
                     id,
                     position: Vec2::new(f64::from(id) * 0.6, 0.0),
                     input: Vec2::zeros(),
+                    body: None,
                 })
                 .collect(),
             links: (1..agents).map(|i| (i, i + 1)).collect(),

@@ -5,8 +5,10 @@
 //! names the colour of each id (up to [`LEGEND_IDS`] agents; beyond, one "followers" entry).
 //! A snapshot is told apart by its `k=` label, placed so that no two labels overlap
 //! ([`place_labels`]), with a thin leader line to its flock when it had to move away. The
-//! link whose loss split `G_n` is drawn dashed red on its snapshot, labelled.
+//! link whose loss split `G_n` is drawn dashed red on its snapshot, labelled. A body's
+//! heading and velocity are drawn on its snapshots ([`bodies`]).
 
+use super::bodies;
 use super::data::{decimate, finite, scene_bounds, thin_by_distance, MAX_POINTS};
 use super::draw::{
     active_link, bounds_of_chart, colour_map, draw_agent, draw_scene, draw_target, map_chart,
@@ -124,6 +126,7 @@ pub fn snapshots(path: &Path, scene: &Scene, frames: &[Frame]) -> Result<(), Plo
         let mut labels = Vec::new();
         for &i in &picks {
             let anchor = draw_snapshot(&mut chart, &frames[i], scene.leader, &colours)?;
+            bodies::draw(&mut chart, &frames[i])?;
             labels.extend(anchor.map(|a| (a, format!("k={}", frames[i].step), BLACK)));
         }
         if let Some((i, b)) = broken {
@@ -149,6 +152,8 @@ pub fn snapshots(path: &Path, scene: &Scene, frames: &[Frame]) -> Result<(), Plo
                 .collect();
         }
         legend.broken = broken.is_some();
+        legend.headings = bodies::any(frames);
+        legend.velocities = legend.headings;
         let corner = emptiest_corner(bounds_of_chart(&chart), &occupied);
         legend.draw(&mut chart, corner)
     })

@@ -57,6 +57,7 @@ fn run(n: u64, agents: u32) -> Vec<Frame> {
                             id,
                             position: Vec2::new(t + a.cos(), 0.3 * t.sin() + a.sin()),
                             input: Vec2::new(1.0 / (1.0 + t), 0.1 * f64::from(id)),
+                            body: None,
                         }
                     })
                     .collect(),
@@ -183,6 +184,7 @@ fn initial_state_labels_agents() {
         &scene,
         &positions,
         &[(0, 1), (1, 2), (2, 3), (3, 4), (0, 9)],
+        None,
     )
     .unwrap();
     let svg = read(&path);

@@ -3,7 +3,8 @@
 //! state of `trajectory.csv` with its ground truth recomputed (the neighbour graph `G_n` and
 //! the Fiedler value of `L_n`, (3.9)-(3.10)), the links the followers deactivated (triplet
 //! rules (2.8)-(2.15), from `events.jsonl`), the events, `summary.json`, and the link weights
-//! (2.18)-(2.20) of `problems.jsonl` when the run was made with `--dump-problems`.
+//! (2.18)-(2.20) of `problems.jsonl` when the run was made with `--dump-problems`; under
+//! `double` and `unicycle` each agent's body (velocity and heading) from `body.csv`.
 
 use crate::record::check::{for_each_state, RecordedState};
 use crate::record::read::{json_lines, optional_json, ReadError};
@@ -12,8 +13,9 @@ use crate::scenario::Scenario;
 use serde_json::Value;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
+use tether_common::dynamics::Model;
 use tether_common::trajectory::RowStatus;
-use tether_common::{SolveStatus, Vec2};
+use tether_common::{body_record, BodyState, SolveStatus, Vec2};
 
 /// The weights of one run: `(step, agent) -> [(j, w_ij)]` over the agent's active links.
 pub type Weights = BTreeMap<(u64, u32), Vec<(u32, f64)>>;
@@ -70,6 +72,8 @@ pub struct AgentState {
     pub input: Vec2,
     /// How its step ended; `frozen` at the final state, where no input is applied.
     pub status: SolveStatus,
+    /// Its body at k (velocity and heading), under `double` and `unicycle` (`body.csv`).
+    pub body: Option<BodyState>,
 }
 
 /// Reads the run folder `dir`: `world.json` and `trajectory.csv` must be there,
@@ -78,6 +82,7 @@ pub struct AgentState {
 pub fn read(dir: &Path) -> Result<Playback, ReadError> {
     let (world, scenario) = WorldFile::read_scenario(dir)?;
     let events = read_events(dir)?;
+    let bodies = read_bodies(dir, scenario.dynamics.model)?;
     let mut deactivated = Deactivated::new(&events);
     let mut steps = Vec::new();
     for_each_state(dir, &scenario, |state| {
@@ -104,6 +109,7 @@ pub fn read(dir: &Path) -> Result<Playback, ReadError> {
                     RowStatus::Step(s) => s,
                     RowStatus::End => SolveStatus::Frozen,
                 },
+                body: bodies.get(&(step, r.id)).copied(),
             })
             .collect();
         steps.push(Frame {
@@ -133,6 +139,15 @@ fn ids(edges: &[tether_common::graph::Edge]) -> Vec<(u32, u32)> {
         .iter()
         .map(|&(i, j)| (i as u32 + 1, j as u32 + 1))
         .collect()
+}
+
+/// The bodies of `body.csv` by `(step, id)`; none under `single`, which has no such file.
+fn read_bodies(dir: &Path, model: Model) -> Result<BTreeMap<(u64, u32), BodyState>, ReadError> {
+    if model == Model::Single {
+        return Ok(BTreeMap::new());
+    }
+    let rows = body_record::read(&dir.join(body_record::FILE))?;
+    Ok(rows.iter().map(|r| ((r.step, r.id), r.state())).collect())
 }
 
 fn read_events(dir: &Path) -> Result<Vec<Value>, ReadError> {

@@ -16,6 +16,9 @@ pub enum ReadError {
     /// `trajectory.csv` cannot be read or parsed.
     #[error(transparent)]
     Trajectory(#[from] TrajectoryError),
+    /// `body.csv` cannot be read or parsed.
+    #[error(transparent)]
+    Body(#[from] tether_common::body_record::BodyRecordError),
     /// A file cannot be read.
     #[error("{}: {source}", path.display())]
     Io {

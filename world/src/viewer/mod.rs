@@ -6,6 +6,8 @@
 //! (a browser does not let a `file://` page read the files beside it). The data is built
 //! from a [`Playback`] and kept compact: positions as integers of 0.1 mm, inputs of 1 um,
 //! one array per agent rather than one object per point, links as flat id lists per step.
+//! Under `double` and `unicycle` the data also holds each body's velocity and heading
+//! ([`Body`]); a point mass's data is as it always was.
 
 use crate::record::playback::{self, Frame, Playback};
 use serde::Serialize;
@@ -29,6 +31,8 @@ const MARK_SCRIPT: &str = "/*SCRIPT*/";
 const POSITION_SCALE: f64 = 1e4;
 /// Inputs are stored as integers of `1 / INPUT_SCALE` m (1 um).
 const INPUT_SCALE: f64 = 1e6;
+/// Headings are stored as integers of `1 / HEADING_SCALE` rad (0.1 mrad).
+const HEADING_SCALE: f64 = 1e4;
 
 /// The names of the status codes of the data: `SolveStatus`'s own codes, then `end` for the
 /// final state.
@@ -81,6 +85,41 @@ struct Data<'a> {
     summary: &'a Option<Value>,
     /// `"step:agent" -> [j0, w0, j1, w1, ...]`, when the run dumped its problems.
     weights: Option<std::collections::BTreeMap<String, Vec<f64>>>,
+    /// The bodies, under `double` and `unicycle` only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    body: Option<Body>,
+}
+
+/// The bodies' state per agent and frame, as [`Data`]'s arrays: `vx`, `vy` in units of
+/// `input_scale` m per step, `heading` in units of `1 / heading_scale` rad.
+#[derive(Serialize)]
+struct Body {
+    model: &'static str,
+    heading_scale: f64,
+    vx: Vec<Vec<Option<i64>>>,
+    vy: Vec<Vec<Option<i64>>>,
+    heading: Vec<Vec<Option<i64>>>,
+}
+
+/// The bodies of `p`'s frames; `None` for point masses.
+fn body(p: &Playback) -> Option<Body> {
+    let model = p.scenario.dynamics.model;
+    if model == tether_common::dynamics::Model::Single {
+        return None;
+    }
+    let (frames, n) = (&p.steps, p.scenario.agents());
+    let of = |f: fn(&tether_common::BodyState) -> f64, scale: f64| {
+        per_agent(frames, n, move |a, _| {
+            a.body.and_then(|b| fixed(f(&b), scale))
+        })
+    };
+    Some(Body {
+        model: model.as_str(),
+        heading_scale: HEADING_SCALE,
+        vx: of(|b| b.velocity.x, INPUT_SCALE),
+        vy: of(|b| b.velocity.y, INPUT_SCALE),
+        heading: of(|b| b.heading, HEADING_SCALE),
+    })
 }
 
 fn round(v: f64, scale: f64) -> f64 {
@@ -188,6 +227,7 @@ fn data(p: &Playback) -> Data<'_> {
                 })
                 .collect()
         }),
+        body: body(p),
     }
 }
 

@@ -12,6 +12,7 @@ fn playback() -> Playback {
         position: Vec2::new(x, 0.123_456_78),
         input: Vec2::new(0.012_345_678, -0.0),
         status,
+        body: None,
     };
     let frame = |step: u64, last: bool| Frame {
         step,

@@ -29,6 +29,10 @@
   const UX = D.ux.map((a) => Float64Array.from(a, (v) => (v === null ? NaN : v / us)));
   const UY = D.uy.map((a) => Float64Array.from(a, (v) => (v === null ? NaN : v / us)));
   const U = X.map((_, i) => UX[i].map((ux, t) => Math.hypot(ux, UY[i][t])));
+  // bodies (double, unicycle): velocity (m per step) and heading (rad) per agent and frame
+  const B = D.body;
+  const scaled = (a, k) => a.map((r) => Float64Array.from(r, (v) => (v === null ? NaN : v / k)));
+  const VX = B && scaled(B.vx, us), VY = B && scaled(B.vy, us), HD = B && scaled(B.heading, B.heading_scale);
   const frameOf = new Map(D.steps.map((k, t) => [k, t]));
   const frameAt = (k) => {
     if (frameOf.has(k)) return frameOf.get(k);
@@ -219,6 +223,23 @@
     ctx.stroke();
     ctx.setLineDash([]);
   }
+  // a body's heading, a black tick to 2.2 dot radii, and its velocity, purple, as the
+  // displacement over 10 steps at it
+  function drawBody(i, t, cx, cy, r) {
+    const th = HD[i][t], vx = VX[i][t], vy = VY[i][t];
+    if (Number.isNaN(th)) return;
+    ctx.lineWidth = 2;
+    ctx.beginPath();
+    ctx.moveTo(cx, cy);
+    ctx.lineTo(cx + 2.2 * r * Math.cos(th), cy - 2.2 * r * Math.sin(th));
+    ctx.strokeStyle = "#111111";
+    ctx.stroke();
+    ctx.beginPath();
+    ctx.moveTo(cx, cy);
+    ctx.lineTo(px(X[i][t] + 10 * vx), py(Y[i][t] + 10 * vy));
+    ctx.strokeStyle = "#9a1ab3";
+    ctx.stroke();
+  }
   // the body's radius D_c / 2, kept between 4 and 9 px to stay visible and apart
   const radius = () => Math.max(4, Math.min(9, (view.scale * D.d_c) / 2));
   function draw() {
@@ -327,6 +348,7 @@
         ctx.lineWidth = 2;
         ctx.stroke();
       }
+      if (B) drawBody(i, t, cx, cy, r);
     }
     if (opt.ids) {
       ctx.font = "11px system-ui, sans-serif";
@@ -482,6 +504,10 @@
       `u = (${UX[best][t].toFixed(5)}, ${UY[best][t].toFixed(5)}), |u| = ${U[best][t].toFixed(5)} m`,
       `status: ${st}`,
     ];
+    if (B && !Number.isNaN(HD[best][t])) {
+      const v = Math.hypot(VX[best][t], VY[best][t]);
+      lines.push(`${B.model}: heading ${HD[best][t].toFixed(4)} rad, |v| = ${v.toFixed(5)} m per step`);
+    }
     const w = D.weights && D.weights[`${k}:${id}`];
     if (w) {
       const parts = [];
@@ -518,7 +544,8 @@
     '<span><span class="swatch" style="background:#4a5a78"></span>active link (G<sub>&sigma;</sub>)</span>' +
     '<span><span class="swatch" style="background:#d9822b"></span>deactivated link (dashed)</span>' +
     '<span><span class="swatch" style="background:#c9ccd3"></span>obstacle</span>' +
-    '<span>red ring: fallback / frozen</span>';
+    '<span>red ring: fallback / frozen</span>' +
+    (B ? ' <span>black tick: heading; purple: velocity &times; 10 steps</span>' : "");
   if (disconnection) {
     const box = $("disconnection"), l = disconnection.link || {};
     const agents = (disconnection.agents || []).map((a) => `agent ${a.id}: ${a.status}, bound by ${a.binding}`);
