@@ -1,8 +1,7 @@
 //! The convex subproblem of one SCP iterate, `minimise 1/2 z^T P z + q^T z` subject to linear
 //! rows `a . z <= b` and three-dimensional second-order cones, and the Clarabel solver that
-//! solves it. One solver is kept and its data updated in place while the sparsity pattern
-//! (and the cones) stay the same: always between the iterates of one step, and between steps
-//! whose problems have the same shape.
+//! solves it. A few solvers are kept, one per recent sparsity pattern (and cones), and a
+//! subproblem of a kept pattern updates its solver's data in place instead of a new setup.
 //!
 //! The variables start with the inputs `u_0, .., u_{H-1}` (`u_s` in columns `2s`, `2s + 1`);
 //! [`Columns`] hands out the ones after them, and [`position`], [`dot`], [`ball`] and
@@ -220,14 +219,33 @@ struct Pattern {
     cones: (usize, usize, usize),
 }
 
-/// A Clarabel solver kept across subproblems.
+impl Pattern {
+    /// Whether `p`, `a` and the cone counts of `qp` have this pattern (no allocation).
+    fn matches(&self, p: &CscMatrix<f64>, a: &CscMatrix<f64>, qp: &Qp) -> bool {
+        self.p.0 == p.colptr
+            && self.p.1 == p.rowval
+            && self.a.0 == a.m
+            && self.a.1 == a.colptr
+            && self.a.2 == a.rowval
+            && self.cones == (qp.rows.len(), qp.cones.len(), qp.eqs.len())
+    }
+}
+
+/// How many solvers (one per sparsity pattern, the most recently used first) a
+/// [`QpSolver`] keeps. The trust region and the re-linearised limits make an SCP step's
+/// subproblems take turns among a few patterns; each kept one spares a setup (AMD ordering,
+/// symbolic factorisation, allocation) when its pattern comes back.
+pub const KEPT_SOLVERS: usize = 4;
+
+/// Clarabel solvers kept across subproblems, one per recent sparsity pattern.
 pub struct QpSolver {
     settings: DefaultSettings<f64>,
     reuse: bool,
-    cached: Option<Cached>,
+    /// At most [`KEPT_SOLVERS`], most recently used first.
+    cached: Vec<Cached>,
     /// Subproblems that needed a new solver (setup and symbolic factorisation).
     pub setups: u64,
-    /// Subproblems solved by updating the kept solver.
+    /// Subproblems solved by updating a kept solver.
     pub updates: u64,
 }
 
@@ -237,43 +255,50 @@ impl QpSolver {
         Self {
             settings: clarabel_settings(settings),
             reuse: settings.reuse_solver,
-            cached: None,
+            cached: Vec::new(),
             setups: 0,
             updates: 0,
         }
     }
 
-    /// Solves `qp`, reusing the kept solver when its pattern matches.
+    /// Solves `qp`, updating the kept solver of its pattern if there is one. A reused
+    /// solver and a new one do the same arithmetic: the data are overwritten whole and
+    /// Clarabel computes its own starting point (no warm start).
     pub fn solve(&mut self, qp: &Qp) -> Result<QpResult, QpError> {
         let (p, a, b, cones) = assemble(qp);
-        let same = |c: &Cached| {
-            let pat = &c.pattern;
-            pat.p.0 == p.colptr
-                && pat.p.1 == p.rowval
-                && pat.a.0 == a.m
-                && pat.a.1 == a.colptr
-                && pat.a.2 == a.rowval
-                && pat.cones == (qp.rows.len(), qp.cones.len(), qp.eqs.len())
+        let hit = self
+            .reuse
+            .then(|| {
+                self.cached
+                    .iter()
+                    .position(|c| c.pattern.matches(&p, &a, qp))
+            })
+            .flatten();
+        let cached = match hit {
+            Some(i) => {
+                self.cached[..=i].rotate_right(1);
+                let cached = &mut self.cached[0];
+                cached.solver.update_P(&p.nzval)?;
+                cached.solver.update_q(&qp.q)?;
+                cached.solver.update_A(&a.nzval)?;
+                cached.solver.update_b(&b)?;
+                self.updates += 1;
+                cached
+            }
+            None => {
+                self.cached.truncate(KEPT_SOLVERS - 1);
+                let solver = DefaultSolver::new(&p, &qp.q, &a, &b, &cones, self.settings.clone())?;
+                let pattern = Pattern {
+                    p: (p.colptr, p.rowval),
+                    a: (a.m, a.colptr, a.rowval),
+                    cones: (qp.rows.len(), qp.cones.len(), qp.eqs.len()),
+                };
+                self.cached.insert(0, Cached { solver, pattern });
+                self.setups += 1;
+                &mut self.cached[0]
+            }
         };
-        if self.reuse && self.cached.as_ref().is_some_and(same) {
-            let cached = self.cached.as_mut().expect("checked above");
-            cached.solver.update_P(&p.nzval)?;
-            cached.solver.update_q(&qp.q)?;
-            cached.solver.update_A(&a.nzval)?;
-            cached.solver.update_b(&b)?;
-            self.updates += 1;
-        } else {
-            self.cached = None;
-            let solver = DefaultSolver::new(&p, &qp.q, &a, &b, &cones, self.settings.clone())?;
-            let pattern = Pattern {
-                p: (p.colptr, p.rowval),
-                a: (a.m, a.colptr, a.rowval),
-                cones: (qp.rows.len(), qp.cones.len(), qp.eqs.len()),
-            };
-            self.cached = Some(Cached { solver, pattern });
-            self.setups += 1;
-        }
-        let solver = &mut self.cached.as_mut().expect("set above").solver;
+        let solver = &mut cached.solver;
         solver.solve();
         let s = &solver.solution;
         let solved = matches!(s.status, SolverStatus::Solved | SolverStatus::AlmostSolved)
@@ -406,6 +431,16 @@ mod tests {
         qp.le(vec![(1, 1.0)], 5.0); // a new row: a new pattern
         s.solve(&qp).unwrap();
         assert_eq!((s.setups, s.updates), (2, 1));
+        qp.rows.pop(); // the first pattern again: its kept solver serves it
+        let again = s.solve(&qp).unwrap();
+        assert_eq!((s.setups, s.updates), (2, 2));
+        let fresh = QpSolver::new(&SolverSettings::default())
+            .solve(&qp)
+            .unwrap();
+        assert_eq!(
+            again, fresh,
+            "a kept solver solves as a new one does, bit for bit"
+        );
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //! infinity", decision 4 in docs/decisions.md) as half-planes and balls fixed for the step,
 //! and how far the agent can get by each stage.
 
-use super::problem::Problem;
+use super::problem::{Problem, Stage};
 use crate::qp::{self, Qp};
 use crate::SolverSettings;
 use tether_common::geometry::{closest_point_on_segment, unit_or_x};
@@ -73,6 +73,17 @@ impl Limits {
     /// current segment: their safety rests on the other agent building the same one. A
     /// yielded-to agent keeps its half-plane at `y = 0`. `ys` all zero gives [`Limits::new`].
     pub fn at(problem: &Problem, settings: &SolverSettings, ys: &[Vec2]) -> Self {
+        Self::at_with(problem, settings, ys, None)
+    }
+
+    /// [`Limits::at`] with the line-of-sight half-planes `sight` of [`sight_planes`] when
+    /// they do not depend on `ys` (simultaneous updates): the same limits, in the same order.
+    pub fn at_with(
+        problem: &Problem,
+        settings: &SolverSettings,
+        ys: &[Vec2],
+        sight: Option<&SightPlanes>,
+    ) -> Self {
         let p = problem.params;
         let backoff = settings.constraint_backoff;
         let mut limits = Self::default();
@@ -103,12 +114,9 @@ impl Limits {
                 push(n, bound);
             }
             let end = if sequential { y } else { origin };
-            for l in &stage.links {
-                for c in problem.obstacles {
-                    let sp = closest_point_on_segment(c.center, end, l.position);
-                    let a = unit_or_x(c.center, sp.point);
-                    push(a, a.dot(&c.center) + c.radius + p.d_l + backoff);
-                }
+            match sight {
+                Some(planes) => planes[t].iter().for_each(|&(a, bound)| push(a, bound)),
+                None => sight_stage(problem, stage, end, backoff, &mut push),
             }
             for (k, l) in stage.links.iter().enumerate() {
                 // (3.4) about where the neighbour will be (a body: moved on, decision 14)
@@ -212,4 +220,46 @@ pub fn obstacle_plane(problem: &Problem, c: &Circle, at: Vec2, backoff: f64) -> 
 /// How far the agent can get by stage `t` under the input box: `(t+1) max_step sqrt(2)`.
 pub fn reach(settings: &SolverSettings, t: usize) -> f64 {
     (t + 1) as f64 * settings.max_step * std::f64::consts::SQRT_2
+}
+
+/// Per stage, the line-of-sight half-planes `(a, bound)` (3.5) before the reach filter,
+/// in [`Limits::at`]'s order.
+pub type SightPlanes = Vec<Vec<(Vec2, f64)>>;
+
+/// The line-of-sight half-planes of every stage when they are fixed for the step (in
+/// [`UpdateMode::Simultaneous`] they stay on the current segment whatever the iterate);
+/// `None` in sequential updates, where they follow the iterate.
+pub fn sight_planes(problem: &Problem, settings: &SolverSettings) -> Option<SightPlanes> {
+    (problem.update != UpdateMode::Sequential).then(|| {
+        let backoff = settings.constraint_backoff;
+        let stages = problem.stages.iter();
+        stages
+            .map(|stage| {
+                let mut planes = Vec::new();
+                let mut keep = |a: Vec2, bound: f64| planes.push((a, bound));
+                sight_stage(problem, stage, Vec2::zeros(), backoff, &mut keep);
+                planes
+            })
+            .collect()
+    })
+}
+
+/// The line-of-sight half-plane (3.5) of each active link and circle of `stage`, for the
+/// agent's end of the segment at `end`: `a . y >= a . c + r + D_l` (tightened by
+/// `backoff`), handed to `push`.
+fn sight_stage(
+    problem: &Problem,
+    stage: &Stage,
+    end: Vec2,
+    backoff: f64,
+    push: &mut impl FnMut(Vec2, f64),
+) {
+    let d_l = problem.params.d_l;
+    for l in &stage.links {
+        for c in problem.obstacles {
+            let sp = closest_point_on_segment(c.center, end, l.position);
+            let a = unit_or_x(c.center, sp.point);
+            push(a, a.dot(&c.center) + c.radius + d_l + backoff);
+        }
+    }
 }

@@ -7,7 +7,7 @@
 //! (always soft: they rest on extrapolated neighbours), and, for a unicycle, its controls
 //! `(v_t, omega_t)` ([`super::model`]).
 
-use super::limits::{reach, Limits};
+use super::limits::{reach, sight_planes, Limits, SightPlanes};
 use super::model::ControlColumns;
 use super::momentum::Momentum;
 use super::problem::Problem;
@@ -251,6 +251,8 @@ struct Step<'p, 'a> {
     /// be unsafe).
     relinearise: bool,
     layout: Layout,
+    /// The line-of-sight half-planes when fixed for the step (simultaneous updates).
+    sight: Option<SightPlanes>,
 }
 
 /// An iterate of the SCP loop: its stage displacements and the controls that make them, its
@@ -278,7 +280,8 @@ impl<'p, 'a> Step<'p, 'a> {
         // where the body comes to if it does nothing it need not (at rest: the current
         // configuration)
         let rest = problem.motion.displacements(&problem.motion.rest(h));
-        let limits = Limits::at(problem, s, &Problem::positions(&rest));
+        let sight = sight_planes(problem, s);
+        let limits = Limits::at_with(problem, s, &Problem::positions(&rest), sight.as_ref());
         let soft = limits.violation(&Problem::positions(&rest)) > 0.0;
         let layout = Layout::new(problem, s, soft);
         Self {
@@ -288,6 +291,7 @@ impl<'p, 'a> Step<'p, 'a> {
             soft,
             relinearise: s.relinearise && !soft,
             layout,
+            sight,
         }
     }
 
@@ -315,8 +319,10 @@ impl<'p, 'a> Step<'p, 'a> {
     /// The safe set of an iterate: re-linearised at it, or `None` for the one fixed at
     /// `y = 0`.
     fn safe_set(&self, inputs: &[Vec2]) -> Option<Limits> {
-        self.relinearise
-            .then(|| Limits::at(self.problem, self.s, &Problem::positions(inputs)))
+        self.relinearise.then(|| {
+            let ys = Problem::positions(inputs);
+            Limits::at_with(self.problem, self.s, &ys, self.sight.as_ref())
+        })
     }
 
     /// Where the loop starts: at rest ([`super::Motion::rest`]: staying put, or braking),

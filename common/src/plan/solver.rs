@@ -53,8 +53,8 @@ pub struct SolverSettings {
     /// normals, metres), and a reused solver would keep the scaling of its first problem.
     /// Default false.
     pub equilibrate: bool,
-    /// Reuse one Clarabel solver (data updates, no new setup) while the sparsity pattern is
-    /// unchanged. Default true.
+    /// Reuse Clarabel solvers (data updates, no new setup), one per recent sparsity pattern,
+    /// when a subproblem's pattern is one of theirs. Default true.
     pub reuse_solver: bool,
     /// Re-linearise the keep-out half-planes at each SCP iterate instead of fixing them at
     /// the current configuration: the obstacle limits, and in sequential mode the collision
