@@ -10,7 +10,7 @@ mod occlusion;
 
 use index::{AgentIndex, CircleGrid};
 use occlusion::Occluders;
-use tether_common::geometry::{closest_point_on_segment, surface_distance, unit_or_x};
+use tether_common::geometry::{closest_point_on_segment, surface_distance};
 use tether_common::{AgentId, Circle, Params, SensedAgent, Vec2, View};
 
 /// Points tested on each side of a circle's closest point when deciding whether it is seen.
@@ -19,6 +19,18 @@ pub const ARC_SAMPLES: usize = 6;
 /// How much a circle's cone is widened (m of radius) when culling the circles that may hide
 /// another: far above the rounding of a clearance, far below any distance that matters.
 pub const CONE_MARGIN: f64 = 1e-6;
+
+/// The buffers of [`Sensors::visible_among`], kept per thread from one view to the next:
+/// the near circles nearest first, and their bins.
+#[derive(Default)]
+struct Scratch {
+    near: Vec<(usize, f64)>,
+    occluders: Occluders,
+}
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::default();
+}
 
 /// The order in which the sample angles are tried: the outer ones, most often seen past the
 /// circles a wall's neighbour overlaps, first. Whether a circle is seen is whether any of
@@ -31,8 +43,14 @@ const SAMPLE_ORDER: [usize; ARC_SAMPLES + 1] = [5, 4, 6, 0, 3, 2, 1];
 /// -0: the same point, the same answer.) The sample angles depend on the distance from
 /// `x`, so each pair takes one `sin_cos`.
 fn arc_samples(x: Vec2, c: &Circle) -> impl Iterator<Item = Vec2> + '_ {
-    let towards = unit_or_x(c.center, x);
-    let distance = (x - c.center).norm();
+    // `unit_or_x(c.center, x)` with its norm kept: the same bits, one square root
+    let away = x - c.center;
+    let distance = away.norm();
+    let towards = if distance > 0.0 {
+        away / distance
+    } else {
+        Vec2::x()
+    };
     // half-angle of the arc facing x, from the closest point to a tangent point
     let half = if distance > c.radius {
         (c.radius / distance).acos()
@@ -135,14 +153,26 @@ impl<'a> Sensors<'a> {
     /// outside the cone of a ray keeps at least [`CONE_MARGIN`] of clearance from it, so
     /// leaving it out never changes the answer.
     pub fn visible_among(&self, x: Vec2, near: &[usize]) -> Vec<usize> {
-        let mut near: Vec<(usize, f64)> = near
-            .iter()
-            .copied()
-            .map(|k| (k, surface_distance(x, &self.obstacles[k])))
-            .collect();
-        // no two keys are equal (the index breaks ties): unstable sorts as stable would
-        near.sort_unstable_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
-        let occluders = Occluders::of(x, &near, self.obstacles);
+        SCRATCH.with(|scratch| {
+            let Scratch {
+                near: sorted,
+                occluders,
+            } = &mut *scratch.borrow_mut();
+            sorted.clear();
+            sorted.extend(
+                near.iter()
+                    .map(|&k| (k, surface_distance(x, &self.obstacles[k]))),
+            );
+            // no two keys are equal (the index breaks ties): unstable sorts as stable would
+            sorted.sort_unstable_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+            occluders.fill(x, sorted, self.obstacles);
+            self.visible_sorted(x, sorted, occluders)
+        })
+    }
+
+    /// [`Self::visible_among`] over the circles `near` (index and surface distance, nearest
+    /// first), binned in `occluders`.
+    fn visible_sorted(&self, x: Vec2, near: &[(usize, f64)], occluders: &Occluders) -> Vec<usize> {
         let hides = |m: usize, point: Vec2, ray: Vec2, reach: f64| {
             let c = &self.obstacles[m];
             // a centre farther than r + CONE_MARGIN from the ray's line is clear of the

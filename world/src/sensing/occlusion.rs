@@ -97,7 +97,9 @@ fn touched(widened: Option<(f64, f64)>, bins: usize) -> (i64, i64) {
     }
 }
 
-/// For one agent, what may block each direction.
+/// For one agent, what may block each direction. Its buffers are kept from one agent's
+/// test to the next ([`Occluders::fill`]).
+#[derive(Default)]
 pub(super) struct Occluders {
     /// `starts[b]..starts[b + 1]` of `entries` is bin `b`'s list: the near circles (by
     /// position in the nearest-first order) whose cone may hold a direction of the bin,
@@ -110,6 +112,10 @@ pub(super) struct Occluders {
     depth: Vec<f64>,
     /// Per near circle: the first and last depth bins its widened cone touches, or `None`.
     spans: Vec<Option<(i64, i64)>>,
+    /// Scratch of [`Occluders::fill`]: each near circle's cones, its bins, the fill cursors.
+    cones: Vec<(Option<Cone>, Option<Cone>)>,
+    ranges: Vec<(i64, i64)>,
+    fill: Vec<usize>,
 }
 
 /// A circle's two tangent directions from a point, clockwise side first, as pseudo-angles
@@ -117,61 +123,71 @@ pub(super) struct Occluders {
 type Cone = (f64, f64);
 
 impl Occluders {
-    /// Bins the circles `near` (index and surface distance, nearest first) as seen from `x`.
-    pub(super) fn of(x: Vec2, near: &[(usize, f64)], obstacles: &[Circle]) -> Self {
+    /// Bins the circles `near` (index and surface distance, nearest first) as seen from `x`,
+    /// in place of what was binned before.
+    pub(super) fn fill(&mut self, x: Vec2, near: &[(usize, f64)], obstacles: &[Circle]) {
         // each circle's cones once: widened (for the candidate lists and the spans) and
         // narrowed (for the depth)
-        let cones: Vec<(Option<Cone>, Option<Cone>)> = near
-            .iter()
-            .map(|&(k, _)| {
-                let c = &obstacles[k];
-                (
-                    tangents(x, c.center, c.radius + CONE_MARGIN),
-                    tangents(x, c.center, c.radius - CONE_MARGIN),
-                )
-            })
-            .collect();
-        let ranges: Vec<(i64, i64)> = cones.iter().map(|c| touched(c.0, BINS)).collect();
-        // a counting sort: each bin's list keeps the nearest-first order
+        self.cones.clear();
+        self.cones.extend(near.iter().map(|&(k, _)| {
+            let c = &obstacles[k];
+            (
+                tangents(x, c.center, c.radius + CONE_MARGIN),
+                tangents(x, c.center, c.radius - CONE_MARGIN),
+            )
+        }));
+        self.ranges.clear();
+        self.ranges
+            .extend(self.cones.iter().map(|c| touched(c.0, BINS)));
+        self.bin_candidates();
+        self.bin_depths(x, near, obstacles);
+    }
+
+    /// The candidate lists from `ranges`: a counting sort, so each bin's list keeps the
+    /// nearest-first order.
+    fn bin_candidates(&mut self) {
         let n = BINS as i64;
-        let mut starts = vec![0usize; BINS + 1];
-        for &(first, last) in &ranges {
+        self.starts.clear();
+        self.starts.resize(BINS + 1, 0);
+        for &(first, last) in &self.ranges {
             for b in first..=last {
-                starts[b.rem_euclid(n) as usize + 1] += 1;
+                self.starts[b.rem_euclid(n) as usize + 1] += 1;
             }
         }
         for b in 0..BINS {
-            starts[b + 1] += starts[b];
+            self.starts[b + 1] += self.starts[b];
         }
-        let mut fill = starts.clone();
-        let mut entries = vec![0u32; starts[BINS]];
-        for (p, &(first, last)) in ranges.iter().enumerate() {
+        self.fill.clear();
+        self.fill.extend_from_slice(&self.starts);
+        self.entries.clear();
+        self.entries.resize(self.starts[BINS], 0);
+        for (p, &(first, last)) in self.ranges.iter().enumerate() {
             for b in first..=last {
                 let b = b.rem_euclid(n) as usize;
-                entries[fill[b]] = p as u32;
-                fill[b] += 1;
+                self.entries[self.fill[b]] = p as u32;
+                self.fill[b] += 1;
             }
         }
-        let mut depth = vec![f64::INFINITY; DEPTH_BINS];
-        let mut spans = Vec::with_capacity(near.len());
+    }
+
+    /// The certain blocking depth per bin and each circle's span, from `cones`.
+    fn bin_depths(&mut self, x: Vec2, near: &[(usize, f64)], obstacles: &[Circle]) {
+        self.depth.clear();
+        self.depth.resize(DEPTH_BINS, f64::INFINITY);
+        self.spans.clear();
         let n = DEPTH_BINS as i64;
-        for (&(k, _), &(widened, narrowed)) in near.iter().zip(&cones) {
+        for (&(k, _), &(widened, narrowed)) in near.iter().zip(&self.cones) {
             let c = &obstacles[k];
             if let Some((lo, hi)) = narrowed.map(|t| scaled(t, DEPTH_BINS)) {
                 let distance = (c.center - x).norm();
                 let (first, last) = (ceil_i64(lo + EDGE), floor_i64(hi - EDGE) - 1);
                 for b in first..=last.min(first + n - 1) {
-                    let slot = &mut depth[b.rem_euclid(n) as usize];
+                    let slot = &mut self.depth[b.rem_euclid(n) as usize];
                     *slot = slot.min(distance);
                 }
             }
-            spans.push(widened.map(|_| touched(widened, DEPTH_BINS)));
-        }
-        Self {
-            starts,
-            entries,
-            depth,
-            spans,
+            self.spans
+                .push(widened.map(|_| touched(widened, DEPTH_BINS)));
         }
     }
 
