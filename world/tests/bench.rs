@@ -1,4 +1,5 @@
-//! The shape of `bench --json` on tiny benches: the floors (iceoryx2, Zenoh, Clarabel) and the `floor_ratio` of every row
+//! The shape of `bench --json` on tiny benches: the floors (iceoryx2, Zenoh, Clarabel) and
+//! the `floor_ratio` of every row (the solver rows' `p99_floor_ratio` too)
 //! (present, finite, positive), the rows of a `--scenario` beside `open-wide`'s, and the
 //! Zenoh runs of the sizes of `--zenoh-agents` only, and the rows of `--scaling`. No
 //! speed is asserted: the numbers depend on the machine.
@@ -40,6 +41,10 @@ fn the_solver_bench_carries_its_floor_and_a_ratio_on_every_row() {
         let ratio = positive(r, "floor_ratio");
         let want = positive(r, "p50_us") / p50;
         assert!((ratio - want).abs() <= 1e-9 * want, "{r}");
+        // the tail in floors beside the median's
+        let tail = positive(r, "p99_floor_ratio");
+        let want = positive(r, "p99_us") / p50;
+        assert!((tail - want).abs() <= 1e-9 * want, "{r}");
     }
 }
 

@@ -67,6 +67,7 @@ pub fn solver_markdown(b: &SolverBench) -> String {
         ("p50 / floor", R),
         ("p90", R),
         ("p99", R),
+        ("p99 / floor", R),
         ("max", R),
         ("SCP it. p50", R),
         ("Clarabel it. p50", R),
@@ -85,6 +86,7 @@ pub fn solver_markdown(b: &SolverBench) -> String {
                 format!("{:.1}", r.floor_ratio),
                 format!("{:.0}", r.p90_us),
                 format!("{:.0}", r.p99_us),
+                format!("{:.1}", r.p99_floor_ratio),
                 format!("{:.0}", r.max_us),
                 r.scp_p50.to_string(),
                 r.ipm_p50.to_string(),
@@ -364,6 +366,7 @@ mod tests {
                 ipm_p50: 11,
                 steps_per_s: 498.6,
                 floor_ratio: 5.17,
+                p99_floor_ratio: 12.15,
             }],
         };
         let scaling = [ScalingRow {
@@ -424,6 +427,7 @@ mod tests {
                 "5.2",
                 "610",
                 "902",
+                "12.2",
                 "1500",
                 "2",
                 "11",
@@ -450,7 +454,7 @@ mod tests {
         );
         assert_eq!(
             right_aligned(&text, "preset"),
-            [l, l, l, r, r, r, r, r, r, r, r, r, r]
+            [l, l, l, r, r, r, r, r, r, r, r, r, r, r]
         );
         assert_eq!(right_aligned(&text, "N"), [r, l, r, r, r, r, r, r]);
         let zenoh = text.split("Over Zenoh").nth(1).expect("the Zenoh table");

@@ -42,6 +42,8 @@ pub struct SolverRow {
     pub steps_per_s: f64,
     /// Solve p50 / the solver floor's p50.
     pub floor_ratio: f64,
+    /// Solve p99 / the solver floor's p50: the tail in floors.
+    pub p99_floor_ratio: f64,
 }
 
 /// The whole solver bench: the floor and one row per preset and update mode.
@@ -130,6 +132,7 @@ pub fn solver(
                 h.saturating_record(us.round().max(1.0) as u64);
             }
             let p50_us = h.value_at_quantile(0.5) as f64;
+            let p99_us = h.value_at_quantile(0.99) as f64;
             rows.push(SolverRow {
                 preset: scenario.name.clone(),
                 update: update.as_str(),
@@ -138,12 +141,13 @@ pub fn solver(
                 solves: timings.us.len() as u64,
                 p50_us,
                 p90_us: h.value_at_quantile(0.9) as f64,
-                p99_us: h.value_at_quantile(0.99) as f64,
+                p99_us,
                 max_us: timings.us.iter().copied().fold(0.0, f64::max),
                 scp_p50: median(&mut timings.scp),
                 ipm_p50: median(&mut timings.ipm),
                 steps_per_s: end.steps as f64 / wall.max(1e-9),
                 floor_ratio: p50_us / floor.p50_us.max(1e-9),
+                p99_floor_ratio: p99_us / floor.p50_us.max(1e-9),
             });
             progress.inc(format_args!(
                 "last {} {}: {}",
