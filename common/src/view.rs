@@ -82,6 +82,12 @@ pub enum SolveStatus {
     Waiting = 6,
     /// The leader holds a stop of its speed profile (`leader.profile.stops`).
     Stopped = 7,
+    /// Late at a paced tick (`--pace-ms`, `--late hold`): its last applied input applied
+    /// again. Set by the world, never sent by an agent.
+    LateHold = 8,
+    /// Late at a paced tick (`--late stop`): no input applied. Set by the world, never sent
+    /// by an agent.
+    LateStop = 9,
 }
 
 impl SolveStatus {
@@ -96,6 +102,8 @@ impl SolveStatus {
             Self::Frozen => "frozen",
             Self::Waiting => "waiting",
             Self::Stopped => "stopped",
+            Self::LateHold => "late_hold",
+            Self::LateStop => "late_stop",
         }
     }
 
@@ -117,8 +125,15 @@ impl SolveStatus {
             5 => Self::Frozen,
             6 => Self::Waiting,
             7 => Self::Stopped,
+            8 => Self::LateHold,
+            9 => Self::LateStop,
             _ => return None,
         })
+    }
+
+    /// Whether only the world gives this status (an agent's answer never carries it).
+    pub fn is_world_only(self) -> bool {
+        matches!(self, Self::LateHold | Self::LateStop)
     }
 }
 

@@ -11,6 +11,7 @@ STATUS = {
     "arrived": 4,
     "frozen": 5,
     "waiting": 6,
+    "stopped": 7,
 }
 
 

@@ -143,7 +143,8 @@ fn live(
     let id = end.id();
     tracing::info!(run, id, "connected");
     let plans = config.briefing.plan.faults_of(id);
-    let mut controller = FaultInjector::new(id, plans, controller);
+    let slow = config.briefing.plan.slowdown(id);
+    let mut controller = FaultInjector::new(id, plans, controller).slowed(slow);
     serve(end, &mut controller)?;
     tracing::info!(run, id, "stopped by the world");
     Ok(())

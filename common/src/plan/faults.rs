@@ -80,6 +80,9 @@ pub enum Injection {
     Stall,
     /// The agent answered with a non-finite input on purpose.
     Corrupt,
+    /// The agent takes a multiple of its decision time before it answers, all run long
+    /// (`--slow`; recorded at step 0).
+    Slow,
 }
 
 /// What happens to an agent whose process died (`--on-fault`).

@@ -7,14 +7,17 @@
 //! - [`faults`]: planned faults, the policy for dead agents, and how faults are named in the
 //!   records;
 //! - [`solver`]: [`SolverSettings`], the numerical knobs of the follower's MPC;
+//! - [`pace`]: real time, a world on the clock ([`Pace`]) and slower agents ([`Slow`]);
 //! - [`briefing`]: what an agent is told before its first step.
 
 pub mod briefing;
 pub mod faults;
+pub mod pace;
 pub mod solver;
 
 pub use briefing::Briefing;
 pub use faults::{Detection, FaultKind, FaultPlan, FaultPolicy, Injection, Kill, PlannedFault};
+pub use pace::{Late, Pace, PaceError, Slow};
 pub use solver::{SettingsError, SolverSettings, MAX_SOLVER_ITERATIONS};
 
 use crate::AgentId;
@@ -133,6 +136,13 @@ pub struct RunPlan {
     /// (`--agent ID=COMMAND`), each as its words; absent when none.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub commands: BTreeMap<AgentId, Vec<String>>,
+    /// The world on the clock (`--pace-ms`, `--late`); `None`, the default: it waits for
+    /// every answer.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pace: Option<Pace>,
+    /// Agents slowed (`--slow`); absent when none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub slow: Vec<Slow>,
 }
 
 impl Default for RunPlan {
@@ -151,6 +161,8 @@ impl Default for RunPlan {
             controller: ControllerKind::default(),
             solver: SolverSettings::default(),
             commands: BTreeMap::new(),
+            pace: None,
+            slow: Vec::new(),
         }
     }
 }
@@ -192,6 +204,9 @@ pub enum PlanError {
     /// A solver setting out of its range.
     #[error(transparent)]
     Solver(#[from] SettingsError),
+    /// A pace or a slowdown that cannot be run.
+    #[error(transparent)]
+    Pace(#[from] PaceError),
     /// A fault names an agent the run does not have.
     #[error("--{flag} {agent}@{step}: no agent {agent} in this run (ids 1..={agents})")]
     NoSuchAgent {
@@ -260,6 +275,7 @@ impl RunPlan {
             return Err(PlanError::DumpNeedsMpc);
         }
         self.validate_commands(agents)?;
+        self.validate_pace(agents, false)?;
         let named = self
             .kills
             .iter()

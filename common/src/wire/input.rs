@@ -147,6 +147,7 @@ impl InputMsg {
         let status = u8::try_from(self.status)
             .ok()
             .and_then(SolveStatus::from_code)
+            .filter(|s| !s.is_world_only())
             .ok_or(WireError::Code {
                 field: "status",
                 code: self.status,

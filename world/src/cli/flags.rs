@@ -80,6 +80,20 @@ pub(super) fn parse_stall(arg: &str) -> Result<(u32, u64, u64), String> {
     Ok((id, step, ms))
 }
 
+/// `--slow ID:FACTOR`: an agent id and its slowdown (the range is checked with the plan).
+pub(super) fn parse_slow(arg: &str) -> Result<(u32, f64), String> {
+    let (id, factor) = arg
+        .split_once(':')
+        .ok_or_else(|| format!("{arg:?}: expected ID:FACTOR, e.g. 3:4"))?;
+    let id = id
+        .parse()
+        .map_err(|_| format!("{arg:?}: agent id {id:?} is not a number"))?;
+    let factor: f64 = factor
+        .parse()
+        .map_err(|_| format!("{arg:?}: factor {factor:?} is not a number"))?;
+    Ok((id, factor))
+}
+
 pub(super) fn parse_chaos(arg: &str) -> Result<(u64, f64), String> {
     let (seed, rate) = arg
         .split_once(':')

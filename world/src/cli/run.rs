@@ -14,6 +14,7 @@ use std::time::Duration;
 use tether_common::ipc::zenoh::bundle::{Bundle, Role};
 use tether_common::ipc::zenoh::ZenohSettings;
 use tether_common::ipc::Remote;
+use tether_common::plan::{Pace, Slow};
 use tether_common::{Mode, RunPlan, SolverSettings};
 
 /// Runs `args`, writes the run folder and returns the summary and the folder. Without
@@ -134,6 +135,15 @@ impl RunArgs {
                 .into_iter()
                 .chain(self.agents.iter().cloned())
                 .collect(),
+            pace: self.pace_ms.map(|ms| Pace {
+                ms,
+                late: self.late,
+            }),
+            slow: self
+                .slow
+                .iter()
+                .map(|&(agent, factor)| Slow { agent, factor })
+                .collect(),
         }
     }
 
@@ -182,6 +192,12 @@ pub(super) fn replay(
     force: bool,
 ) -> Result<bool, String> {
     let r = crate::run::replay(dir, out, mode, force).map_err(|e| e.to_string())?;
+    if r.paced {
+        println!(
+            "paced run: replayed in-process from {}, the answers applied at the ticks it records (no clock)",
+            dir.join(crate::record::pacing::FILE).display()
+        );
+    }
     match r.differs_at {
         None => println!(
             "identical: {} and {} have the same trajectory.csv ({} bytes)",

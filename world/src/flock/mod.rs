@@ -1,13 +1,16 @@
 //! The agents as the world loop sees them: a [`Flock`] turns the views of one step into
 //! replies, whatever runs the controllers. [`InProcess`] calls them directly; [`processes`]
-//! runs each agent as its own process. A reply is a decision or an [`AgentFault`].
+//! runs each agent as its own process. A reply is a decision or an [`AgentFault`]. A paced
+//! run's bookkeeping is [`pace`]; its replay, [`script`].
 
 pub mod in_process;
+pub mod pace;
 pub mod processes;
+pub mod script;
 
 pub use in_process::InProcess;
 
-use crate::report::Event;
+use crate::report::{Event, PaceRow};
 pub use crate::report::{AgentFault, FaultAction, Hops, Reply};
 use tether_common::{AgentId, View};
 
@@ -25,6 +28,12 @@ pub trait Flock {
     /// Events of the flock's own since the last call, in causal order (an injected kill, a
     /// rejected message, the fault of a restart held within the step, an agent that rejoined).
     fn take_events(&mut self) -> Vec<Event> {
+        Vec::new()
+    }
+
+    /// Each agent's tick of the step just decided, in a paced run (`--pace-ms`); empty
+    /// otherwise.
+    fn take_pacing(&mut self) -> Vec<PaceRow> {
         Vec::new()
     }
 

@@ -16,14 +16,18 @@
 //! just loses its step (its late input is thrown away) and is asked again at the next.
 //! A restarted agent answers again from the next step, or, with a restart hold, the same
 //! step once more ([`hold`]).
+//!
+//! Paced (`--pace-ms`), the world waits for no one: it applies what came by each tick
+//! ([`paced`]), and a slow agent decides on the newest view once it is free.
 
 mod affinity;
 mod children;
 mod exposure;
 mod hold;
+mod paced;
 
 use crate::flock::{Flock, Pipelined};
-use crate::report::Event;
+use crate::report::{Event, PaceRow};
 use crate::report::{AgentFault, FaultAction, Hops, Reply};
 use children::Children;
 use exposure::exposure;
@@ -179,6 +183,8 @@ pub struct Processes {
     ids: Vec<AgentId>,
     /// With `--pin`: the CPUs the world may run on again at shutdown.
     unpin: Option<Vec<usize>>,
+    /// With `--pace-ms`: the clock and who decides on which view.
+    paced: Option<paced::Paced>,
 }
 
 impl Processes {
@@ -229,6 +235,7 @@ impl Processes {
             asked: Vec::with_capacity(n),
             ids: Vec::with_capacity(n),
             unpin,
+            paced: briefing.plan.pace.map(|p| paced::Paced::new(p, n)),
         };
         let ids: Vec<AgentId> = (1..=n as AgentId).collect();
         if launch.attach {
@@ -398,7 +405,6 @@ impl Processes {
         }
     }
 
-    /// Counts `count` messages of agent `id` thrown away during `step`, and records them.
     /// Records what `inbox` of agent `id` at step `step` held besides its input: messages
     /// thrown away, forged ones, the views the agent refused.
     fn note_refusals(&mut self, step: u64, id: AgentId, inbox: &Inbox) {
@@ -489,6 +495,12 @@ impl Flock for Processes {
         std::mem::take(&mut self.events)
     }
 
+    fn take_pacing(&mut self) -> Vec<PaceRow> {
+        self.paced
+            .as_mut()
+            .map_or_else(Vec::new, |p| p.ledger.take_rows())
+    }
+
     fn decide(&mut self, views: &[View]) -> Vec<Reply> {
         let ids: Vec<AgentId> = views.iter().map(|v| v.agent).collect();
         self.begin(views.first().map_or(0, |v| v.step), &ids);
@@ -506,6 +518,18 @@ impl Flock for Processes {
 impl Pipelined for Processes {
     fn begin(&mut self, step: u64, ids: &[AgentId]) {
         self.step = step;
+        if let Some(p) = &mut self.paced {
+            p.begin();
+        }
+        if step == 0 {
+            for s in &self.briefing.plan.slow {
+                self.events.push(Event::Injected {
+                    step,
+                    agent: s.agent,
+                    fault: Injection::Slow,
+                });
+            }
+        }
         self.asked.clear();
         self.ids.clear();
         self.ids.extend_from_slice(ids);
@@ -546,6 +570,12 @@ impl Pipelined for Processes {
         if self.dead.contains(&v.agent) {
             return;
         }
+        // paced, an agent still deciding on an older view is not sent this one
+        if let Some(p) = &mut self.paced {
+            if !p.ledger.send(v.agent, v.step) {
+                return;
+            }
+        }
         if self.briefing.plan.restart_hold().is_some() {
             self.told.entry(v.agent).or_default().push(v.clone());
         }
@@ -556,10 +586,16 @@ impl Pipelined for Processes {
                 .map_err(|e| tracing::warn!(agent = v.agent, error = %e, "view not sent"))
                 .ok()
         };
+        if let Some(p) = &mut self.paced {
+            p.ledger.sent_at(v.agent, sent);
+        }
         self.asked.push((v.agent, sent));
     }
 
     fn gather(&mut self) -> Vec<Reply> {
+        if self.paced.is_some() {
+            return self.gather_paced();
+        }
         let step = self.step;
         let asked = std::mem::take(&mut self.asked);
         let wanted: Vec<AgentId> = asked.iter().map(|&(id, _)| id).collect();

@@ -6,9 +6,10 @@
 use crate::outcome::RunEnd;
 use crate::output::{check_file, write_file, AtomicFile};
 use crate::record::latency::Profile;
+use crate::record::pacing::{self, PacingWriter};
 use crate::record::summary::{Summary, SummaryBuilder};
 use crate::record::world_file::{self, WorldFile};
-use crate::report::{Event, Memory, Sink, StepRecord};
+use crate::report::{Event, Memory, PaceRow, Sink, StepRecord};
 use crate::scenario::Scenario;
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
@@ -16,6 +17,7 @@ use std::path::{Path, PathBuf};
 use tether_common::body_record::{self, BodyRow, BodyWriter};
 use tether_common::dynamics::Model;
 use tether_common::trajectory::{self, RowStatus, TrajectoryRow, TrajectoryWriter};
+use tether_common::plan::Pace;
 use tether_common::{Mode, UpdateMode};
 
 /// Files that mark a folder as holding a run.
@@ -211,6 +213,13 @@ fn record_file(dir: &Path, name: &str) -> Result<File, RunFolderError> {
     File::create(&path).map_err(|e| RunFolderError::Io(path, e))
 }
 
+/// A paced run's record as it fills.
+struct Paced {
+    writer: PacingWriter<BufWriter<File>>,
+    pace: Pace,
+    rows: Vec<(u64, PaceRow)>,
+}
+
 /// Writes a run into its folder as it happens.
 pub struct RunFolder {
     dir: PathBuf,
@@ -222,6 +231,8 @@ pub struct RunFolder {
     summary: SummaryBuilder,
     memory: Memory,
     profile: Option<Profile<BufWriter<File>>>,
+    /// A paced run's `pacing.csv`, its pace and its rows so far.
+    pacing: Option<Paced>,
     trace: Option<PathBuf>,
     watcher: Option<Box<dyn Watcher>>,
     error: Option<RunFolderError>,
@@ -259,6 +270,7 @@ impl RunFolder {
             summary: SummaryBuilder::new(scenario, update, mode),
             memory: Memory::default(),
             profile: None,
+            pacing: None,
             trace: None,
             watcher: None,
             error: None,
@@ -286,6 +298,19 @@ impl RunFolder {
     pub fn with_profile(mut self) -> Result<Self, RunFolderError> {
         let file = record_file(&self.dir, "latency.csv")?;
         self.profile = Some(Profile::new(BufWriter::new(file)));
+        Ok(self)
+    }
+
+    /// Also records a paced run's ticks: `pacing.csv`, `pacing` in the summary.
+    pub fn with_pacing(mut self, pace: Pace) -> Result<Self, RunFolderError> {
+        let file = record_file(&self.dir, pacing::FILE)?;
+        let writer = PacingWriter::new(BufWriter::new(file))
+            .map_err(|e| RunFolderError::Io(self.dir.join(pacing::FILE), e))?;
+        self.pacing = Some(Paced {
+            writer,
+            pace,
+            rows: Vec::new(),
+        });
         Ok(self)
     }
 
@@ -318,7 +343,8 @@ impl RunFolder {
             if let (Some((out, model)), Some(b)) = (&mut self.body, &a.body) {
                 out.write(&BodyRow::new(r.step, a.id, *model, &b.state, b.applied))?;
             }
-            if let Some(d) = &a.decision {
+            // (a late agent's tick solved nothing)
+            if let Some(d) = a.decision.as_ref().filter(|d| !d.status.is_world_only()) {
                 writeln!(
                     self.timing,
                     "{},{},{:.1},{},{}",
@@ -327,6 +353,10 @@ impl RunFolder {
             }
         }
         self.trajectory.flush()?;
+        if let Some(p) = &mut self.pacing {
+            p.writer.write(r.step, &r.pacing)?;
+            p.rows.extend(r.pacing.iter().map(|row| (r.step, *row)));
+        }
         if let Some((out, _)) = &mut self.body {
             out.flush()?;
         }
@@ -355,6 +385,9 @@ impl RunFolder {
                 return Err(RunFolderError::Io(self.dir.join("latency.csv"), e));
             }
             summary.latency = Some(p.latency());
+        }
+        if let Some(p) = &self.pacing {
+            summary.pacing = Some(pacing::figures(&p.pace, &p.rows));
         }
         if let Some(path) = &self.trace {
             let trace = crate::record::trace::chrome_trace(&self.memory.steps, scenario.leader());

@@ -83,6 +83,9 @@ pub struct Summary {
     /// Stage times (µs), with `--profile`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub latency: Option<crate::record::latency::Latency>,
+    /// A paced run's late ticks and view ages (`--pace-ms`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pacing: Option<crate::record::pacing::Pacing>,
     /// How the world engine died, for the outcome `crashed` only.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub crash: Option<Crash>,
@@ -177,6 +180,7 @@ impl SummaryBuilder {
                 disconnection: None,
                 failure: None,
                 latency: None,
+                pacing: None,
                 crash: None,
             },
             input_sum: vec![0.0; n],
@@ -276,13 +280,15 @@ impl Sink for SummaryBuilder {
             self.input_sum[i] += a.input.norm();
             self.input_steps[i] += 1;
             if let Some(d) = &a.decision {
-                if !matches!(
-                    d.status,
-                    SolveStatus::Path
-                        | SolveStatus::Arrived
-                        | SolveStatus::Waiting
-                        | SolveStatus::Stopped
-                ) {
+                if !d.status.is_world_only()
+                    && !matches!(
+                        d.status,
+                        SolveStatus::Path
+                            | SolveStatus::Arrived
+                            | SolveStatus::Waiting
+                            | SolveStatus::Stopped
+                    )
+                {
                     let us = d.solve_us.max(0.0);
                     self.solve.saturating_record(us.round() as u64);
                     self.solve_max = self.solve_max.max(us);

@@ -51,6 +51,8 @@ pub struct StepRecord {
     pub last: bool,
     /// When the step's parts happened (none for the final state).
     pub timing: Option<StepTiming>,
+    /// Each agent's tick in a paced run (`--pace-ms`); empty otherwise.
+    pub pacing: Vec<super::PaceRow>,
 }
 
 /// The world's own timestamps of one step (`CLOCK_MONOTONIC`, ns) and the agents' hops.

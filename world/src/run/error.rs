@@ -33,6 +33,12 @@ pub enum RunError {
         "controllers given as objects run in-process only: give processes an --agent ID=COMMAND"
     )]
     CustomNeedsInprocess,
+    /// A paced run that cannot be replayed as asked.
+    #[error("replay: {0}")]
+    PacedReplay(String),
+    /// A record of the run folder replayed from cannot be read (`pacing.csv`).
+    #[error(transparent)]
+    Record(#[from] crate::record::ReadError),
     /// The configuration does not fit the message that carries it to the agents.
     #[error(transparent)]
     ConfigSize(#[from] ConfigSizeError),

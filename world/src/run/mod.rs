@@ -9,12 +9,13 @@ pub use error::RunError;
 
 use crate::flock::in_process::Custom;
 use crate::flock::processes::{Launch, Processes, StartError};
+use crate::flock::script::Scripted;
 use crate::flock::{Flock, InProcess};
 use crate::progress::Progress;
 use crate::record::summary::Summary;
 use crate::record::world_file::WorldFile;
 use crate::record::{self, Finished, RunFolder};
-use crate::report::{Event, Sink, StepRecord};
+use crate::report::{Event, PaceRow, Sink, StepRecord};
 use crate::scenario::Scenario;
 use crate::simulation::World;
 use std::path::{Path, PathBuf};
@@ -75,8 +76,32 @@ pub fn execute_with(
     output: &Output,
     custom: Custom,
 ) -> Result<Summary, RunError> {
+    execute_scripted(scenario, plan, launch, output, custom, None)
+}
+
+/// [`execute_with`], the flock played to `script`, a paced run's record (`pacing.csv`),
+/// when given: the replay of a paced run, in-process and without a clock.
+fn execute_scripted(
+    scenario: &Scenario,
+    plan: &RunPlan,
+    launch: &Launch,
+    output: &Output,
+    custom: Custom,
+    script: Option<Vec<(u64, PaceRow)>>,
+) -> Result<Summary, RunError> {
     let dir = &output.dir;
-    plan.validate(scenario.agents())?;
+    if script.is_some() {
+        // the record's clock and slowdowns, played in-process
+        plan.validate_pace(scenario.agents(), true)
+            .map_err(tether_common::plan::PlanError::from)?;
+        RunPlan {
+            mode: Mode::Processes,
+            ..plan.clone()
+        }
+        .validate(scenario.agents())?;
+    } else {
+        plan.validate(scenario.agents())?;
+    }
     plan.check_dynamics(&scenario.dynamics)?;
     // Start the flock before touching the run folder, so a flock that cannot start leaves
     // nothing half-written.
@@ -92,6 +117,9 @@ pub fn execute_with(
         tether_common::ipc::RunConfig::check_fits(&briefing)?;
     }
     let mut flock = start_flock(&briefing, plan.mode, launch, output, custom)?;
+    if let (Some(rows), Some(pace)) = (script, plan.pace) {
+        flock = Box::new(Scripted::new(flock, rows, scenario.agents(), pace.late));
+    }
     if let Some(signal) = crate::signals::received() {
         return Err(RunError::Interrupted { signal });
     }
@@ -202,6 +230,9 @@ fn open_folder(
     if output.profile {
         folder = folder.with_profile()?;
     }
+    if let Some(pace) = plan.pace {
+        folder = folder.with_pacing(pace)?;
+    }
     let world =
         WorldFile::new(scenario, plan.clone()).with_remote(launch.remote.as_ref(), launch.insecure);
     folder.write_world(&world)?;
@@ -221,6 +252,8 @@ pub struct Replayed {
     /// The first line (from 1) at which the two trajectories differ; `None` when they are
     /// byte-identical.
     pub differs_at: Option<usize>,
+    /// Whether the run was paced, and so replayed in-process from its `pacing.csv`.
+    pub paced: bool,
 }
 
 /// Replays the run in `dir` from its `world.json` alone (its scenario and its run plan, the
@@ -234,8 +267,15 @@ pub fn replay(
 ) -> Result<Replayed, RunError> {
     let (world, scenario) = WorldFile::read_scenario(dir)?;
     let mut plan = world.run;
+    let script = match plan.pace {
+        Some(_) => Some(paced_script(dir, &plan, mode)?),
+        None => None,
+    };
     if let Some(m) = mode {
         plan.mode = m;
+    }
+    if script.is_some() {
+        plan.mode = Mode::Inprocess;
     }
     let output = Output {
         force,
@@ -243,7 +283,8 @@ pub fn replay(
     };
     crate::output::refuse_replay_into(dir, &output.dir)?;
     let launch = Launch::new(tether_common::run_name::fresh());
-    execute(&scenario, &plan, &launch, &output)?;
+    let paced = script.is_some();
+    execute_scripted(&scenario, &plan, &launch, &output, Custom::new(), script)?;
     let read = |d: &Path| {
         let path = d.join(trajectory::FILE);
         std::fs::read(&path).map_err(|source| RunError::Read { path, source })
@@ -259,7 +300,29 @@ pub fn replay(
         out: output.dir,
         bytes: a.len(),
         differs_at,
+        paced,
     })
+}
+
+/// The record a paced run in `dir` replays from: its `pacing.csv`. A paced run replays
+/// in-process only (`mode` processes would pace it again on this sitting's clock), and
+/// only without kills (the in-process engine has no processes to kill).
+fn paced_script(
+    dir: &Path,
+    plan: &RunPlan,
+    mode: Option<Mode>,
+) -> Result<Vec<(u64, PaceRow)>, RunError> {
+    if mode == Some(Mode::Processes) {
+        return Err(RunError::PacedReplay(
+            "a paced run replays in-process from its pacing.csv; --mode processes would pace it again on this machine's clock".into(),
+        ));
+    }
+    if !plan.kills.is_empty() {
+        return Err(RunError::PacedReplay(
+            "a paced run with --kill or --chaos kills cannot be replayed in-process: it has no processes to kill".into(),
+        ));
+    }
+    Ok(crate::record::pacing::read(dir)?)
 }
 
 /// The steps the leader needs for its path at its speed u_N: what a run's progress counts

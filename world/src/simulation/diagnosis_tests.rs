@@ -62,6 +62,7 @@ pub(crate) fn record(
         truth: GroundTruth::measure(p, obstacles, xs),
         last: false,
         timing: None,
+        pacing: Vec::new(),
     }
 }
 

@@ -211,6 +211,7 @@ impl<'s> World<'s> {
             truth,
             last: true,
             timing: None,
+            pacing: Vec::new(),
         });
         sink.event(&Event::End {
             step: self.step,
@@ -247,6 +248,7 @@ impl<'s> World<'s> {
         for e in timed.flock.take_events() {
             sink.event(&e);
         }
+        let pacing = timed.flock.take_pacing();
         self.note(&agents, sink);
         // by id, in one pass (a search per id was O(N^2): 0.3 s a step at 10,000)
         let mut inputs: Vec<Option<(Vec2, SolveStatus)>> = vec![None; self.scenario.agents()];
@@ -269,6 +271,7 @@ impl<'s> World<'s> {
             truth,
             last: false,
             timing: Some(timing),
+            pacing,
         });
         for id in removed {
             self.present[id as usize - 1] = false;

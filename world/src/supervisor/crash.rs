@@ -189,6 +189,7 @@ fn summary(
         disconnection: None,
         failure: None,
         latency: None,
+        pacing: None,
         crash: Some(Crash {
             signal: match death {
                 Death::Signal(s) => Some(s),
