@@ -153,6 +153,10 @@ mod tests {
         let mut c = FaultInjector::new(2, Vec::new(), Box::new(Slowpoke)).slowed(3.0);
         let t = Instant::now();
         assert_eq!(c.decide(&view(2, 4)).input, Vec2::new(4.0, 1.0));
-        assert!(t.elapsed() >= Duration::from_millis(60), "{:?}", t.elapsed());
+        assert!(
+            t.elapsed() >= Duration::from_millis(60),
+            "{:?}",
+            t.elapsed()
+        );
     }
 }

@@ -76,7 +76,9 @@ pub enum PaceError {
     #[error("--pace-ms paces agent processes on the clock: it needs --mode processes (a paced run's replay runs in-process from its pacing.csv)")]
     NeedsProcesses,
     /// A sequential step is a chain of answers: it has no tick to pace.
-    #[error("--pace-ms needs --update simultaneous: a sequential step waits for each answer in turn")]
+    #[error(
+        "--pace-ms needs --update simultaneous: a sequential step waits for each answer in turn"
+    )]
     NeedsSimultaneous,
     /// The restart hold waits, which is what pacing does not.
     #[error("--pace-ms and --restart-hold-ms exclude each other: a paced step waits for no one")]
@@ -179,10 +181,7 @@ mod tests {
     fn a_paced_plan_round_trips_and_an_unpaced_one_records_nothing_new() {
         let plan = paced(20);
         let json = serde_json::to_string(&plan).unwrap();
-        assert!(
-            json.contains(r#""pace":{"ms":20,"late":"stop"}"#),
-            "{json}"
-        );
+        assert!(json.contains(r#""pace":{"ms":20,"late":"stop"}"#), "{json}");
         assert_eq!(serde_json::from_str::<RunPlan>(&json).unwrap(), plan);
         let json = serde_json::to_string(&RunPlan::default()).unwrap();
         assert!(!json.contains("pace") && !json.contains("slow"), "{json}");
@@ -193,10 +192,7 @@ mod tests {
     #[test]
     fn bad_paces_and_slowdowns_are_named() {
         assert_eq!(paced(20).validate_pace(5, false), Ok(()));
-        assert_eq!(
-            paced(0).validate_pace(5, false),
-            Err(PaceError::Range(0))
-        );
+        assert_eq!(paced(0).validate_pace(5, false), Err(PaceError::Range(0)));
         let mut p = paced(20);
         p.mode = Mode::Inprocess;
         assert_eq!(p.validate_pace(5, false), Err(PaceError::NeedsProcesses));
@@ -209,13 +205,23 @@ mod tests {
         assert_eq!(p.validate_pace(5, false), Err(PaceError::WithHold));
         let mut p = paced(20);
         p.slow[0].factor = 0.5;
-        assert!(p.validate_pace(5, false).unwrap_err().to_string().contains("--slow 2:0.5"));
+        assert!(p
+            .validate_pace(5, false)
+            .unwrap_err()
+            .to_string()
+            .contains("--slow 2:0.5"));
         p.slow[0].factor = f64::NAN;
-        assert!(matches!(p.validate_pace(5, false), Err(PaceError::Factor { .. })));
+        assert!(matches!(
+            p.validate_pace(5, false),
+            Err(PaceError::Factor { .. })
+        ));
         let p = paced(20);
         assert_eq!(
             p.validate_pace(1, false),
-            Err(PaceError::NoSuchAgent { agent: 2, agents: 1 })
+            Err(PaceError::NoSuchAgent {
+                agent: 2,
+                agents: 1
+            })
         );
         let mut p = paced(20);
         p.slow.push(p.slow[0]);
@@ -225,6 +231,9 @@ mod tests {
             ..paced(20)
         };
         p.pace = None;
-        assert_eq!(p.validate_pace(5, false), Err(PaceError::SlowNeedsProcesses));
+        assert_eq!(
+            p.validate_pace(5, false),
+            Err(PaceError::SlowNeedsProcesses)
+        );
     }
 }

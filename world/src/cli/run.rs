@@ -108,6 +108,26 @@ fn print_summary(scenario: &Scenario, summary: &Summary, dir: &Path) {
         summary.solve_us.p50,
         dir.display()
     );
+    if let Some(p) = &summary.pacing {
+        let late: Vec<String> = p
+            .agents
+            .iter()
+            .filter(|a| a.late > 0)
+            .map(|a| format!("{} {:.0}%", a.id, 100.0 * a.late_share))
+            .collect();
+        println!(
+            "paced at {} ms (--late {}): {:.1}% of ticks late{}; oldest applied view {} steps",
+            p.pace_ms,
+            p.late,
+            100.0 * p.late_share,
+            if late.is_empty() {
+                String::new()
+            } else {
+                format!(" (agent {})", late.join(", "))
+            },
+            p.max_age
+        );
+    }
     if let Some(l) = &summary.latency {
         print!("{}", crate::record::latency::table(l));
     }

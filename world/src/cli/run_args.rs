@@ -1,6 +1,8 @@
 //! The flags of `tether-world run` (and what `replay` and the Python package reuse).
 
-use super::flags::{outcome_parser, parse_agent, parse_at, parse_chaos, parse_slow, parse_stall, parse_threads};
+use super::flags::{
+    outcome_parser, parse_agent, parse_at, parse_chaos, parse_slow, parse_stall, parse_threads,
+};
 use crate::outcome::Outcome;
 use crate::scenario::{self, Override};
 use std::path::PathBuf;

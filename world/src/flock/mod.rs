@@ -10,8 +10,8 @@ pub mod script;
 
 pub use in_process::InProcess;
 
-use crate::report::{Event, PaceRow};
 pub use crate::report::{AgentFault, FaultAction, Hops, Reply};
+use crate::report::{Event, PaceRow};
 use tether_common::{AgentId, View};
 
 /// The agents, wherever they run.

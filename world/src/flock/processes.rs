@@ -27,8 +27,8 @@ mod hold;
 mod paced;
 
 use crate::flock::{Flock, Pipelined};
-use crate::report::{Event, PaceRow};
 use crate::report::{AgentFault, FaultAction, Hops, Reply};
+use crate::report::{Event, PaceRow};
 use children::Children;
 use exposure::exposure;
 use std::collections::BTreeSet;

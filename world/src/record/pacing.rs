@@ -36,7 +36,12 @@ impl<W: Write> PacingWriter<W> {
         for r in rows {
             let view = r.view.map_or(String::new(), |v| v.to_string());
             let late = r.late.map_or("", Late::as_str);
-            writeln!(self.out, "{step},{},{},{view},{late}", r.agent, u8::from(r.sent))?;
+            writeln!(
+                self.out,
+                "{step},{},{},{view},{late}",
+                r.agent,
+                u8::from(r.sent)
+            )?;
         }
         self.out.flush()
     }
@@ -74,7 +79,8 @@ fn parse(line: &str) -> Result<(u64, PaceRow), String> {
         v.parse::<u64>()
             .map_err(|_| format!("{name} {v:?} is not a number"))
     };
-    let agent = AgentId::try_from(number("id", id)?).map_err(|_| format!("id {id} is too large"))?;
+    let agent =
+        AgentId::try_from(number("id", id)?).map_err(|_| format!("id {id} is too large"))?;
     let row = PaceRow {
         agent,
         sent: match sent {
@@ -82,7 +88,9 @@ fn parse(line: &str) -> Result<(u64, PaceRow), String> {
             "1" => true,
             _ => return Err(format!("sent {sent:?} is neither 0 nor 1")),
         },
-        view: (!view.is_empty()).then(|| number("view", view)).transpose()?,
+        view: (!view.is_empty())
+            .then(|| number("view", view))
+            .transpose()?,
         late: match late {
             "" => None,
             "hold" => Some(Late::Hold),

@@ -16,8 +16,8 @@ use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 use tether_common::body_record::{self, BodyRow, BodyWriter};
 use tether_common::dynamics::Model;
-use tether_common::trajectory::{self, RowStatus, TrajectoryRow, TrajectoryWriter};
 use tether_common::plan::Pace;
+use tether_common::trajectory::{self, RowStatus, TrajectoryRow, TrajectoryWriter};
 use tether_common::{Mode, UpdateMode};
 
 /// Files that mark a folder as holding a run.

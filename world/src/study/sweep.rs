@@ -15,7 +15,8 @@ pub use error::{
 };
 pub use results::Columns;
 
-use crate::flock::InProcess;
+use crate::flock::processes::{Launch, Processes};
+use crate::flock::{Flock, InProcess};
 use crate::record::summary::{Summary, SummaryBuilder};
 use crate::record::{self, world_file::WorldFile, RunFolder};
 use crate::scenario::{self, Override, Scenario, Source};
@@ -198,32 +199,58 @@ pub fn run_case(plan: &Plan, k: usize, keep: Option<&Path>) -> Result<Row, RunCa
             })
         }
     };
+    let mode = if case.needs_processes() {
+        Mode::Processes
+    } else {
+        Mode::Inprocess
+    };
     let run = RunPlan {
         update: case.update,
-        mode: Mode::Inprocess,
+        mode,
         controller: case.controller,
+        pace: case.pace,
+        slow: case.slow.clone(),
         ..RunPlan::default()
     };
     let id = || case.id.clone();
     let folder = |source| RunCaseError::RunFolder { case: id(), source };
-    let mut flock = InProcess::new(&scenario.briefing(&run, None))
-        .map_err(|source| RunCaseError::Build { case: id(), source })?;
+    run.validate(scenario.agents())
+        .map_err(|source| RunCaseError::Plan { case: id(), source })?;
+    let briefing = scenario.briefing(&run, None);
+    let mut flock: Box<dyn Flock> = match mode {
+        Mode::Inprocess => Box::new(
+            InProcess::new(&briefing)
+                .map_err(|source| RunCaseError::Build { case: id(), source })?,
+        ),
+        Mode::Processes => {
+            let launch = Launch::new(tether_common::run_name::fresh());
+            Box::new(Processes::start(&briefing, &launch).map_err(|source| {
+                RunCaseError::Start {
+                    case: id(),
+                    source: Box::new(source),
+                }
+            })?)
+        }
+    };
+    let flock = flock.as_mut();
     let mut world = World::new(scenario, case.update);
     let s: Summary = match keep {
         None => {
-            let mut sink = SummaryBuilder::new(scenario, case.update, Mode::Inprocess);
-            let end = world.run(&mut flock, &mut sink, &|| false);
+            let mut sink = SummaryBuilder::new(scenario, case.update, mode);
+            let end = world.run(flock, &mut sink, &|| false);
             sink.finish(&end, !scenario.obstacles.is_empty())
         }
         Some(dir) => {
             // A folder left by an interrupted sweep holds no row yet: it is rerun.
             record::prepare(dir, true).map_err(folder)?;
-            let mut record =
-                RunFolder::create(dir, scenario, case.update, Mode::Inprocess).map_err(folder)?;
+            let mut record = RunFolder::create(dir, scenario, case.update, mode).map_err(folder)?;
+            if let Some(pace) = run.pace {
+                record = record.with_pacing(pace).map_err(folder)?;
+            }
             record
                 .write_world(&WorldFile::new(scenario, run.clone()))
                 .map_err(folder)?;
-            let end = world.run(&mut flock, &mut record, &|| false);
+            let end = world.run(flock, &mut record, &|| false);
             let finished = record.finish(scenario, &end).map_err(folder)?;
             crate::run::draw(dir, scenario, &finished)
                 .map_err(|source| RunCaseError::Draw { case: id(), source })?;
@@ -321,7 +348,10 @@ pub fn sweep(
             .map_err(SweepError::io(&results))?,
     );
     let failure: Mutex<Option<SweepError>> = Mutex::new(None);
-    todo.par_iter().for_each(|case| {
+    // in-process cases on every core; then those of agent processes, one at a time (their
+    // clock is the point: they must not share the cores with other cases)
+    let (procs, inproc): (Vec<&Case>, Vec<&Case>) = todo.iter().partition(|c| c.needs_processes());
+    let one = |case: &&Case| {
         let last = match run_case(&plan, case.number - 1, keep(case).as_deref()) {
             Ok(row) => {
                 let line = plan.columns.line(&row, keep_runs);
@@ -340,7 +370,9 @@ pub fn sweep(
             }
         };
         bar.inc(format_args!("last {last}"));
-    });
+    };
+    inproc.par_iter().for_each(one);
+    procs.iter().for_each(one);
     let failure = failure.into_inner().expect("lock");
     bar.finish(if failure.is_some() { "failed" } else { "done" });
     if let Some(e) = failure {

@@ -91,7 +91,11 @@ impl Processes {
             .iter()
             .map(|&id| {
                 let answer = if self.dead.contains(&id) {
-                    Some(answers.remove(&id).unwrap_or_else(|| Err(AgentFault::frozen())))
+                    Some(
+                        answers
+                            .remove(&id)
+                            .unwrap_or_else(|| Err(AgentFault::frozen())),
+                    )
                 } else {
                     answers.remove(&id)
                 };
@@ -112,7 +116,10 @@ impl Processes {
     /// or its process died (the policy's), `None` if it is alive and still deciding.
     fn paced_reply(&mut self, id: AgentId, view: u64, inbox: Inbox) -> Option<Reply> {
         if inbox.input.is_some() {
-            let sent = self.paced.as_ref().and_then(|p| p.ledger.outstanding(id)?.1);
+            let sent = self
+                .paced
+                .as_ref()
+                .and_then(|p| p.ledger.outstanding(id)?.1);
             return Some(self.reply(id, view, sent, inbox));
         }
         self.note_refusals(self.step, id, &inbox);

@@ -5,6 +5,7 @@ use super::error::{CaseError, ValueError};
 use super::{results, Axis, SweepFile};
 use crate::scenario::{self, Override};
 use std::collections::BTreeSet;
+use tether_common::plan::{Late, Pace, Slow};
 use tether_common::{ControllerKind, UpdateMode};
 
 /// One case of a sweep.
@@ -24,6 +25,11 @@ pub struct Case {
     pub controller: ControllerKind,
     /// Its update order: `simultaneous` unless an axis sets `update`.
     pub update: UpdateMode,
+    /// Its pace (`pace_ms`, `late`): such a case runs its agents as processes, one case at a
+    /// time, after the in-process ones.
+    pub pace: Option<Pace>,
+    /// Its slowed agents (`slow = "ID:FACTOR"`, or a list of them): as processes too.
+    pub slow: Vec<Slow>,
     /// Every key it sets (`scenario`, `controller` and `update` included), in the order set.
     pub keys: Vec<String>,
 }
@@ -102,6 +108,8 @@ fn first(file: &SweepFile, path: &str) -> Result<Case, CaseError> {
         overrides: Vec::new(),
         controller: ControllerKind::Mpc,
         update: UpdateMode::Simultaneous,
+        pace: None,
+        slow: Vec::new(),
         keys: Vec::new(),
     };
     for s in &file.set {
@@ -155,6 +163,33 @@ fn apply_table(c: &mut Case, t: &toml::Table) -> Result<String, ValueError> {
     Ok(label)
 }
 
+/// The slowdowns of `slow = "ID:FACTOR"` (or a list of them; `"none"` or `[]`: none).
+fn slowdowns(v: &toml::Value) -> Result<Vec<Slow>, ValueError> {
+    let bad = || ValueError::Slow { value: v.clone() };
+    let one = |s: &toml::Value| -> Result<Option<Slow>, ValueError> {
+        let s = s.as_str().ok_or_else(bad)?;
+        if s == "none" {
+            return Ok(None);
+        }
+        let (agent, factor) = s.split_once(':').ok_or_else(bad)?;
+        Ok(Some(Slow {
+            agent: agent.parse().map_err(|_| bad())?,
+            factor: factor.parse().map_err(|_| bad())?,
+        }))
+    };
+    match v {
+        toml::Value::Array(all) => all.iter().filter_map(|s| one(s).transpose()).collect(),
+        s => Ok(one(s)?.into_iter().collect()),
+    }
+}
+
+impl Case {
+    /// Whether the case runs its agents as processes (it is paced or slows an agent).
+    pub fn needs_processes(&self) -> bool {
+        self.pace.is_some() || !self.slow.is_empty()
+    }
+}
+
 /// Applies `key = v` to a case.
 fn apply(c: &mut Case, key: &str, v: &toml::Value) -> Result<(), ValueError> {
     c.keys.push(key.to_string());
@@ -172,6 +207,26 @@ fn apply(c: &mut Case, key: &str, v: &toml::Value) -> Result<(), ValueError> {
                 .try_into()
                 .map_err(|_| ValueError::Update { value: v.clone() })?
         }
+        "pace_ms" => {
+            let ms = v
+                .as_integer()
+                .and_then(|ms| u64::try_from(ms).ok())
+                .ok_or(ValueError::Pace { value: v.clone() })?;
+            let late = c.pace.map_or(Late::Hold, |p| p.late);
+            c.pace = Some(Pace { ms, late });
+        }
+        "late" => {
+            let late: Late = v
+                .clone()
+                .try_into()
+                .map_err(|_| ValueError::Late { value: v.clone() })?;
+            // (a late before its pace waits for it: the default pace is none)
+            c.pace = Some(Pace {
+                ms: c.pace.map_or(0, |p| p.ms),
+                late,
+            });
+        }
+        "slow" => c.slow = slowdowns(v)?,
         key => c.overrides.push(Override {
             key: key.to_string(),
             value: v.clone(),

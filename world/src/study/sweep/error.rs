@@ -129,6 +129,24 @@ pub enum ValueError {
         /// The value given.
         value: toml::Value,
     },
+    /// A `pace_ms` that is not a number of milliseconds.
+    #[error("pace_ms {value}: a whole number of milliseconds")]
+    Pace {
+        /// The value given.
+        value: toml::Value,
+    },
+    /// A `late` that is not one.
+    #[error("late {value}: hold or stop")]
+    Late {
+        /// The value given.
+        value: toml::Value,
+    },
+    /// A `slow` that is not `"ID:FACTOR"`, `"none"` or a list of them.
+    #[error("slow {value}: \"ID:FACTOR\" (e.g. \"2:10\"), \"none\", or a list of them")]
+    Slow {
+        /// The value given.
+        value: toml::Value,
+    },
 }
 
 /// Why the columns of a sweep's `results.csv` could not be made
@@ -207,6 +225,22 @@ pub enum RunCaseError {
         case: String,
         /// Why.
         source: RunFolderError,
+    },
+    /// The case's plan cannot be run (a pace or a slowdown out of range).
+    #[error("case {case}: {source}")]
+    Plan {
+        /// The case's id.
+        case: String,
+        /// Why.
+        source: tether_common::plan::PlanError,
+    },
+    /// The case's agent processes could not be started.
+    #[error("case {case}: {source}")]
+    Start {
+        /// The case's id.
+        case: String,
+        /// Why.
+        source: Box<crate::flock::processes::StartError>,
     },
     /// The plots of the case's kept run folder could not be drawn.
     #[error("case {case}: {source}")]

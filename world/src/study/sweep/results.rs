@@ -85,6 +85,24 @@ fn effective(
         "scenario" => return Some(toml::Value::String(case.base.clone())),
         "controller" => return named(toml::Value::try_from(case.controller)),
         "update" => return named(toml::Value::try_from(case.update)),
+        "pace_ms" => return case.pace.map(|p| toml::Value::Integer(p.ms as i64)),
+        "late" => {
+            return case
+                .pace
+                .map(|p| toml::Value::String(p.late.as_str().into()))
+        }
+        "slow" => {
+            let all: Vec<String> = case
+                .slow
+                .iter()
+                .map(|s| format!("{}:{}", s.agent, s.factor))
+                .collect();
+            return Some(toml::Value::String(if all.is_empty() {
+                "none".into()
+            } else {
+                all.join(" ")
+            }));
+        }
         _ => {}
     }
     for o in overrides.iter().rev() {
