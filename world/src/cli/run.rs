@@ -14,6 +14,7 @@ use std::time::Duration;
 use tether_common::ipc::zenoh::bundle::{Bundle, Role};
 use tether_common::ipc::zenoh::ZenohSettings;
 use tether_common::ipc::Remote;
+use tether_common::plan::{Pace, Slow};
 use tether_common::{Mode, RunPlan, SolverSettings};
 
 /// Runs `args`, writes the run folder and returns the summary and the folder. Without
@@ -107,6 +108,26 @@ fn print_summary(scenario: &Scenario, summary: &Summary, dir: &Path) {
         summary.solve_us.p50,
         dir.display()
     );
+    if let Some(p) = &summary.pacing {
+        let late: Vec<String> = p
+            .agents
+            .iter()
+            .filter(|a| a.late > 0)
+            .map(|a| format!("{} {:.0}%", a.id, 100.0 * a.late_share))
+            .collect();
+        println!(
+            "paced at {} ms (--late {}): {:.1}% of ticks late{}; oldest applied view {} steps",
+            p.pace_ms,
+            p.late,
+            100.0 * p.late_share,
+            if late.is_empty() {
+                String::new()
+            } else {
+                format!(" (agent {})", late.join(", "))
+            },
+            p.max_age
+        );
+    }
     if let Some(l) = &summary.latency {
         print!("{}", crate::record::latency::table(l));
     }
@@ -133,6 +154,15 @@ impl RunArgs {
                 .clone()
                 .into_iter()
                 .chain(self.agents.iter().cloned())
+                .collect(),
+            pace: self.pace_ms.map(|ms| Pace {
+                ms,
+                late: self.late,
+            }),
+            slow: self
+                .slow
+                .iter()
+                .map(|&(agent, factor)| Slow { agent, factor })
                 .collect(),
         }
     }
@@ -182,6 +212,12 @@ pub(super) fn replay(
     force: bool,
 ) -> Result<bool, String> {
     let r = crate::run::replay(dir, out, mode, force).map_err(|e| e.to_string())?;
+    if r.paced {
+        println!(
+            "paced run: replayed in-process from {}, the answers applied at the ticks it records (no clock)",
+            dir.join(crate::record::pacing::FILE).display()
+        );
+    }
     match r.differs_at {
         None => println!(
             "identical: {} and {} have the same trajectory.csv ({} bytes)",
