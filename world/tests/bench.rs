@@ -239,3 +239,34 @@ fn the_scaling_bench_gives_each_flock_size_in_process_and_as_processes() {
         positive(r, "steps_per_s");
     }
 }
+
+#[test]
+fn the_paced_bench_gives_each_run_its_late_ticks_per_agent() {
+    let t = TempRun::new("bench-paced-json");
+    let b = bench_json(
+        &t,
+        &[
+            "--pace-ms",
+            "5,10",
+            "--scenario",
+            "fig3-12",
+            "--repeat",
+            "2",
+        ],
+    );
+    let rows = b.as_array().expect("rows");
+    assert_eq!(rows.len(), 4, "two paces, two turns: {b}");
+    for (r, pace) in rows.iter().zip([5, 5, 10, 10]) {
+        assert_eq!(r["scenario"], "fig3-12");
+        let p = &r["pacing"];
+        assert_eq!(p["pace_ms"], pace, "{r}");
+        let agents = p["agents"].as_array().unwrap();
+        assert_eq!(agents.len(), 5, "every agent's ticks: {r}");
+        for a in agents {
+            let share = a["late_share"].as_f64().unwrap();
+            assert!((0.0..=1.0).contains(&share), "{a}");
+            assert_eq!(a["ticks"], r["steps"], "one tick per step: {r}");
+        }
+    }
+    t.assert_clean();
+}

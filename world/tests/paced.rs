@@ -26,12 +26,13 @@ fn pacing(dir: &Path) -> BTreeMap<(u64, u32), (bool, Option<u64>, String)> {
 fn a_paced_run_with_a_slow_agent_is_late_and_replays_from_its_record() {
     let t = TempRun::new("paced");
     let (run, again) = (t.join("p"), t.join("p-replay"));
-    // agent 2 takes 50 times its solve (at least 100 us): well past a 2 ms tick
+    // agent 2 on a computer 5 times slower, and stalled 45 ms at step 5: late at the
+    // 10 ms ticks that follow, its answer to view 5 applied when it comes
     t.world("fig3-13")
         .out(&run)
         .quiet()
         .set("run.max_steps=60")
-        .args(["--pace-ms", "2", "--slow", "2:50"])
+        .args(["--pace-ms", "10", "--slow", "2:5", "--stall", "2@5:45"])
         .succeeds();
     t.assert_clean();
     let ticks = pacing(&run);
@@ -46,7 +47,11 @@ fn a_paced_run_with_a_slow_agent_is_late_and_replays_from_its_record() {
         .iter()
         .filter(|((_, id), v)| *id == 2 && v.2 == "hold")
         .count();
-    assert!(late2 > 0, "the slow agent was never late: {ticks:?}");
+    assert!(
+        late2 >= 3,
+        "the stalled agent was late {late2} times: {ticks:?}"
+    );
+    assert_eq!(ticks[&(5, 2)].2, "hold", "late at the tick of its stall");
     let old = ticks.iter().any(|((step, id), (_, view, late))| {
         *id == 2 && late.is_empty() && view.is_some_and(|v| v < *step)
     });
@@ -74,8 +79,8 @@ fn a_paced_run_with_a_slow_agent_is_late_and_replays_from_its_record() {
         summary["pacing"]
     );
     let world = json(&run.join("world.json"));
-    assert_eq!(world["run"]["pace"]["ms"], 2);
-    assert_eq!(world["run"]["slow"][0]["factor"], 50.0);
+    assert_eq!(world["run"]["pace"]["ms"], 10);
+    assert_eq!(world["run"]["slow"][0]["factor"], 5.0);
     let events = std::fs::read_to_string(run.join("events.jsonl")).unwrap();
     assert!(
         events.contains(r#""kind":"injected","step":0,"agent":2,"fault":"slow""#),

@@ -406,3 +406,61 @@ fn a_thesis_shaped_sweep_plots_against_any_axis_when_asked() {
     );
     assert!(!out.join("table31.md").exists());
 }
+
+#[test]
+fn paced_and_slowed_cases_run_as_processes_and_say_their_pace() {
+    let t = TempRun::new("sweep-paced");
+    let file = written(
+        t.join("paced.toml"),
+        r#"name = "paced"
+base = "fig3-12"
+set = ["run.max_steps=20"]
+
+[[axis]]
+name = "pace"
+values = [{ label = "lockstep" }, { label = "5", pace_ms = 5, late = "stop" }]
+
+[[axis]]
+name = "slow"
+key = "slow"
+values = ["none", "2:3"]
+"#,
+    );
+    let out = t.join("out");
+    let o = WorldCmd::new(["sweep"]).arg(&file).out(&out).succeeds();
+    assert!(
+        stdout(&o).contains("4 cases: 4 run now"),
+        "{}",
+        describe(&o)
+    );
+    let rows = table(&out.join("results.csv"));
+    assert_eq!(rows.len(), 4);
+    for r in &rows {
+        let paced = r["pace"] == "5";
+        assert_eq!(r["pace_ms"], if paced { "5" } else { "" }, "{r:?}");
+        assert_eq!(r["late"], if paced { "stop" } else { "" }, "{r:?}");
+        assert!(!r["outcome"].is_empty(), "{r:?}");
+    }
+    // lockstep, a slow agent changes nothing: the same row but for its solve times
+    let same = |a: &BTreeMap<String, String>, b: &BTreeMap<String, String>| {
+        (
+            a["outcome"].clone(),
+            a["steps"].clone(),
+            a["min_fiedler"].clone(),
+        ) == (
+            b["outcome"].clone(),
+            b["steps"].clone(),
+            b["min_fiedler"].clone(),
+        )
+    };
+    assert!(same(&rows[0], &rows[1]), "{rows:?}");
+    t.assert_clean();
+    let bad = written(
+        t.join("bad.toml"),
+        "name = \"bad\"\n[[axis]]\nname = \"pace\"\nkey = \"pace_ms\"\nvalues = [\"fast\"]\n",
+    );
+    let o = WorldCmd::new(["validate"]).arg(&bad).output();
+    assert_eq!(o.status.code(), Some(1), "validate finds the file bad");
+    let said = format!("{}{}", stdout(&o), stderr(&o));
+    assert!(said.contains("pace_ms \"fast\""), "{said}");
+}

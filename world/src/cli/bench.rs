@@ -4,6 +4,7 @@ use super::flags::{
     parse_bench_steps, parse_flock_size, parse_repeat, parse_scaling_size, parse_threads,
 };
 use super::{parse_solver_settings, pretty};
+use tether_common::plan::Late;
 use tether_common::{SolverSettings, UpdateMode};
 
 /// Options of `tether-world bench`.
@@ -20,6 +21,14 @@ pub struct BenchArgs {
     /// The in-process engine's threads in `--scaling` (default: every core).
     #[arg(long, value_parser = parse_threads)]
     pub threads: Option<usize>,
+    /// Run the flock as processes on the clock instead, at each pace (ms) given, in turns
+    /// (`--repeat`), on each `--scenario` (default `fig3-13`): the share of late ticks per
+    /// agent and the oldest view an applied input came from.
+    #[arg(long, value_delimiter = ',', value_name = "MS,...", value_parser = tether_common::args::millis)]
+    pub pace_ms: Vec<u64>,
+    /// With `--pace-ms`: what a late agent applies (as `run --late`).
+    #[arg(long, value_enum, default_value_t = Late::Hold)]
+    pub late: Late,
     /// Flock sizes of the runtime bench (2 to the processes mode's cap each).
     #[arg(long, value_delimiter = ',', default_values_t = [5usize, 10, 20, 50], value_parser = parse_flock_size)]
     pub agents: Vec<usize>,
@@ -72,6 +81,14 @@ pub(super) fn bench(args: &BenchArgs) -> Result<(), String> {
             pretty(&b)?
         } else {
             bench::solver_markdown(&b)
+        }
+    } else if !args.pace_ms.is_empty() {
+        let rows = bench::paced(&args.scenario, &args.pace_ms, args.late, args.repeat)
+            .map_err(|e| e.to_string())?;
+        if args.json {
+            pretty(&rows)?
+        } else {
+            bench::paced_markdown(&rows)
         }
     } else if !args.scaling.is_empty() {
         let threads = args.threads.unwrap_or_else(|| {

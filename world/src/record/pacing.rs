@@ -13,6 +13,7 @@ use std::io::{self, Write};
 use std::path::Path;
 use tether_common::plan::{Late, Pace};
 use tether_common::AgentId;
+use thiserror::Error;
 
 /// The record's name in a run folder.
 pub const FILE: &str = "pacing.csv";
@@ -65,28 +66,54 @@ pub fn read(dir: &Path) -> Result<Vec<(u64, PaceRow)>, ReadError> {
     }
     lines
         .enumerate()
-        .map(|(k, line)| parse(line).map_err(|what| bad(k + 2, what)))
+        .map(|(k, line)| parse(line).map_err(|e| bad(k + 2, e.to_string())))
         .collect()
 }
 
+/// Why a row of `pacing.csv` does not parse.
+#[derive(Debug, Error, PartialEq)]
+enum RowError {
+    /// Not five fields.
+    #[error("{0} fields, not 5 ({HEADER})")]
+    Fields(usize),
+    /// A number that is not one (or too large for its column).
+    #[error("{column} {value:?} is not a number")]
+    Number {
+        /// The column.
+        column: &'static str,
+        /// What it holds.
+        value: String,
+    },
+    /// A `sent` other than 0 or 1.
+    #[error("sent {0:?} is neither 0 nor 1")]
+    Sent(String),
+    /// A `late` other than empty, `hold` or `stop`.
+    #[error("late {0:?} is none of hold, stop")]
+    Late(String),
+}
+
 /// One row of `pacing.csv`.
-fn parse(line: &str) -> Result<(u64, PaceRow), String> {
+fn parse(line: &str) -> Result<(u64, PaceRow), RowError> {
     let f: Vec<&str> = line.split(',').collect();
     let [step, id, sent, view, late] = f[..] else {
-        return Err(format!("{} fields, not 5 ({HEADER})", f.len()));
+        return Err(RowError::Fields(f.len()));
     };
-    let number = |name: &str, v: &str| {
-        v.parse::<u64>()
-            .map_err(|_| format!("{name} {v:?} is not a number"))
+    let number = |column: &'static str, v: &str| {
+        v.parse::<u64>().map_err(|_| RowError::Number {
+            column,
+            value: v.to_string(),
+        })
     };
-    let agent =
-        AgentId::try_from(number("id", id)?).map_err(|_| format!("id {id} is too large"))?;
+    let agent = id.parse::<AgentId>().map_err(|_| RowError::Number {
+        column: "id",
+        value: id.to_string(),
+    })?;
     let row = PaceRow {
         agent,
         sent: match sent {
             "0" => false,
             "1" => true,
-            _ => return Err(format!("sent {sent:?} is neither 0 nor 1")),
+            _ => return Err(RowError::Sent(sent.to_string())),
         },
         view: (!view.is_empty())
             .then(|| number("view", view))
@@ -95,7 +122,7 @@ fn parse(line: &str) -> Result<(u64, PaceRow), String> {
             "" => None,
             "hold" => Some(Late::Hold),
             "stop" => Some(Late::Stop),
-            _ => return Err(format!("late {late:?} is none of hold, stop")),
+            _ => return Err(RowError::Late(late.to_string())),
         },
     };
     Ok((number("step", step)?, row))
@@ -196,9 +223,14 @@ mod tests {
         assert_eq!(text, "step,id,sent,view,late\n4,2,1,0,\n4,3,0,,stop\n");
         let parsed: Vec<_> = text.lines().skip(1).map(|l| parse(l).unwrap()).collect();
         assert_eq!(parsed, [(4, rows[0]), (4, rows[1])]);
-        assert!(parse("4,2,2,0,").unwrap_err().contains("sent \"2\""));
-        assert!(parse("4,2,1,0,late").unwrap_err().contains("late \"late\""));
-        assert!(parse("4,2,1").unwrap_err().contains("3 fields"));
+        assert_eq!(parse("4,2,2,0,"), Err(RowError::Sent("2".into())));
+        let late = parse("4,2,1,0,late").unwrap_err().to_string();
+        assert!(late.contains("late \"late\""), "{late}");
+        assert!(parse("4,2,1").unwrap_err().to_string().contains("3 fields"));
+        assert!(parse("4,x,1,0,")
+            .unwrap_err()
+            .to_string()
+            .contains("id \"x\""));
     }
 
     #[test]

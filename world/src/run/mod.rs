@@ -19,6 +19,7 @@ use crate::report::{Event, PaceRow, Sink, StepRecord};
 use crate::scenario::Scenario;
 use crate::simulation::World;
 use std::path::{Path, PathBuf};
+use tether_common::plan::PlannedFault;
 use tether_common::{trajectory, Briefing, Mode, RunPlan};
 
 /// Where a run writes and what it shows: nothing of it is recorded in `world.json`, since
@@ -306,7 +307,8 @@ pub fn replay(
 
 /// The record a paced run in `dir` replays from: its `pacing.csv`. A paced run replays
 /// in-process only (`mode` processes would pace it again on this sitting's clock), and
-/// only without kills (the in-process engine has no processes to kill).
+/// only without kills or corrupt inputs (the in-process engine has no processes to kill or
+/// to corrupt; a stall only delays an answer, which the record holds).
 fn paced_script(
     dir: &Path,
     plan: &RunPlan,
@@ -320,6 +322,13 @@ fn paced_script(
     if !plan.kills.is_empty() {
         return Err(RunError::PacedReplay(
             "a paced run with --kill or --chaos kills cannot be replayed in-process: it has no processes to kill".into(),
+        ));
+    }
+    // (a stall only delays an answer, which the record holds; a corrupt input is made by
+    // the agent's process)
+    if plan.faults.iter().any(|f| f.kind == PlannedFault::Corrupt) {
+        return Err(RunError::PacedReplay(
+            "a paced run with --corrupt cannot be replayed in-process: its agents' processes made the corrupt inputs".into(),
         ));
     }
     Ok(crate::record::pacing::read(dir)?)

@@ -216,22 +216,7 @@ pub fn run_case(plan: &Plan, k: usize, keep: Option<&Path>) -> Result<Row, RunCa
     let folder = |source| RunCaseError::RunFolder { case: id(), source };
     run.validate(scenario.agents())
         .map_err(|source| RunCaseError::Plan { case: id(), source })?;
-    let briefing = scenario.briefing(&run, None);
-    let mut flock: Box<dyn Flock> = match mode {
-        Mode::Inprocess => Box::new(
-            InProcess::new(&briefing)
-                .map_err(|source| RunCaseError::Build { case: id(), source })?,
-        ),
-        Mode::Processes => {
-            let launch = Launch::new(tether_common::run_name::fresh());
-            Box::new(Processes::start(&briefing, &launch).map_err(|source| {
-                RunCaseError::Start {
-                    case: id(),
-                    source: Box::new(source),
-                }
-            })?)
-        }
-    };
+    let mut flock = case_flock(&scenario.briefing(&run, None), mode, id)?;
     let flock = flock.as_mut();
     let mut world = World::new(scenario, case.update);
     let s: Summary = match keep {
@@ -269,6 +254,30 @@ pub fn run_case(plan: &Plan, k: usize, keep: Option<&Path>) -> Result<Row, RunCa
             .map(|i| s.mean_input.get(&i.to_string()).copied().unwrap_or(0.0))
             .collect(),
         failure: s.failure.clone(),
+    })
+}
+
+/// The flock of a case's `briefing`: in-process, or, for a paced or slowed case, as
+/// processes under a fresh run name.
+fn case_flock(
+    briefing: &tether_common::Briefing,
+    mode: Mode,
+    id: impl Fn() -> String,
+) -> Result<Box<dyn Flock>, RunCaseError> {
+    Ok(match mode {
+        Mode::Inprocess => Box::new(
+            InProcess::new(briefing)
+                .map_err(|source| RunCaseError::Build { case: id(), source })?,
+        ),
+        Mode::Processes => {
+            let launch = Launch::new(tether_common::run_name::fresh());
+            Box::new(
+                Processes::start(briefing, &launch).map_err(|source| RunCaseError::Start {
+                    case: id(),
+                    source: Box::new(source),
+                })?,
+            )
+        }
     })
 }
 

@@ -36,7 +36,7 @@ const HEADING_SCALE: f64 = 1e4;
 
 /// The names of the status codes of the data: `SolveStatus`'s own codes, then `end` for the
 /// final state.
-const STATUSES: [&str; 9] = [
+const STATUSES: [&str; 11] = [
     "solved",
     "iteration_limit",
     "fallback",
@@ -45,11 +45,13 @@ const STATUSES: [&str; 9] = [
     "frozen",
     "waiting",
     "stopped",
+    "late_hold",
+    "late_stop",
     "end",
 ];
 
 /// The code of the final state's `end`.
-const END: u8 = 8;
+const END: u8 = 10;
 
 /// What the page is given: every array indexed by frame, per agent where it says so.
 #[derive(Serialize)]
@@ -74,7 +76,7 @@ struct Data<'a> {
     uy: Vec<Vec<Option<i64>>>,
     /// `status[i][t]`: an index into `statuses`.
     status: Vec<Vec<Option<u8>>>,
-    statuses: [&'static str; 9],
+    statuses: [&'static str; 11],
     fiedler: Vec<f64>,
     /// Per frame, `[i0, j0, i1, j1, ...]`: active links, deactivated links, and lines of sight
     /// that are not `G_n` edges.

@@ -76,8 +76,8 @@ fn the_page_embeds_the_run_compactly_and_needs_no_network() {
     assert_eq!(d["ux"][0][0], 12346);
     assert_eq!(d["fiedler"][0], 0.123457);
     // status codes: solved, then the final state's `end`
-    assert_eq!(d["status"][0], serde_json::json!([0, 8]));
-    assert_eq!(d["statuses"][8], "end");
+    assert_eq!(d["status"][0], serde_json::json!([0, 10]));
+    assert_eq!(d["statuses"][10], "end");
     assert_eq!(d["links"][0], serde_json::json!([1, 2, 3, 4, 4, 5]));
     assert_eq!(d["inactive"][0], serde_json::json!([2, 3]));
     // lines of sight: only the G_s edge that is no G_n edge

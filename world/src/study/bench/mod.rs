@@ -7,13 +7,17 @@
 //!   (`--repeat`), its figures the medians of the turns';
 //! - [`solver`] (`--solver`): how long the follower's MPC takes per step on each preset,
 //!   beside a bare Clarabel solve of a fixed small SOCP ([`crate::study::solver_floor`]);
+//! - [`paced`] (`--pace-ms`): the flock as processes on the clock, its late ticks and the
+//!   age of the views its inputs came from;
 //! - [`markdown`]: both as the README's tables.
 
 pub mod markdown;
+pub mod paced;
 pub mod runtime;
 pub mod solver;
 
 pub use markdown::{runtime_markdown, solver_markdown};
+pub use paced::{paced, paced_markdown, PacedBenchError, PacedRow};
 pub use runtime::{runtime, RuntimeBench, RuntimeBenchError, RuntimeOptions, RuntimeRow};
 pub use solver::{solver, SolverBench, SolverBenchError, SolverRow};
 
