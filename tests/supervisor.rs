@@ -205,17 +205,25 @@ fn a_killed_supervisor_takes_its_engine_and_every_agent_down_at_once() {
     if tether_tests::iceoryx_files(t.name()).is_empty() {
         eprintln!("the dead run's files were already removed (another run of this user)");
     }
-    std::thread::sleep(Duration::from_millis(1100)); // files younger than 1 s are left alone
+    // files younger than 1 s are left alone, and a world of this user starting beside this
+    // test may, by looking at them, make them young again: up to three next worlds
     let next = TempRun::new("supnext");
-    next.world("ch2-open")
-        .inprocess()
-        .set("run.max_steps=3")
-        .quiet()
-        .out(next.join("run"))
-        .succeeds();
+    for k in 0..3 {
+        std::thread::sleep(Duration::from_millis(1100));
+        next.world("ch2-open")
+            .inprocess()
+            .set("run.max_steps=3")
+            .quiet()
+            .out(next.join(format!("run{k}")))
+            .succeeds();
+        if tether_tests::iceoryx_files(t.name()).is_empty() {
+            break;
+        }
+    }
     assert!(
         tether_tests::iceoryx_files(t.name()).is_empty(),
-        "the next world, in-process, removed the dead run's files"
+        "the next worlds, in-process, removed the dead run's files: {:?}",
+        tether_tests::iceoryx_files(t.name())
     );
 }
 
