@@ -1,7 +1,7 @@
 //! Graph metrics of the ground truth: the Laplacian of a graph over agents 1..N
 //! ((3.9)-(3.10) for `G_n`, (3.8) for `G_s`), its Fiedler value and connectivity.
 
-use nalgebra::{DMatrix, SymmetricEigen};
+use nalgebra::DMatrix;
 
 /// An undirected edge between two agents, as 0-based indices into the agent list.
 pub type Edge = (usize, usize);
@@ -27,11 +27,9 @@ pub fn fiedler_value(laplacian: &DMatrix<f64>) -> f64 {
     if laplacian.nrows() < 2 {
         return 0.0;
     }
-    let mut ev: Vec<f64> = SymmetricEigen::new(laplacian.clone())
-        .eigenvalues
-        .iter()
-        .copied()
-        .collect();
+    // the eigenvalues only: the same QR iterations as with the eigenvectors, bit for bit,
+    // without accumulating them
+    let mut ev: Vec<f64> = laplacian.symmetric_eigenvalues().iter().copied().collect();
     ev.sort_by(f64::total_cmp);
     // round-off can leave the zero eigenvalue of a disconnected graph at -1e-16
     ev[1].max(0.0)

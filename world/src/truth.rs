@@ -8,10 +8,14 @@ use tether_common::geometry::surface_distance;
 use tether_common::graph::{fiedler_value, is_connected, laplacian, Edge};
 use tether_common::{Circle, Params, Vec2};
 
-/// The most present agents whose Fiedler value is computed (a dense eigenvalue problem,
-/// O(N^3): 256 agents take milliseconds, 10,000 would take minutes per step). Past it the
-/// ground truth's `fiedler` is NaN, "not measured", and `connected` (a search, O(N + E))
-/// still says whether `G_n` is connected.
+mod fiedler;
+
+pub use fiedler::RESIDUAL as FIEDLER_RESIDUAL;
+
+/// The most present agents whose Fiedler value is computed densely (every eigenvalue of
+/// `L_n`, O(N^3): 256 agents take milliseconds, 10,000 would take minutes per step). Past it
+/// the value is found iteratively ([`fiedler`]: Krylov-Schur over the adjacency lists, within
+/// [`FIEDLER_RESIDUAL`] x 2 d_max of the dense value); a disconnected `G_n` has 0 either way.
 pub const FIEDLER_MAX_AGENTS: usize = 256;
 
 /// What the world knows of one configuration.
@@ -21,7 +25,7 @@ pub struct GroundTruth {
     pub sensing: Vec<Edge>,
     /// Edges of `G_n`: sensing edges no longer than `D_n`.
     pub neighbours: Vec<Edge>,
-    /// Fiedler value of `L_n` over the present agents; NaN past [`FIEDLER_MAX_AGENTS`].
+    /// Fiedler value of `L_n` over the present agents (iterative past [`FIEDLER_MAX_AGENTS`]).
     pub fiedler: f64,
     /// Whether `G_n` over the present agents is connected.
     pub connected: bool,
@@ -150,13 +154,14 @@ impl GroundTruth {
             .iter()
             .map(|&(i, j)| (pos_of[i], pos_of[j]))
             .collect();
-        // a dense eigenvalue problem, O(N^3): past the cap it is not solved
-        let fiedler = if idx.len() <= FIEDLER_MAX_AGENTS {
-            fiedler_value(&laplacian(idx.len(), &renumbered))
-        } else {
-            f64::NAN
-        };
+        // a dense eigenvalue problem, O(N^3), up to the cap; past it an iterative one
         let connected = is_connected(idx.len(), &renumbered);
+        let n = idx.len();
+        let fiedler = fiedler::cached(n, &renumbered, || match n <= FIEDLER_MAX_AGENTS {
+            true => fiedler_value(&laplacian(n, &renumbered)),
+            false if connected => fiedler::fiedler_iterative(n, &renumbered),
+            false => 0.0,
+        });
         Self {
             sensing,
             neighbours,
@@ -275,13 +280,24 @@ mod tests {
     }
 
     #[test]
-    fn a_flock_past_the_cap_is_measured_without_its_fiedler_value() {
+    fn a_flock_past_the_cap_is_measured_with_its_fiedler_value() {
         let p = Params::default();
-        let line: Vec<Vec2> = (0..2000).map(|k| Vec2::new(0.7 * k as f64, 0.0)).collect();
-        let t = GroundTruth::measure(&p, &[], &line);
-        assert!(t.fiedler.is_nan() && t.connected);
-        assert_eq!(t.neighbours.len(), 1999);
-        let small = GroundTruth::measure(&p, &[], &line[..FIEDLER_MAX_AGENTS]);
+        // a 40 x 50 grid 0.8 m apart: G_n is the grid graph, lambda_2 = 2 - 2 cos(pi / 50)
+        let grid: Vec<Vec2> = (0..2000)
+            .map(|k| Vec2::new(0.8 * (k % 50) as f64, 0.8 * (k / 50) as f64))
+            .collect();
+        let t = GroundTruth::measure(&p, &[], &grid);
+        let expect = 2.0 - 2.0 * (std::f64::consts::PI / 50.0).cos();
+        assert!(
+            t.connected && (t.fiedler - expect).abs() < 1e-9,
+            "{}",
+            t.fiedler
+        );
+        // a second grid 50 m up: disconnected, 0 as densely
+        let far: Vec<Vec2> = grid.iter().map(|&q| q + Vec2::new(0.0, 50.0)).collect();
+        let t = GroundTruth::measure(&p, &[], &[grid.clone(), far].concat());
+        assert!(!t.connected && t.fiedler == 0.0);
+        let small = GroundTruth::measure(&p, &[], &grid[..FIEDLER_MAX_AGENTS]);
         assert!(small.fiedler > 0.0);
     }
 

@@ -55,7 +55,8 @@ pub struct JoinArgs {
     /// The run to join (the world's `--run`).
     #[arg(long, value_parser = crate::args::run_name)]
     pub run: String,
-    /// How long to wait for the world's services (s, above 0, at most a day).
+    /// How long to wait for the world's services (s, above 0, at most a day); an agent the
+    /// world started waits on past it while that world lives.
     #[arg(long, default_value_t = 10.0, value_parser = crate::args::seconds)]
     pub connect_timeout: f64,
     /// Join over Zenoh, from another host: the world's `--listen` endpoint

@@ -79,7 +79,8 @@ pub struct RunArgs {
     /// How long the world waits for an agent's input in one step (ms, 1 to an hour).
     #[arg(long, default_value_t = 5000, value_parser = args::millis)]
     pub deadline_ms: u64,
-    /// How long the world waits for every agent to connect (s, above 0, at most a day).
+    /// How long the world waits for every agent to connect (s, above 0, at most a day): once
+    /// per 64 agents at the start, and again from each agent that connects.
     #[arg(long, default_value_t = 20.0, value_parser = args::seconds)]
     pub connect_timeout: f64,
     /// Processes mode: pin the world to the first CPU it may use and agent i to the

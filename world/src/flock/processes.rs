@@ -25,6 +25,7 @@ mod children;
 mod exposure;
 mod hold;
 mod paced;
+mod wait;
 
 use crate::flock::{Flock, Pipelined};
 use crate::report::{AgentFault, FaultAction, Hops, Reply};
@@ -41,6 +42,7 @@ use tether_common::ipc::{
 use tether_common::plan::{Detection, FaultKind, FaultPolicy, Injection};
 use tether_common::{AgentId, Briefing, View};
 use thiserror::Error;
+use wait::HelloWait;
 
 /// How the agent processes of a run are hosted: what `world.json` does not record, because
 /// it belongs to this machine and this sitting, not to the run.
@@ -50,7 +52,8 @@ pub struct Launch {
     pub run: String,
     /// Wait for agents started by hand instead of starting them.
     pub attach: bool,
-    /// How long the world waits for every agent to connect (and a restarted one to rejoin).
+    /// How long the world waits for every agent to connect (once per 64 agents at the
+    /// start, and again from each hello: [`wait::HelloWait`]) and a restarted one to rejoin.
     pub connect_timeout: Duration,
     /// Where `tether-agent` and `tether-leader` are (default: beside this executable).
     pub bin_dir: Option<PathBuf>,
@@ -251,7 +254,8 @@ impl Processes {
                 flock.children.spawn(id)?;
             }
         }
-        let missing = flock.await_hello(&ids, launch.connect_timeout)?;
+        let began = Instant::now();
+        let missing = flock.await_hello(&ids, HelloWait::start(launch.connect_timeout, n))?;
         if let Some(signal) = crate::signals::received() {
             return Err(StartError::Interrupted { signal });
         }
@@ -263,27 +267,24 @@ impl Processes {
             };
             return Err(StartError::NotConnected {
                 missing,
-                secs: launch.connect_timeout.as_secs_f64(),
+                secs: began.elapsed().as_secs_f64(),
                 hint,
             });
         }
         Ok(flock)
     }
 
-    /// Waits for a hello from each of `ids`, up to `timeout`, until every one that has not
-    /// said it is dead, or a stopping signal came; returns those that never came.
-    fn await_hello(
-        &mut self,
-        ids: &[AgentId],
-        timeout: Duration,
-    ) -> Result<Vec<AgentId>, StepError> {
+    /// Waits for a hello from each of `ids` as long as `wait` says (extended by each hello),
+    /// until every one that has not said it is dead, or a stopping signal came; returns
+    /// those that never came.
+    fn await_hello(&mut self, ids: &[AgentId], wait: HelloWait) -> Result<Vec<AgentId>, StepError> {
         let (link, children) = (
             self.link.as_deref().expect("the link lives until shutdown"),
             &mut self.children,
         );
         // (an attached agent counts as alive until the timeout)
         let mut alive = |id: AgentId| children.liveness(id).is_none_or(|l| l.alive);
-        let until = Instant::now() + timeout;
+        let mut until = wait.until(Instant::now());
         let mut missing = ids.to_vec();
         // in slices, so that a signal is seen within one
         while crate::signals::received().is_none() && missing.iter().any(|&id| alive(id)) {
@@ -299,6 +300,9 @@ impl Processes {
                 .filter(|(_, g)| g.input.is_none())
                 .map(|(&id, _)| id)
                 .collect();
+            if got.iter().any(|g| g.input.is_some()) {
+                until = wait.extended(until, Instant::now());
+            }
             if missing.is_empty() {
                 break;
             }
@@ -365,7 +369,7 @@ impl Processes {
         };
         let restarted = respawn.map_err(|e| e.to_string()).and_then(|()| {
             let missing = self
-                .await_hello(&[id], self.launch.connect_timeout)
+                .await_hello(&[id], HelloWait::one(self.launch.connect_timeout))
                 .map_err(|e| e.to_string())?;
             if missing.is_empty() {
                 Ok(())

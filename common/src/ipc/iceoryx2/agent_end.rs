@@ -23,6 +23,52 @@ use std::time::{Duration, Instant};
 /// How often a waiting agent checks that its world is still alive.
 pub const WORLD_CHECK: Duration = Duration::from_millis(250);
 
+/// The pid of the world that started this agent process, which the world puts in the
+/// environment of every agent it starts: past `--connect-timeout` such an agent goes on
+/// waiting for the run's services and configuration while that world lives (a world that
+/// starts 256 agents on loaded cores may take longer than any fixed timeout to serve them).
+pub const ENV_WORLD_PID: &str = "TETHER_WORLD_PID";
+
+/// The wait for the run's services and configuration: until its timeout, and past it while
+/// the world of [`ENV_WORLD_PID`] lives (checked every [`WORLD_CHECK`] at most).
+struct ConfigWait {
+    until: Instant,
+    world: Option<libc::pid_t>,
+    checked: Instant,
+    alive: bool,
+}
+
+impl ConfigWait {
+    fn new(timeout: Duration) -> Self {
+        let now = Instant::now();
+        let world = std::env::var(ENV_WORLD_PID)
+            .ok()
+            .and_then(|p| p.parse().ok());
+        Self {
+            until: now + timeout,
+            world: world.filter(|&p: &libc::pid_t| p > 0),
+            checked: now,
+            alive: true,
+        }
+    }
+
+    fn goes_on(&mut self) -> bool {
+        let now = Instant::now();
+        if now < self.until {
+            return true;
+        }
+        let Some(pid) = self.world else {
+            return false;
+        };
+        if now >= self.checked + WORLD_CHECK {
+            self.checked = now;
+            // SAFETY: kill with signal 0 only checks that the process exists.
+            self.alive = unsafe { libc::kill(pid, 0) } == 0;
+        }
+        self.alive
+    }
+}
+
 /// An agent's end of the run over iceoryx2.
 pub struct Iceoryx2Agent {
     id: AgentId,
@@ -160,18 +206,19 @@ impl AgentEnd for Iceoryx2Agent {
 
 /// Opens run `run`'s configuration service and reads the configuration. The world creates
 /// every service before it starts an agent; in attach mode a person may be early, so opening
-/// is retried (sleeping, not spinning) until `timeout`.
+/// is retried (sleeping, not spinning) until `timeout`, and past it while the world that
+/// started this process lives ([`ENV_WORLD_PID`]).
 fn fetch_config(
     node: &Node<Ipc>,
     run: &str,
     timeout: Duration,
 ) -> Result<(Topic<ConfigMsg>, RunConfig), ConnectError> {
-    let until = Instant::now() + timeout;
+    let mut wait = ConfigWait::new(timeout);
     let config_topic = loop {
         match Topic::<ConfigMsg>::open(node, CONFIG) {
             Ok(t) => break t,
             Err(e) if matches!(e.source, Iceoryx2Error::ServiceName(_)) => return Err(e.into()),
-            Err(source) if Instant::now() >= until => {
+            Err(source) if !wait.goes_on() => {
                 return Err(ConnectError::NoWorld {
                     run: run.into(),
                     source,
@@ -187,7 +234,7 @@ fn fetch_config(
         if let Some(sample) = config_in.receive()? {
             break sample;
         }
-        if Instant::now() >= until {
+        if !wait.goes_on() {
             return Err(ConnectError::NoConfig {
                 run: run.into(),
                 secs: timeout.as_secs_f64(),

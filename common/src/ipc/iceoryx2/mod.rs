@@ -22,6 +22,6 @@ pub mod private;
 pub mod service;
 pub mod world_end;
 
-pub use agent_end::{read_config, Iceoryx2Agent, WORLD_CHECK};
+pub use agent_end::{read_config, Iceoryx2Agent, ENV_WORLD_PID, WORLD_CHECK};
 pub use capacity::{check_capacity, CapacityError, MAX_PROCESS_AGENTS};
 pub use world_end::Iceoryx2World;

@@ -158,6 +158,11 @@ impl Children {
         let (path, args) = self.program(id);
         let mut cmd = Command::new(&path);
         cmd.args(&args).envs(self.env(id));
+        // past its --connect-timeout, the agent waits for the configuration while we live
+        cmd.env(
+            tether_common::ipc::iceoryx2::ENV_WORLD_PID,
+            std::process::id().to_string(),
+        );
         // Its own process group: a Ctrl-C on the terminal reaches the world only, which then
         // stops the flock in order.
         std::os::unix::process::CommandExt::process_group(&mut cmd, 0);
