@@ -5,7 +5,7 @@
 use crate::sensing::index::AgentIndex;
 use crate::sensing::Sensors;
 use tether_common::geometry::surface_distance;
-use tether_common::graph::{fiedler_value, is_connected, laplacian, Edge};
+use tether_common::graph::{is_connected, Edge};
 use tether_common::{Circle, Params, Vec2};
 
 mod fiedler;
@@ -156,12 +156,7 @@ impl GroundTruth {
             .collect();
         // a dense eigenvalue problem, O(N^3), up to the cap; past it an iterative one
         let connected = is_connected(idx.len(), &renumbered);
-        let n = idx.len();
-        let fiedler = fiedler::cached(n, &renumbered, || match n <= FIEDLER_MAX_AGENTS {
-            true => fiedler_value(&laplacian(n, &renumbered)),
-            false if connected => fiedler::fiedler_iterative(n, &renumbered),
-            false => 0.0,
-        });
+        let fiedler = fiedler::value(idx.len(), &renumbered, connected);
         Self {
             sensing,
             neighbours,
@@ -176,6 +171,7 @@ impl GroundTruth {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use tether_common::graph::{fiedler_value, laplacian};
 
     /// The ground truth as first written: every pair, every circle.
     fn brute(

@@ -127,6 +127,17 @@ thread_local! {
     static LAST: RefCell<(usize, Vec<Edge>, f64)> = const { RefCell::new((0, Vec::new(), 0.0)) };
 }
 
+/// The Fiedler value of `G_n` with `n` vertices, `edges` and whether it is `connected`:
+/// dense up to [`super::FIEDLER_MAX_AGENTS`], iterative past it, 0 if disconnected there,
+/// and the last value on this thread if the graph is the last one's ([`cached`]).
+pub fn value(n: usize, edges: &[Edge], connected: bool) -> f64 {
+    cached(n, edges, || match n <= super::FIEDLER_MAX_AGENTS {
+        true => tether_common::graph::fiedler_value(&tether_common::graph::laplacian(n, edges)),
+        false if connected => fiedler_iterative(n, edges),
+        false => 0.0,
+    })
+}
+
 /// `compute(n, edges)`, or the value it gave the last time on this thread if the graph is
 /// the same (`n` and the edges in the same order): a flock that keeps its neighbours from
 /// one step to the next has the same `L_n`, so the same value to the bit, for free.
