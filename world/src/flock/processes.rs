@@ -479,6 +479,16 @@ fn hops(id: AgentId, step: u64, sent: Option<u64>, agent_ns: [u64; 4], received_
     }
 }
 
+/// The fault of every agent of a wait the transport itself failed in.
+fn ipc_fault(e: &StepError) -> AgentFault {
+    AgentFault::new(
+        FaultKind::Ipc,
+        e.to_string(),
+        e.detected_by(),
+        FaultAction::Skip,
+    )
+}
+
 /// Whether agent `id` is alive: by `waitpid` if it is a child, else by the transport.
 fn liveness(children: &mut Children, link: &dyn WorldEnd, id: AgentId) -> Liveness {
     children.liveness(id).unwrap_or_else(|| link.liveness(id))

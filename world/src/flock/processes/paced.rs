@@ -4,11 +4,11 @@
 
 use super::Processes;
 use crate::flock::pace::Ledger;
-use crate::report::{AgentFault, FaultAction, Reply};
+use crate::report::{AgentFault, Reply};
 use std::collections::BTreeMap;
 use std::time::Instant;
 use tether_common::ipc::{Awaited, Inbox, Liveness};
-use tether_common::plan::{FaultKind, Pace};
+use tether_common::plan::Pace;
 use tether_common::AgentId;
 
 /// A paced run's clock and ledger.
@@ -77,12 +77,7 @@ impl Processes {
                     }
                 }
                 Err(e) => {
-                    let fault = AgentFault::new(
-                        FaultKind::Ipc,
-                        e.to_string(),
-                        e.detected_by(),
-                        FaultAction::Skip,
-                    );
+                    let fault = super::ipc_fault(&e);
                     answers.extend(wanted.iter().map(|&id| (id, Err(fault.clone()))));
                 }
             }

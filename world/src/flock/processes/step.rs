@@ -136,12 +136,7 @@ impl Pipelined for Processes {
         let got = match got {
             Ok(g) => g,
             Err(e) => {
-                let fault = AgentFault::new(
-                    FaultKind::Ipc,
-                    e.to_string(),
-                    e.detected_by(),
-                    FaultAction::Skip,
-                );
+                let fault = super::ipc_fault(&e);
                 self.asked = asked;
                 self.ids = ids;
                 return self.ids.iter().map(|_| Err(fault.clone())).collect();
