@@ -9,17 +9,6 @@ use std::process::Command;
 use std::time::{Duration, Instant};
 use tether_tests::netns::{Delay, NetPair, Side, AGENTS_ADDR, WORLD_ADDR};
 
-/// The pair, or `None` after printing why the test is skipped.
-fn pair(seed: u64) -> Option<NetPair> {
-    match NetPair::new(seed) {
-        Ok(p) => Some(p),
-        Err(why) => {
-            eprintln!("skipped: {why}");
-            None
-        }
-    }
-}
-
 /// An echo server on the world's end of the veth pair; its port.
 fn echo(p: &NetPair) -> u16 {
     let listener = p.within(Side::World, || {
@@ -44,7 +33,7 @@ fn echo(p: &NetPair) -> u16 {
 
 #[test]
 fn the_pair_carries_tcp_through_its_delay_in_order_and_is_gone_after_drop() {
-    let Some(p) = pair(7) else { return };
+    let Some(p) = NetPair::or_skip(7) else { return };
     let names = [
         p.name(Side::World).to_string(),
         p.name(Side::Agents).to_string(),
@@ -112,7 +101,7 @@ fn the_pair_carries_tcp_through_its_delay_in_order_and_is_gone_after_drop() {
 
 #[test]
 fn a_link_taken_down_carries_nothing_until_it_is_up_again() {
-    let Some(p) = pair(8) else { return };
+    let Some(p) = NetPair::or_skip(8) else { return };
     let port = echo(&p);
     let world = SocketAddr::from((WORLD_ADDR, port));
     let ping = |limit: Duration| {

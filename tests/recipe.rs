@@ -61,9 +61,8 @@ fn succeeds(mut c: Child, dir: &Path, log: &str) {
 
 #[test]
 fn the_readmes_two_host_recipe_runs_as_written_across_two_namespaces() {
-    let p = match NetPair::new(31) {
-        Ok(p) => p,
-        Err(why) => return eprintln!("skipped: {why}"),
+    let Some(p) = NetPair::or_skip(31) else {
+        return;
     };
     let t = TempRun::new("recipe");
     let blocks = recipe();

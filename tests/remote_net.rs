@@ -6,7 +6,6 @@
 //! namespaces cannot be made, each test prints why and passes as skipped.
 
 use serde_json::Value;
-use std::net::TcpListener;
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 use tether_tests::netns::{NetPair, Side, WORLD_ADDR};
@@ -14,24 +13,6 @@ use tether_tests::{
     agent_cmd, leader_cmd, outcome, summary, trajectory, trajectory_bytes, wait_for_exit,
     wait_for_lines, TempRun,
 };
-
-/// The pair, or `None` after printing why the test is skipped (no network namespaces here:
-/// no CAP_NET_ADMIN, or no `ip`).
-fn pair(seed: u64) -> Option<NetPair> {
-    NetPair::new(seed)
-        .map_err(|why| eprintln!("skipped: {why}"))
-        .ok()
-}
-
-/// A free port on the world's end of the veth pair (bound, then released for the world).
-fn world_port(p: &NetPair) -> u16 {
-    p.within(Side::World, || {
-        TcpListener::bind((WORLD_ADDR, 0))
-            .and_then(|l| l.local_addr())
-            .expect("a free port on the world's address")
-            .port()
-    })
-}
 
 /// Starts agent `id` of `n` (the leader when `id == n`) inside the agents' namespace,
 /// connecting over Zenoh to `endpoint`.
@@ -58,10 +39,12 @@ fn local_agent(t: &TempRun, id: u32) -> Child {
 
 #[test]
 fn remote_agents_behind_a_delayed_link_reach_with_the_in_process_trajectory() {
-    let Some(p) = pair(13) else { return };
+    let Some(p) = NetPair::or_skip(13) else {
+        return;
+    };
     let t = TempRun::new("netdelay");
     let (preset, n) = ("ch2-open", 5);
-    let port = world_port(&p);
+    let port = p.world_port();
     let out = t.join("zenoh");
     let world = t
         .world(preset)
@@ -117,10 +100,12 @@ fn remote_agents_behind_a_delayed_link_reach_with_the_in_process_trajectory() {
 
 #[test]
 fn an_agent_whose_link_goes_down_mid_run_is_detected_and_removed() {
-    let Some(p) = pair(14) else { return };
+    let Some(p) = NetPair::or_skip(14) else {
+        return;
+    };
     let t = TempRun::new("netdown");
     let (preset, n, lost) = ("fig3-13", 5u32, 2u32);
-    let port = world_port(&p);
+    let port = p.world_port();
     let out = t.join("r");
     let world = t
         .world(preset)

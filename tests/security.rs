@@ -19,7 +19,6 @@
 //! why and passes as skipped; CI runs as root.
 
 use serde_json::Value;
-use std::net::TcpListener;
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use tether_tests::netns::{NetPair, Side, WORLD_ADDR};
@@ -27,22 +26,6 @@ use tether_tests::{
     agent_cmd, bin, json, leader_cmd, stderr, summary, trajectory_bytes, wait_for_lines, TempRun,
     WorldCmd,
 };
-
-fn pair(seed: u64) -> Option<NetPair> {
-    NetPair::new(seed)
-        .map_err(|why| eprintln!("skipped: {why}"))
-        .ok()
-}
-
-/// A free port on the world's end of the veth pair.
-fn world_port(p: &NetPair) -> u16 {
-    p.within(Side::World, || {
-        TcpListener::bind((WORLD_ADDR, 0))
-            .and_then(|l| l.local_addr())
-            .expect("a free port on the world's address")
-            .port()
-    })
-}
 
 /// fig3-13 in attach mode with every agent over Zenoh at `endpoint`, agent 1 stalling 3 s
 /// at step 40 (within the deadline: the trajectory is the fault-free one) so that the
@@ -157,7 +140,9 @@ fn assert_untouched(t: &TempRun, out: &Path) -> Value {
 
 #[test]
 fn every_attack_of_an_outsider_on_an_mtls_world_is_refused() {
-    let Some(p) = pair(30) else { return };
+    let Some(p) = NetPair::or_skip(30) else {
+        return;
+    };
     let t = TempRun::new("mtls");
     let keys = t.join("keys");
     // six agents' bundles: agent-6 is the keystore's, but not the run's
@@ -165,7 +150,7 @@ fn every_attack_of_an_outsider_on_an_mtls_world_is_refused() {
         .arg(&keys)
         .args(["--agents", "6", "--host", &WORLD_ADDR.to_string()])
         .succeeds();
-    let endpoint = format!("tls/{WORLD_ADDR}:{}", world_port(&p));
+    let endpoint = format!("tls/{WORLD_ADDR}:{}", p.world_port());
     let out = t.join("run");
     let keys_flag = keys.display().to_string();
     let w = world(&p, &t, &out, &endpoint, &["--keys", &keys_flag]);
@@ -263,9 +248,11 @@ fn every_attack_of_an_outsider_on_an_mtls_world_is_refused() {
 
 #[test]
 fn without_mutual_tls_forged_and_garbage_messages_are_refused_and_counted() {
-    let Some(p) = pair(31) else { return };
+    let Some(p) = NetPair::or_skip(31) else {
+        return;
+    };
     let t = TempRun::new("plain");
-    let endpoint = format!("tcp/{WORLD_ADDR}:{}", world_port(&p));
+    let endpoint = format!("tcp/{WORLD_ADDR}:{}", p.world_port());
     let out = t.join("run");
     let w = world(&p, &t, &out, &endpoint, &["--insecure"]);
     let a = agents(&p, &t, &endpoint, None);
@@ -305,9 +292,11 @@ fn without_mutual_tls_forged_and_garbage_messages_are_refused_and_counted() {
 
 #[test]
 fn listening_beyond_loopback_without_mutual_tls_needs_insecure() {
-    let Some(p) = pair(32) else { return };
+    let Some(p) = NetPair::or_skip(32) else {
+        return;
+    };
     let t = TempRun::new("exposed");
-    let port = world_port(&p);
+    let port = p.world_port();
     for endpoint in [
         format!("tcp/{WORLD_ADDR}:{port}"),
         format!("tls/{WORLD_ADDR}:{port}"),

@@ -99,6 +99,24 @@ fn enter(file: &File) -> std::io::Result<()> {
 }
 
 impl NetPair {
+    /// The pair, or `None` after printing why the test is skipped (no network namespaces
+    /// here: not root, or no `ip`).
+    pub fn or_skip(seed: u64) -> Option<Self> {
+        Self::new(seed)
+            .map_err(|why| eprintln!("skipped: {why}"))
+            .ok()
+    }
+
+    /// A free port on the world's end of the pair (bound, then released for the world).
+    pub fn world_port(&self) -> u16 {
+        self.within(Side::World, || {
+            TcpListener::bind((WORLD_ADDR, 0))
+                .and_then(|l| l.local_addr())
+                .expect("a free port on the world's address")
+                .port()
+        })
+    }
+
     /// Makes the pair (names `tz<pid>n<k>w` and `...a`, so that parallel tests and
     /// processes never share one), or says why it cannot. `seed` seeds the relay's delays.
     pub fn new(seed: u64) -> Result<Self, String> {
