@@ -70,8 +70,9 @@ fn main() {
     let setups: u64 = counts.iter().map(|c| c.setups).sum();
     let scp: u32 = counts.iter().map(|c| c.scp).sum();
     let dj = counts.iter().map(|c| c.dj.abs()).fold(0.0, f64::max);
+    let loss = counts.iter().map(|c| c.dj).fold(0.0, f64::max);
     println!(
-        "{path}: {n} problems, µs p50 {:.1} p90 {:.1} p99 {:.1} max {:.1}; setups {setups} of {scp} subproblems; max |J - J recorded| {dj:.3e}",
+        "{path}: {n} problems, µs p50 {:.1} p90 {:.1} p99 {:.1} max {:.1}; setups {setups} of {scp} subproblems; max |J - J recorded| {dj:.3e}, worst loss {loss:.3e}",
         at(0.5), at(0.9), at(0.99), at(1.0)
     );
     let mean = |share: &[usize], f: &dyn Fn(usize) -> f64| {

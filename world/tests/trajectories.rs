@@ -14,7 +14,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "fig3-12",
         "simultaneous",
         "mpc",
-        "24cdab70f7cc41a0f82129083d9b4365d1cffa777a9aae8cc689e844d910251b",
+        "727499cbb09ebd9e41a44c83a09c1e5f575417dfe0c57bc93bcd082ccca7e605",
     ),
     (
         "fig3-12",
@@ -26,7 +26,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "fig3-12",
         "sequential",
         "mpc",
-        "2805b3e53ecdb2a42fabd16c73f32dac39b4df522b643e2b7d645ffe9b7b0478",
+        "efb3af0d204a55a1aa9ed92d8aeeb619d39a3273970ffe3d2523f19d534e238f",
     ),
     (
         "fig3-12",
@@ -38,7 +38,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "fig3-13",
         "simultaneous",
         "mpc",
-        "6ed7f4ed635c3e023ea88421ad6d53d2ec0faa5d41f774b3ae771b61ac91e85c",
+        "a11dab5c6bb87f040dcbee0ebec4e67c2053d23aba6e3ea4a833b507e6a13743",
     ),
     (
         "fig3-13",
@@ -50,7 +50,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "fig3-13",
         "sequential",
         "mpc",
-        "9933b36590bc2a9ae23d6a6e4b2a04a94bd7cd8624f7fe6d3c0ab1660e720aaf",
+        "14f75a463196c3bf6b3df59c3ee0b23bab30cfe195ec9499e235070645431997",
     ),
     (
         "fig3-13",
@@ -62,7 +62,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "fig3-14",
         "simultaneous",
         "mpc",
-        "652a33e43e2f865facfdfbc8e0c460fbcc632210170716de7bad9baa8c6e9996",
+        "464bb80e4dcdf597bb43b07c30df6eb2adbf49217f53ca73c250adf7c9350279",
     ),
     (
         "fig3-14",
@@ -74,7 +74,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "fig3-14",
         "sequential",
         "mpc",
-        "419ed5ba6c2905869247107f0560d69132c9e8f1d87867727814365a7ace3d9b",
+        "6c16d7ef02019f39fc9589a8248b50b2368f72d859c440262c180352df015459",
     ),
     (
         "fig3-14",
@@ -86,7 +86,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "ch2-open",
         "simultaneous",
         "mpc",
-        "3b316b61296db29e1fd3ea9175ddac74ee8d43cef504f12242a5dbbff65ad14d",
+        "1b17d94c15aa5b550de13c0d9b0204c19e9b74c795bd5ba5853d34345d79ab6c",
     ),
     (
         "ch2-open",
@@ -98,7 +98,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "ch2-open",
         "sequential",
         "mpc",
-        "040827f6d77ea63e577e756033f6ea9e11aa415c2e22f331ab161167cc20e70b",
+        "4cd0767607dc94a02e1a02c8efbf7caadc892f6f15c52c0f333ce5f51cc1f969",
     ),
     (
         "ch2-open",
@@ -110,7 +110,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "open-wide",
         "simultaneous",
         "mpc",
-        "52961be3bd8084f7ba1f8eed0abcf1f304e47c11e4b0ec00b29bd34a544fc926",
+        "0373f14b3ff10eb5e970372dcbcafb0b14d037d9bea28b181f9e36ac173d2306",
     ),
     (
         "open-wide",
@@ -122,7 +122,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "open-wide",
         "sequential",
         "mpc",
-        "34b5259bcb8d18124d92b45524d1e3b99f3d443db91f7a904326591286f183ef",
+        "9e1ab715cbdd0644b5de01adcb7ab32e0a28ff436121853e5bd88c166a66f038",
     ),
     (
         "open-wide",

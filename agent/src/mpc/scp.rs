@@ -155,7 +155,9 @@ impl Mpc {
 
     /// The SCP loop from `best`: each convex subproblem within the trust radius, its
     /// solution accepted (into `best`) only when it is safe and lowers the merit; the
-    /// radius grows on acceptance and shrinks otherwise.
+    /// radius grows on an acceptance that used `trust_growth_share` of it and shrinks on a
+    /// rejection. Converged when a step moves less than `step_tolerance`, or an accepted
+    /// one lowers the merit by less than `decrease_tolerance` of it or `decrease_floor`.
     fn descend(&mut self, step: &Step, best: &mut Iterate) -> Ended {
         let s = step.s;
         let h = step.problem.stages.len();
@@ -205,7 +207,8 @@ impl Mpc {
             let (m, c, tt) = step.merit(&candidate, &controls);
             let safe = step.soft || here.violation(&Problem::positions(&candidate)) <= accept_tol;
             if safe && m < best.merit {
-                let decrease = (best.merit - m) / best.merit.abs().max(1e-12);
+                let decrease = best.merit - m;
+                let relative = decrease / best.merit.abs().max(1e-12);
                 *best = Iterate {
                     inputs: candidate,
                     controls,
@@ -214,8 +217,10 @@ impl Mpc {
                     terms: tt,
                 };
                 ended.accepted_in = std::mem::replace(&mut at_current, step.safe_set(&best.inputs));
-                rho = (2.0 * rho).min(2.0 * s.max_step);
-                if decrease < s.decrease_tolerance {
+                if moved >= s.trust_growth_share * rho {
+                    rho = (2.0 * rho).min(2.0 * s.max_step);
+                }
+                if relative < s.decrease_tolerance || decrease < s.decrease_floor {
                     ended.status = SolveStatus::Solved;
                     break;
                 }

@@ -18,9 +18,16 @@ pub struct SolverSettings {
     pub max_step: f64,
     /// Half-width of the initial trust-region box on the input (m). Small, because the step
     /// starts from the last plan, usually close, and a small box leaves more rows out of the
-    /// subproblem (`prune_to_trust_region`); it doubles on every accepted step. Default
-    /// 0.025.
+    /// subproblem (`prune_to_trust_region`); it doubles on an accepted step that used
+    /// `trust_growth_share` of it. Default 0.025.
     pub trust_radius: f64,
+    /// The trust region doubles on an accepted step that moved the input by at least this
+    /// share of its radius, and stays as it is after a shorter one: a step well inside the
+    /// box was not held back by it, and a larger box only brings back rows the pruning left
+    /// out, a new sparsity pattern (a Clarabel setup) and, near the optimum, a zigzag of
+    /// rejected steps. 0 doubles it on every accepted step (before issue 34). From 0 to 1.
+    /// Default 0.5.
+    pub trust_growth_share: f64,
     /// The trust region stops shrinking here: the SCP ends (m). Default 1e-7.
     pub min_trust_radius: f64,
     /// Largest number of SCP iterations (convex subproblems) per solve; reaching it gives
@@ -32,6 +39,11 @@ pub struct SolverSettings {
     /// The SCP has converged when an accepted step lowers the true cost by less than this
     /// fraction of it. Default 1e-6.
     pub decrease_tolerance: f64,
+    /// The SCP has also converged when an accepted step lowers the merit by less than this,
+    /// whatever the merit: near `J = 0` a fraction of it asks for decreases no trust region
+    /// reaches, and the SCP zigzags to its iteration limit. Below 1e-8 in all (the oracle's
+    /// `resolve` bound). 0 turns it off. Default 1e-10.
+    pub decrease_floor: f64,
     /// Every hard limit is tightened by this much in the solver (m), so that Clarabel's own
     /// tolerance never shows up as a violation on the ground truth. Default 1e-6.
     pub constraint_backoff: f64,
@@ -70,10 +82,12 @@ impl Default for SolverSettings {
         Self {
             max_step: 0.25,
             trust_radius: 0.025,
+            trust_growth_share: 0.5,
             min_trust_radius: 1e-7,
             max_iterations: 20,
             step_tolerance: 1e-6,
             decrease_tolerance: 1e-6,
+            decrease_floor: 1e-10,
             constraint_backoff: 1e-6,
             relevance_margin: 0.01,
             soft_penalty: 1e4,
@@ -128,6 +142,14 @@ pub enum SettingsError {
         /// `trust_radius`.
         start: f64,
     },
+    /// A share that must be from 0 to 1.
+    #[error("solver.{field} = {value} must be from 0 to 1")]
+    Share {
+        /// The setting.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+    },
     /// Clarabel's tolerance at 1 or more accepts anything.
     #[error("solver.clarabel_tolerance = {0} must be below 1")]
     Tolerance(f64),
@@ -151,6 +173,7 @@ impl SolverSettings {
             }
         }
         for (field, value) in [
+            ("decrease_floor", self.decrease_floor),
             ("constraint_backoff", self.constraint_backoff),
             ("relevance_margin", self.relevance_margin),
         ] {
@@ -165,6 +188,12 @@ impl SolverSettings {
             if !(1..=MAX_SOLVER_ITERATIONS).contains(&value) {
                 return Err(SettingsError::Iterations { field, value });
             }
+        }
+        if !(0.0..=1.0).contains(&self.trust_growth_share) {
+            return Err(SettingsError::Share {
+                field: "trust_growth_share",
+                value: self.trust_growth_share,
+            });
         }
         if self.min_trust_radius >= self.trust_radius {
             return Err(SettingsError::TrustRadii {
@@ -194,6 +223,14 @@ mod tests {
         assert_eq!(
             bad(|s| s.trust_radius = -1.0).to_string(),
             "solver.trust_radius = -1 must be a positive finite number"
+        );
+        assert_eq!(
+            bad(|s| s.trust_growth_share = 1.5).to_string(),
+            "solver.trust_growth_share = 1.5 must be from 0 to 1"
+        );
+        assert_eq!(
+            bad(|s| s.decrease_floor = f64::NAN).to_string(),
+            "solver.decrease_floor = NaN must be a finite number, 0 or more"
         );
         assert_eq!(
             bad(|s| s.max_iterations = 0),
