@@ -158,7 +158,7 @@ fn every_attack_of_an_outsider_on_an_mtls_world_is_refused() {
     let bundle = |id: u32| keys.join(format!("agent-{id}")).display().to_string();
     // before the agents: a peer with the CA but no certificate, and agent 6 of the keystore.
     // The agents start once they are done: 128 MB of flood through TLS while five agents
-    // join kept the world's Zenoh threads from the leader's link for over its 1 s lease
+    // join kept the world's Zenoh threads from the leader's link for over its lease (then 1 s)
     // twice in about ten runs on 2 busy cores (the leader recorded `dead` by liveliness at
     // step 0), a load no access control removes (see docs/guide/security.md).
     let nobody = outsider(&p, t.name(), &endpoint, 3000, &["--ca", &ca]);

@@ -24,7 +24,7 @@ const VERSION_OVERRIDE: &str = "TETHER_ZENOH_TEST_PROTOCOL";
 
 /// The runs of this file go one at a time. Each is a world and five or six agents with
 /// Zenoh's threads; with eight of them at once on 2 cores, one TLS run lost an agent at step
-/// 0 (it exited with status 1; most likely its link starved past the 1 s lease, which is
+/// 0 (it exited with status 1; most likely its link starved past the lease, then 1 s, which is
 /// what the lease is for, not what these tests test).
 fn one_at_a_time() -> std::sync::MutexGuard<'static, ()> {
     static RUNS: std::sync::Mutex<()> = std::sync::Mutex::new(());

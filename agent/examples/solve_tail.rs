@@ -5,7 +5,10 @@
 //! Clarabel iterations, new Clarabel setups and time of the middle 20 %, the slowest 5 %
 //! and 1 %, and the slowest problems one by one.
 //!
-//! `cargo run --release --workspace --example solve_tail -- FILE [REPEATS]`
+//! `cargo build --release --workspace --examples`, then
+//! `./target/release/examples/solve_tail FILE [REPEATS] [SETTINGS]`, with SETTINGS the
+//! solver settings as JSON (`SolverSettings`; missing fields take their default), e.g.
+//! `'{"trust_growth_share":0,"decrease_floor":0}'` for the SCP before issue 34.
 
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -26,7 +29,11 @@ struct Counts {
 }
 
 /// Each line's fastest time (µs) over `repeats` and its counts.
-fn measure(lines: &[ProblemLine], repeats: usize) -> (Vec<f64>, Vec<Counts>) {
+fn measure(
+    lines: &[ProblemLine],
+    repeats: usize,
+    settings: &SolverSettings,
+) -> (Vec<f64>, Vec<Counts>) {
     let mut best = vec![f64::INFINITY; lines.len()];
     let mut counts = vec![Counts::default(); lines.len()];
     for _ in 0..repeats {
@@ -34,7 +41,7 @@ fn measure(lines: &[ProblemLine], repeats: usize) -> (Vec<f64>, Vec<Counts>) {
         for (i, line) in lines.iter().enumerate() {
             let (mpc, last) = solvers
                 .entry(line.agent)
-                .or_insert_with(|| (Mpc::new(SolverSettings::default()), None));
+                .or_insert_with(|| (Mpc::new(settings.clone()), None));
             let previous = last.filter(|(k, _)| k + 1 == line.step).map(|(_, u)| u);
             let setups = mpc.solver_reuse().0;
             let started = Instant::now();
@@ -54,15 +61,20 @@ fn measure(lines: &[ProblemLine], repeats: usize) -> (Vec<f64>, Vec<Counts>) {
 
 fn main() {
     let mut args = std::env::args().skip(1);
-    let path = args.next().expect("usage: solve_tail FILE [REPEATS]");
+    let path = args
+        .next()
+        .expect("usage: solve_tail FILE [REPEATS] [SETTINGS]");
     let repeats: usize = args.next().map_or(5, |r| r.parse().expect("REPEATS"));
+    let settings: SolverSettings = args.next().map_or_else(SolverSettings::default, |j| {
+        serde_json::from_str(&j).expect("SETTINGS")
+    });
     let text = std::fs::read_to_string(&path).expect("the dump");
     let lines: Vec<ProblemLine> = text
         .lines()
         .filter(|l| !l.trim().is_empty())
         .map(|l| serde_json::from_str(l).expect("a problem line"))
         .collect();
-    let (best, counts) = measure(&lines, repeats);
+    let (best, counts) = measure(&lines, repeats, &settings);
     let mut order: Vec<usize> = (0..lines.len()).collect();
     order.sort_by(|&a, &b| best[a].total_cmp(&best[b]));
     let n = order.len();

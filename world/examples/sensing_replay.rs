@@ -2,7 +2,8 @@
 //! positions of each of its steps through the ground truth and every agent's view, as the
 //! world does per step (the circles near each agent found once for both), `REPEATS` times. Prints the p50 over the steps of the best repeat.
 //!
-//! `cargo run --release -p tether-world --example sensing_replay -- [PRESET] [REPEATS] [FILE]`
+//! `cargo build --release --workspace --examples`, then
+//! `./target/release/examples/sensing_replay [PRESET] [REPEATS] [FILE]`
 //! (defaults: `fig3-13`, 9). With `FILE`, the positions are read from it if it exists (one
 //! line per step, `x y` per agent), else written to it after the run: the run is then done
 //! once only. Under `valgrind --tool=callgrind --toggle-collect='sensing_replay::replay'` it

@@ -460,7 +460,7 @@ impl Processes {
         for id in 1..=link.agents() as AgentId {
             let _ = link.send_stop(id);
         }
-        self.children.reap(Duration::from_secs(2));
+        self.children.reap(wait::stop_grace(link.agents()));
         link.close();
         if let Some(cpus) = self.unpin.take() {
             affinity::pin_to(&cpus);

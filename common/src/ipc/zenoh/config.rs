@@ -1,6 +1,6 @@
 //! The Zenoh configuration of both ends, built in code: peer mode, explicit endpoints (the
 //! world listens, an agent listens on none and connects to the world), multicast scouting
-//! off, and a lease of [`LEASE_MS`] so a frozen peer is given up within about a second.
+//! off, and a lease of [`LEASE_MS`] so a frozen peer is given up within a few seconds.
 //! `--zenoh-config FILE` gives the base instead of Zenoh's defaults (for TLS,
 //! authentication, access control); the settings above are then set over it. With a
 //! keystore bundle (`--keys`), the link is mutual TLS with the bundle's certificate, and
@@ -13,8 +13,12 @@ use thiserror::Error;
 use zenoh::Config;
 
 /// The lease of every Zenoh link of a run (ms): a peer that sends nothing for this long (a
-/// frozen process, a cut cable) is closed, and its liveliness tokens go with it.
-pub const LEASE_MS: u64 = 1000;
+/// frozen process, a cut cable) is closed, and its liveliness tokens go with it. 3 s, not
+/// less: with 1 s, a flood of refused messages from a peer holding a keystore certificate
+/// (tests/security.rs) kept the world's Zenoh threads from a good link past the lease in
+/// about one run in four on 2 busy cores, and the run lost that agent. A dead process is
+/// seen sooner, by its closed socket; a live but late agent by the step deadline.
+pub const LEASE_MS: u64 = 3000;
 
 /// Where one end of a run meets the other over Zenoh.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -186,7 +190,7 @@ mod tests {
         assert_eq!(get(&a, "connect/endpoints"), r#"["tcp/127.0.0.1:7447"]"#);
         for c in [&w, &a] {
             assert_eq!(get(c, "scouting/multicast/enabled"), "false");
-            assert_eq!(get(c, "transport/link/tx/lease"), "1000");
+            assert_eq!(get(c, "transport/link/tx/lease"), "3000");
         }
     }
 

@@ -2,6 +2,7 @@
 //! grows with N (every agent process builds its controller on the same cores, so on a loaded
 //! machine the last hello comes later the more there are), and every hello that comes
 //! extends it, so that a flock still connecting is never cut off while a stalled one is.
+//! The wait for the agents to exit at the end ([`stop_grace`]) grows with N the same way.
 
 use std::time::{Duration, Instant};
 
@@ -46,6 +47,14 @@ impl HelloWait {
     }
 }
 
+/// How long the agents of a run of `agents` are given to exit once told to stop, before
+/// those still running are killed: 2 s per [`AGENTS_PER_TIMEOUT`] agents (256 processes
+/// leaving on 2 cores take more than the 2 s that 64 do).
+pub(super) fn stop_grace(agents: usize) -> Duration {
+    let blocks = agents.div_ceil(AGENTS_PER_TIMEOUT).max(1) as u32;
+    Duration::from_secs(2).saturating_mul(blocks)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -63,5 +72,12 @@ mod tests {
         assert_eq!(w.extended(until, began), until);
         let later = began + Duration::from_secs(15);
         assert_eq!(w.extended(until, later), later + t);
+    }
+
+    #[test]
+    fn the_stop_grace_grows_with_n() {
+        assert_eq!(stop_grace(5), Duration::from_secs(2));
+        assert_eq!(stop_grace(64), Duration::from_secs(2));
+        assert_eq!(stop_grace(256), Duration::from_secs(8));
     }
 }
