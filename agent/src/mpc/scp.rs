@@ -162,6 +162,13 @@ impl Mpc {
         let s = step.s;
         let h = step.problem.stages.len();
         let accept_tol = (0.5 * s.constraint_backoff).max(1e-9);
+        // the point mass's growth rule and floor; a body doubles on every accepted step and
+        // has no floor (`SolverSettings::trust_growth_share`)
+        let (growth, floor) = if step.problem.motion.is_single() {
+            (s.trust_growth_share, s.decrease_floor)
+        } else {
+            (0.0, 0.0)
+        };
         let mut rho = s.trust_radius;
         let mut ended = Ended {
             status: SolveStatus::IterationLimit,
@@ -217,10 +224,10 @@ impl Mpc {
                     terms: tt,
                 };
                 ended.accepted_in = std::mem::replace(&mut at_current, step.safe_set(&best.inputs));
-                if moved >= s.trust_growth_share * rho {
+                if moved >= growth * rho {
                     rho = (2.0 * rho).min(2.0 * s.max_step);
                 }
-                if relative < s.decrease_tolerance || decrease < s.decrease_floor {
+                if relative < s.decrease_tolerance || decrease < floor {
                     ended.status = SolveStatus::Solved;
                     break;
                 }

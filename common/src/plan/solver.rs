@@ -26,7 +26,9 @@ pub struct SolverSettings {
     /// box was not held back by it, and a larger box only brings back rows the pruning left
     /// out, a new sparsity pattern (a Clarabel setup) and, near the optimum, a zigzag of
     /// rejected steps. 0 doubles it on every accepted step (before issue 34). From 0 to 1.
-    /// Default 0.5.
+    /// The point mass only: under a body (double integrator, unicycle) the trust region
+    /// doubles on every accepted step, as before, because there the rule lost up to 1.5e-4
+    /// of J on a fig3-14 dump and fig3-14's outcome flipped. Default 0.5.
     pub trust_growth_share: f64,
     /// The trust region stops shrinking here: the SCP ends (m). Default 1e-7.
     pub min_trust_radius: f64,
@@ -42,7 +44,8 @@ pub struct SolverSettings {
     /// The SCP has also converged when an accepted step lowers the merit by less than this,
     /// whatever the merit: near `J = 0` a fraction of it asks for decreases no trust region
     /// reaches, and the SCP zigzags to its iteration limit. Below 1e-8 in all (the oracle's
-    /// `resolve` bound). 0 turns it off. Default 1e-10.
+    /// `resolve` bound). 0 turns it off. The point mass only, as `trust_growth_share`.
+    /// Default 1e-10.
     pub decrease_floor: f64,
     /// Every hard limit is tightened by this much in the solver (m), so that Clarabel's own
     /// tolerance never shows up as a violation on the ground truth. Default 1e-6.
