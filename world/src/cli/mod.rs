@@ -1,12 +1,14 @@
 //! The `tether-world` command line.
 
 mod bench;
+mod figures;
 mod flags;
 mod reference;
 mod run;
 mod run_args;
 
 pub use bench::BenchArgs;
+pub use figures::FiguresArgs;
 pub use run::run;
 pub use run_args::RunArgs;
 
@@ -149,6 +151,11 @@ pub enum Command {
         #[arg(long, value_name = "AXES", value_delimiter = ',')]
         group: Option<Vec<String>>,
     },
+    /// Regenerate the figures of the results page (docs/figures/): each by the `run`,
+    /// `draw` or `sweep` and `plot-sweep` command that makes it (`--list` prints them), into
+    /// `DIR/<source>/`, gathered as `DIR/figures/<name>.svg`. Run from the workspace's top
+    /// folder (the sweeps are world/sweeps/*.toml).
+    Figures(FiguresArgs),
     /// Make or grow the keystore of runs over Zenoh with mutual TLS: a certificate authority,
     /// the world's certificate and one per agent id, each in a bundle folder an end takes
     /// with --keys.
@@ -274,6 +281,7 @@ fn dispatch(command: Command) -> Result<i32, String> {
             }
             Ok(0)
         }
+        Command::Figures(args) => figures::figures(&args),
         Command::Pong { run, zenoh } => pong(&run, zenoh.as_deref()).map(|()| 0),
         Command::Bench(args) => bench::bench(&args).map(|()| 0),
         Command::Resolve {

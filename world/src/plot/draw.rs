@@ -93,7 +93,18 @@ pub(super) fn colour_map(ids: impl Iterator<Item = u32>, leader: u32) -> BTreeMa
         .collect()
 }
 
-/// Draws into an SVG string, then writes it to `path` (so that a failed drawing leaves no file).
+/// The comment every SVG tether writes carries as its second line, after the opening
+/// `<svg ...>` tag: what tells a figure tether may replace (`figures --into`) from any other.
+pub const MARKER: &str = "<!-- made by tether-world -->";
+
+/// Whether `svg` is an SVG tether wrote: its second line is [`MARKER`].
+pub fn marked(svg: &str) -> bool {
+    let mut lines = svg.lines();
+    lines.next().is_some_and(|l| l.starts_with("<svg")) && lines.next() == Some(MARKER)
+}
+
+/// Draws into an SVG string, then writes it to `path` (so that a failed drawing leaves no
+/// file), with [`MARKER`] after the opening tag.
 pub(super) fn render(
     path: &Path,
     size: (u32, u32),
@@ -106,6 +117,8 @@ pub(super) fn render(
         draw(&root).map_err(|e| PlotError::new(path, format!("cannot draw: {e}")))?;
         root.present().map_err(|e| PlotError::new(path, e))?;
     }
+    let opened = svg.find('>').map_or(0, |i| i + 1);
+    svg.insert_str(opened, &format!("\n{MARKER}"));
     crate::output::write_file("figure", path, svg.as_bytes())
         .map_err(|e| PlotError::new(path, format!("cannot write: {e}")))
 }

@@ -16,7 +16,8 @@
 //!
 //! Maps keep an equal scale on both axes: the picture's pixel size follows the data's extent.
 //! Long runs are decimated (at most 2000 points per line) so that files stay small.
-//! Non-finite values are skipped; empty inputs give a picture that says so.
+//! Non-finite values are skipped; empty inputs give a picture that says so. Every SVG carries
+//! [`MARKER`] as its second line ([`marked`]).
 
 mod any_sweep;
 mod bodies;
@@ -36,7 +37,7 @@ mod sweep;
 #[cfg(test)]
 mod tests;
 
-pub use draw::PlotError;
+pub use draw::{marked, PlotError, MARKER};
 pub use fiedler::fiedler;
 pub use figures::{frames, run_plots, scene, AgentAt, Broken, Frame, Scene};
 pub use initial::initial_state;
