@@ -17,9 +17,10 @@ fn images_of(page: &Path) -> BTreeSet<String> {
     let text = std::fs::read_to_string(page).unwrap_or_else(|e| panic!("{}: {e}", page.display()));
     let mut found = BTreeSet::new();
     for (i, _) in text.match_indices("](") {
-        if !text[..i]
+        // an image: `![` earlier on the same line
+        if text[..i]
             .rfind("![")
-            .is_some_and(|b| !text[b..i].contains('\n'))
+            .is_none_or(|b| text[b..i].contains('\n'))
         {
             continue;
         }

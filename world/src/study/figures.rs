@@ -5,7 +5,7 @@
 //! `docs/figures/`. [`place`] copies a figure, replacing only a file tether wrote.
 
 use crate::output::OutputError;
-use crate::study::sweep::PlanError;
+use crate::study::sweep::{CaseError, ReadSweepError};
 use std::collections::BTreeSet;
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
@@ -202,16 +202,28 @@ impl Source {
     }
 
     /// Its rough cost; a sweep's case count is read from its file.
-    pub fn cost(&self) -> Result<Cost, PlanError> {
+    pub fn cost(&self) -> Result<Cost, CostError> {
         match self.make {
             Make::Run { seconds, .. } => Ok(Cost::Seconds(seconds)),
             Make::Draw(_) => Ok(Cost::Seconds(1)),
             Make::Sweep { file, .. } => {
                 let read = crate::study::sweep::read(Path::new(file))?;
-                Ok(Cost::Cases(crate::study::sweep::cases(&read, file)?.len()))
+                let cases = crate::study::sweep::cases(&read, file).map_err(Box::new)?;
+                Ok(Cost::Cases(cases.len()))
             }
         }
     }
+}
+
+/// Why a sweep's case count is not known.
+#[derive(Debug, Error)]
+pub enum CostError {
+    /// The sweep file cannot be read.
+    #[error(transparent)]
+    Read(#[from] ReadSweepError),
+    /// Its cases cannot be made.
+    #[error(transparent)]
+    Cases(#[from] Box<CaseError>),
 }
 
 /// Why `figures --only` was refused.
