@@ -188,3 +188,32 @@ fn every_subcommand_has_help() {
         assert!(stdout(&o).contains(flag), "run --help lists {flag}");
     }
 }
+
+/// Output piped into a reader that is gone (`tether-world cli-reference | head -1`): the
+/// command ends as it would, without a panic on the closed pipe.
+#[test]
+fn a_closed_standard_output_is_not_a_panic() {
+    use std::io::Read;
+    for args in [
+        vec!["cli-reference"],
+        vec!["figures", "--list"],
+        vec!["validate", "fig3-13", "fig3-14"],
+    ] {
+        let mut cmd = WorldCmd::new(&args).command();
+        cmd.stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped());
+        let mut child = cmd.spawn().expect("tether-world starts");
+        // the reader goes before the command can write: every write meets a closed pipe
+        drop(child.stdout.take());
+        let mut err = String::new();
+        child
+            .stderr
+            .take()
+            .expect("stderr")
+            .read_to_string(&mut err)
+            .expect("stderr read");
+        let status = child.wait().expect("tether-world ends");
+        assert_no_panic(&err, &format!("{args:?} into a closed pipe"));
+        assert_eq!(status.code(), Some(0), "{args:?}: {err}");
+    }
+}

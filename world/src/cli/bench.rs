@@ -120,6 +120,6 @@ pub(super) fn bench(args: &BenchArgs) -> Result<(), String> {
             bench::runtime_markdown(&b)
         }
     };
-    print!("{text}");
+    out!("{text}");
     Ok(())
 }

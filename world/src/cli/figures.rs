@@ -85,7 +85,7 @@ fn make(s: &Source, dir: &Path) -> Result<(), String> {
     let start = Instant::now();
     for line in s.commands(dir) {
         let shown = shell_line(&line);
-        println!("figures: {shown}");
+        outln!("figures: {shown}");
         let argv = std::iter::once(OsString::from("tether-world")).chain(line);
         let cli = Cli::try_parse_from(argv).map_err(|e| format!("`{shown}`: {}", e.kind()))?;
         match super::dispatch(cli.command) {
@@ -94,7 +94,7 @@ fn make(s: &Source, dir: &Path) -> Result<(), String> {
             Err(e) => return Err(format!("`{shown}`: {e}")),
         }
     }
-    println!(
+    outln!(
         "figures: {} made in {:.1} s",
         s.name,
         start.elapsed().as_secs_f64()
@@ -113,10 +113,10 @@ fn report(
             .iter()
             .map(|t| svg(t, f).display().to_string())
             .collect();
-        println!("{}", paths.join(" "));
+        outln!("{}", paths.join(" "));
     }
     if failed.is_empty() {
-        println!("figures: {} made", made.len());
+        outln!("figures: {} made", made.len());
         return Ok(0);
     }
     for (f, why) in failed {
@@ -154,10 +154,10 @@ fn list(chosen: &[&Figure], sources: &[&Source], out: Option<&Path>) {
             .map(|l| shell_line(l))
             .collect();
         for f in chosen.iter().filter(|f| f.source == s.name) {
-            println!("{:<28} {:<12} {}", f.name, cost, lines.join(" && "));
+            outln!("{:<28} {:<12} {}", f.name, cost, lines.join(" && "));
         }
     }
-    println!(
+    outln!(
         "{} figures from {} sources: runs and drawings about {seconds} s, sweeps {cases} cases (about a second each on 2 cores)",
         chosen.len(),
         sources.len()

@@ -1,11 +1,27 @@
 //! The `tether-world` command line.
 
+/// `println!` through [`stdout::write`]: a closed standard output ends the printing, not the
+/// command.
+macro_rules! outln {
+    ($($t:tt)*) => {
+        $crate::cli::stdout::write(format_args!("{}\n", format_args!($($t)*)))
+    };
+}
+
+/// `print!` through [`stdout::write`].
+macro_rules! out {
+    ($($t:tt)*) => {
+        $crate::cli::stdout::write(format_args!($($t)*))
+    };
+}
+
 mod bench;
 mod figures;
 mod flags;
 mod reference;
 mod run;
 mod run_args;
+mod stdout;
 
 pub use bench::BenchArgs;
 pub use figures::FiguresArgs;
@@ -246,7 +262,7 @@ fn dispatch(command: Command) -> Result<i32, String> {
         Command::Validate { files } => Ok(validate(&files)),
         Command::Keys(keys) => self::keys(keys),
         Command::CliReference => {
-            print!("{}", reference::markdown());
+            out!("{}", reference::markdown());
             Ok(0)
         }
         Command::Run(args) => run_expecting(&args),
@@ -265,7 +281,7 @@ fn dispatch(command: Command) -> Result<i32, String> {
         Command::Export { dir, mcap } => export(&dir, &mcap).map(|()| 0),
         Command::View { dir } => {
             let page = crate::viewer::write(&dir).map_err(|e| e.to_string())?;
-            println!("{}", page.display());
+            outln!("{}", page.display());
             Ok(0)
         }
         Command::Sweep {
@@ -277,7 +293,7 @@ fn dispatch(command: Command) -> Result<i32, String> {
         Command::PlotSweep { dir, x, group } => {
             let choice = crate::plot::SweepAxes { x, group };
             for f in crate::plot::plot_sweep(&dir, &choice).map_err(|e| e.to_string())? {
-                println!("{}", f.display());
+                outln!("{}", f.display());
             }
             Ok(0)
         }
@@ -330,7 +346,7 @@ fn run_expecting(args: &RunArgs) -> Result<i32, String> {
 fn sweep(file: &Path, out: &Path, quiet: bool, keep_runs: bool) -> Result<i32, String> {
     let d = crate::study::sweep::sweep(file, out, !quiet, keep_runs).map_err(|e| e.to_string())?;
     if !quiet {
-        println!(
+        outln!(
             "{} cases: {} run now, {} already in {}",
             d.cases,
             d.ran,
@@ -356,7 +372,7 @@ fn resolve(
     } else {
         resolve::markdown(file, &c)
     };
-    print!("{text}");
+    out!("{text}");
     Ok(0)
 }
 
@@ -375,7 +391,7 @@ fn keys(command: KeysCommand) -> Result<i32, String> {
     }
     .map_err(|e| e.to_string())?;
     for b in made.bundles {
-        println!("{}", b.display());
+        outln!("{}", b.display());
     }
     Ok(0)
 }
@@ -392,10 +408,10 @@ fn pong(run: &str, zenoh: Option<&str>) -> Result<(), String> {
 fn check(dir: &Path) -> Result<i32, String> {
     let report = crate::record::check::check(dir).map_err(|e| e.to_string())?;
     for (name, mine, theirs) in &report.facts {
-        println!("{name:<22} recomputed {mine:<24} summary {theirs}");
+        outln!("{name:<22} recomputed {mine:<24} summary {theirs}");
     }
     if report.disagreements.is_empty() {
-        println!(
+        outln!(
             "ok: {} states of {} agree with summary.json",
             report.states,
             dir.display()
@@ -403,7 +419,7 @@ fn check(dir: &Path) -> Result<i32, String> {
         return Ok(0);
     }
     for d in &report.disagreements {
-        println!("DISAGREES {d}");
+        outln!("DISAGREES {d}");
     }
     Ok(1)
 }
@@ -411,7 +427,7 @@ fn check(dir: &Path) -> Result<i32, String> {
 /// `tether-world export`: the run folder `dir` as MCAP in `file`; prints what it wrote.
 pub(crate) fn export(dir: &Path, file: &Path) -> Result<(), String> {
     let e = crate::export::mcap(dir, file).map_err(|e| e.to_string())?;
-    println!(
+    outln!(
         "{}: {} steps, {} messages on {} channels, {} bytes",
         file.display(),
         e.steps,
@@ -437,17 +453,17 @@ fn validate_sweep(f: &str) -> bool {
     match crate::study::sweep::plan(Path::new(f)) {
         Ok(plan) => {
             let n = plan.cases.len();
-            println!("ok {f}: a sweep of {n} cases, every scenario builds");
+            outln!("ok {f}: a sweep of {n} cases, every scenario builds");
             for c in plan.cases.iter().take(SHOWN_CASES) {
-                println!("  case {}: {}", c.number, c.id);
+                outln!("  case {}: {}", c.number, c.id);
             }
             if n > SHOWN_CASES {
-                println!("  ... and {} more", n - SHOWN_CASES);
+                outln!("  ... and {} more", n - SHOWN_CASES);
             }
             true
         }
         Err(e) => {
-            println!("error {e}");
+            outln!("error {e}");
             false
         }
     }
@@ -469,14 +485,14 @@ fn validate(files: &[String]) -> i32 {
             tether_common::ipc::RunConfig::check_fits(&briefing).map(|()| s)
         };
         match loaded.and_then(|s| fits(s).map_err(|e| format!("{f}: {e}"))) {
-            Ok(s) => println!(
+            Ok(s) => outln!(
                 "ok {f}: {} agents, {} obstacles, {} steps at most",
                 s.agents(),
                 s.obstacles.len(),
                 s.max_steps
             ),
             Err(e) => {
-                println!("error {e}");
+                outln!("error {e}");
                 failed += 1;
             }
         }
@@ -507,6 +523,6 @@ fn draw(arg: &str, out: &std::path::Path, overrides: &[Override]) -> Result<(), 
         (s.dynamics.model != tether_common::dynamics::Model::Single).then_some(s.initial_heading);
     crate::plot::initial_state(out, &crate::plot::scene(&s), &positions, &links, heading)
         .map_err(|e| e.to_string())?;
-    println!("{}", out.display());
+    outln!("{}", out.display());
     Ok(())
 }

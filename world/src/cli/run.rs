@@ -98,7 +98,7 @@ impl From<String> for Failed {
 
 /// The closing lines of a run: its outcome and figures, and its profile if it has one.
 fn print_summary(scenario: &Scenario, summary: &Summary, dir: &Path) {
-    println!(
+    outln!(
         "{}: {} at step {} (min Fiedler {:.3}, min pair distance {:.3} m, solve p50 {:.0} us) -> {}",
         scenario.name,
         summary.outcome.as_str(),
@@ -115,7 +115,7 @@ fn print_summary(scenario: &Scenario, summary: &Summary, dir: &Path) {
             .filter(|a| a.late > 0)
             .map(|a| format!("{} {:.0}%", a.id, 100.0 * a.late_share))
             .collect();
-        println!(
+        outln!(
             "paced at {} ms (--late {}): {:.1}% of ticks late{}; oldest applied view {} steps",
             p.pace_ms,
             p.late,
@@ -129,7 +129,7 @@ fn print_summary(scenario: &Scenario, summary: &Summary, dir: &Path) {
         );
     }
     if let Some(l) = &summary.latency {
-        print!("{}", crate::record::latency::table(l));
+        out!("{}", crate::record::latency::table(l));
     }
 }
 
@@ -213,19 +213,19 @@ pub(super) fn replay(
 ) -> Result<bool, String> {
     let r = crate::run::replay(dir, out, mode, force).map_err(|e| e.to_string())?;
     if r.paced {
-        println!(
+        outln!(
             "paced run: replayed in-process from {}, the answers applied at the ticks it records (no clock)",
             dir.join(crate::record::pacing::FILE).display()
         );
     }
     match r.differs_at {
-        None => println!(
+        None => outln!(
             "identical: {} and {} have the same trajectory.csv ({} bytes)",
             dir.display(),
             r.out.display(),
             r.bytes
         ),
-        Some(line) => println!(
+        Some(line) => outln!(
             "DIFFERENT: {} and {} first differ at line {line} of trajectory.csv",
             dir.display(),
             r.out.display()
