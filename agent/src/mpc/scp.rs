@@ -162,13 +162,7 @@ impl Mpc {
         let s = step.s;
         let h = step.problem.stages.len();
         let accept_tol = (0.5 * s.constraint_backoff).max(1e-9);
-        // the point mass's growth rule and floor; a body doubles on every accepted step and
-        // has no floor (`SolverSettings::trust_growth_share`)
-        let (growth, floor) = if step.problem.motion.is_single() {
-            (s.trust_growth_share, s.decrease_floor)
-        } else {
-            (0.0, 0.0)
-        };
+        let (growth, floor) = step.growth_and_floor();
         let mut rho = s.trust_radius;
         let mut ended = Ended {
             status: SolveStatus::IterationLimit,
@@ -326,6 +320,17 @@ impl<'p, 'a> Step<'p, 'a> {
             m += self.s.soft_penalty * Momentum::violation(self.problem, inputs, backoff).max(0.0);
         }
         (m, cost, terms)
+    }
+
+    /// The trust region's growth share and the decrease floor: the settings' for the point
+    /// mass; a body doubles on every accepted step and has no floor
+    /// (`SolverSettings::trust_growth_share`).
+    fn growth_and_floor(&self) -> (f64, f64) {
+        if self.problem.motion.is_single() {
+            (self.s.trust_growth_share, self.s.decrease_floor)
+        } else {
+            (0.0, 0.0)
+        }
     }
 
     /// The safe set of an iterate: re-linearised at it, or `None` for the one fixed at
