@@ -13,11 +13,10 @@ use thiserror::Error;
 use zenoh::Config;
 
 /// The lease of every Zenoh link of a run (ms): a peer that sends nothing for this long (a
-/// frozen process, a cut cable) is closed, and its liveliness tokens go with it. 3 s, not
-/// less: with 1 s, a flood of refused messages from a peer holding a keystore certificate
-/// (tests/security.rs) kept the world's Zenoh threads from a good link past the lease in
-/// about one run in four on 2 busy cores, and the run lost that agent. A dead process is
-/// seen sooner, by its closed socket; a live but late agent by the step deadline.
+/// frozen process, a cut cable) is closed, and its liveliness tokens go with it. 3 s: with
+/// 1 s, the flood of refused messages in tests/security.rs cost a good link in about one run
+/// in four on 2 cores, with 3 s in 1 of 21 (10 s did no better, 1 of 10). A dead process is
+/// seen at once by its closed socket, a live but late agent by the step deadline.
 pub const LEASE_MS: u64 = 3000;
 
 /// Where one end of a run meets the other over Zenoh.
