@@ -21,7 +21,7 @@ impl HelloWait {
     /// The start of a run of `agents`: `timeout` x ceil(N / [`AGENTS_PER_TIMEOUT`]) at first
     /// (20 s up to 64 agents, 80 s for 256 at the default), and `timeout` past the last hello.
     pub(super) fn start(timeout: Duration, agents: usize) -> Self {
-        let blocks = agents.div_ceil(AGENTS_PER_TIMEOUT).max(1) as u32;
+        let blocks = blocks(agents);
         Self {
             first: timeout.saturating_mul(blocks),
             stall: timeout,
@@ -51,8 +51,13 @@ impl HelloWait {
 /// those still running are killed: 2 s per [`AGENTS_PER_TIMEOUT`] agents (256 processes
 /// leaving on 2 cores take more than the 2 s that 64 do).
 pub(super) fn stop_grace(agents: usize) -> Duration {
-    let blocks = agents.div_ceil(AGENTS_PER_TIMEOUT).max(1) as u32;
-    Duration::from_secs(2).saturating_mul(blocks)
+    Duration::from_secs(2).saturating_mul(blocks(agents))
+}
+
+/// ceil(N / [`AGENTS_PER_TIMEOUT`]), at least 1: how many times a wait of one block's length
+/// a run of `agents` is given.
+fn blocks(agents: usize) -> u32 {
+    agents.div_ceil(AGENTS_PER_TIMEOUT).max(1) as u32
 }
 
 #[cfg(test)]
