@@ -45,6 +45,66 @@ fn brute_force_near(
     best
 }
 
+/// One random instance's surroundings: `1 + case % 3` links, a non-neighbour on even cases,
+/// an obstacle on cases 2 and 3 mod 4; the agents are the links and the non-neighbour.
+fn random_surroundings(
+    case: usize,
+    rng: &mut Rng,
+) -> (Vec<Link>, Vec<Vec2>, Vec<Circle>, Vec<Vec2>) {
+    let links: Vec<Link> = (0..1 + case % 3)
+        .map(|k| Link {
+            id: k as u32 + 2,
+            position: Vec2::from(rng.polar(0.45, 0.95)),
+            weight: rng.uniform(0.2, 2.0),
+        })
+        .collect();
+    let others = if case % 2 == 0 {
+        vec![Vec2::from(rng.polar(1.1, 1.9))]
+    } else {
+        vec![]
+    };
+    let obstacles: Vec<Circle> = if case % 4 >= 2 {
+        let c = Vec2::from(rng.polar(0.3, 0.6));
+        vec![Circle {
+            center: c,
+            radius: 0.05,
+        }]
+    } else {
+        vec![]
+    };
+    let agents: Vec<Vec2> = links
+        .iter()
+        .map(|l| l.position)
+        .chain(others.iter().copied())
+        .collect();
+    (links, others, obstacles, agents)
+}
+
+/// A horizon-1 point-mass problem in simultaneous updates.
+fn one_stage<'a>(
+    params: &'a Params,
+    obstacles: &'a [Circle],
+    links: Vec<Link>,
+    others: Vec<Vec2>,
+    agents: Vec<Vec2>,
+) -> Problem<'a> {
+    Problem {
+        params,
+        update: UpdateMode::Simultaneous,
+        obstacles,
+        stages: vec![Stage {
+            links,
+            others,
+            agents,
+            yields: Vec::new(),
+            link_velocities: Vec::new(),
+            link_moves: Vec::new(),
+        }],
+        cohesion: 0.1,
+        motion: Motion::single(),
+    }
+}
+
 #[test]
 fn scp_matches_brute_force_on_small_instances() {
     let params = Params::default();
@@ -52,48 +112,9 @@ fn scp_matches_brute_force_on_small_instances() {
     let mut rng = Rng::seeded(0x9e37_79b9_7f4a_7c15);
     let (mut compared, mut global) = (0, 0);
     for case in 0..40 {
-        let links: Vec<Link> = (0..1 + case % 3)
-            .map(|k| Link {
-                id: k as u32 + 2,
-                position: Vec2::from(rng.polar(0.45, 0.95)),
-                weight: rng.uniform(0.2, 2.0),
-            })
-            .collect();
-        let others = if case % 2 == 0 {
-            vec![Vec2::from(rng.polar(1.1, 1.9))]
-        } else {
-            vec![]
-        };
-        let obstacles: Vec<Circle> = if case % 4 >= 2 {
-            let c = Vec2::from(rng.polar(0.3, 0.6));
-            vec![Circle {
-                center: c,
-                radius: 0.05,
-            }]
-        } else {
-            vec![]
-        };
-        let agents: Vec<Vec2> = links
-            .iter()
-            .map(|l| l.position)
-            .chain(others.iter().copied())
-            .collect();
+        let (links, others, obstacles, agents) = random_surroundings(case, &mut rng);
         // Only instances whose starting point is safe compare like with like.
-        let problem = Problem {
-            params: &params,
-            update: UpdateMode::Simultaneous,
-            obstacles: &obstacles,
-            stages: vec![Stage {
-                links,
-                others,
-                agents,
-                yields: Vec::new(),
-                link_velocities: Vec::new(),
-                link_moves: Vec::new(),
-            }],
-            cohesion: 0.1,
-            motion: Motion::single(),
-        };
+        let problem = one_stage(&params, &obstacles, links, others, agents);
         let limits = Limits::new(&problem, &settings);
         if limits.violation(&[Vec2::zeros()]) > 0.0 {
             continue;
@@ -139,6 +160,45 @@ fn scp_matches_brute_force_on_small_instances() {
         global * 10 >= compared * 9,
         "global minimum on only {global} of {compared} instances"
     );
+}
+
+#[test]
+fn the_trust_region_rules_lose_no_cost_against_the_plain_scp() {
+    // growth share, fit and decrease floor (issue 34) against the SCP without them (all 0)
+    let params = Params::default();
+    let rules = SolverSettings::default();
+    let plain = SolverSettings {
+        trust_growth_share: 0.0,
+        trust_fit: 0.0,
+        decrease_floor: 0.0,
+        ..rules.clone()
+    };
+    let mut rng = Rng::seeded(0x51_7cc1_b727_220a);
+    let (mut compared, mut fewer) = (0, 0);
+    for case in 0..60 {
+        let (links, others, obstacles, agents) = random_surroundings(case, &mut rng);
+        let problem = one_stage(&params, &obstacles, links, others, agents);
+        if Limits::new(&problem, &rules).violation(&[Vec2::zeros()]) > 0.0 {
+            continue;
+        }
+        let with = Mpc::new(rules.clone()).solve(&problem);
+        let without = Mpc::new(plain.clone()).solve(&problem);
+        assert!(
+            with.cost <= without.cost + 1e-8,
+            "case {case}: J {} with the rules against {} without",
+            with.cost,
+            without.cost
+        );
+        assert!(
+            with.violation <= 0.0,
+            "case {case}: unsafe {:?}",
+            with.inputs
+        );
+        fewer += usize::from(with.solver_iterations < without.solver_iterations);
+        compared += 1;
+    }
+    eprintln!("{fewer} of {compared} instances took fewer Clarabel iterations with the rules");
+    assert!(compared >= 40, "only {compared} instances compared");
 }
 
 #[test]

@@ -4,7 +4,10 @@
 //! single bit of a trajectory fails this test; one that means to must update the table and
 //! say so. The MPC rows were updated for issue 17's solver changes (pruning to the trust
 //! box, re-linearised half-planes, trust radius 0.025): every preset kept its outcome and
-//! step count, processes and in-process identical; the gradient rows are unchanged.
+//! step count, processes and in-process identical; the gradient rows are unchanged. They
+//! were updated again for issue 34's trust-region rules (`trust_growth_share`,
+//! `decrease_floor`, `trust_fit`), with the same outcomes, step counts, min Fiedler values
+//! and closest pairs, and no J worse by 1e-8 in `resolve`.
 
 use tether_tests::{describe, trajectory_sha256, TempRun, WorldCmd};
 
@@ -14,7 +17,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "fig3-12",
         "simultaneous",
         "mpc",
-        "727499cbb09ebd9e41a44c83a09c1e5f575417dfe0c57bc93bcd082ccca7e605",
+        "8fe1ed7732c6cde2e0b0e9dbd70c54c891643abe49ec3074f5c0b20d4b1748be",
     ),
     (
         "fig3-12",
@@ -26,7 +29,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "fig3-12",
         "sequential",
         "mpc",
-        "efb3af0d204a55a1aa9ed92d8aeeb619d39a3273970ffe3d2523f19d534e238f",
+        "897ed43f1ed72527dd82b78243874aef07b569854e682ee38c88a6244853139e",
     ),
     (
         "fig3-12",
@@ -38,7 +41,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "fig3-13",
         "simultaneous",
         "mpc",
-        "a11dab5c6bb87f040dcbee0ebec4e67c2053d23aba6e3ea4a833b507e6a13743",
+        "fe736c01dad51d68f2187815d341e5172f3395dcc7c124bc4e2567227f376c4b",
     ),
     (
         "fig3-13",
@@ -50,7 +53,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "fig3-13",
         "sequential",
         "mpc",
-        "14f75a463196c3bf6b3df59c3ee0b23bab30cfe195ec9499e235070645431997",
+        "fc1d34fb047ba35f981e8f72d4335dda0dff13eb2c8b89f9068821f9cfe06d3e",
     ),
     (
         "fig3-13",
@@ -62,7 +65,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "fig3-14",
         "simultaneous",
         "mpc",
-        "464bb80e4dcdf597bb43b07c30df6eb2adbf49217f53ca73c250adf7c9350279",
+        "7076e8bc3d06ad48e201c057a121021cf64ae588f88372272fb922e17af4ba8c",
     ),
     (
         "fig3-14",
@@ -74,7 +77,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "fig3-14",
         "sequential",
         "mpc",
-        "6c16d7ef02019f39fc9589a8248b50b2368f72d859c440262c180352df015459",
+        "4bd6642e031569c77831f94a7aa3d71616a508d4419c4194ac3f93b486665d76",
     ),
     (
         "fig3-14",
@@ -86,7 +89,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "ch2-open",
         "simultaneous",
         "mpc",
-        "1b17d94c15aa5b550de13c0d9b0204c19e9b74c795bd5ba5853d34345d79ab6c",
+        "1ef0c6597d132ecd27c7ac9f9e22ebd5b22e5cb679d35ce6365c0c4f346bad8c",
     ),
     (
         "ch2-open",
@@ -98,7 +101,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "ch2-open",
         "sequential",
         "mpc",
-        "4cd0767607dc94a02e1a02c8efbf7caadc892f6f15c52c0f333ce5f51cc1f969",
+        "1a00408c1ec27c4985bd1b7d84088c2c2c782ff4dbd48c60a7dfef01a63d7e2a",
     ),
     (
         "ch2-open",
@@ -110,7 +113,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "open-wide",
         "simultaneous",
         "mpc",
-        "0373f14b3ff10eb5e970372dcbcafb0b14d037d9bea28b181f9e36ac173d2306",
+        "75f56951ffbf1647318d2965ae728ed9db1eca1edd3fb72d986ac2a528189ef0",
     ),
     (
         "open-wide",
@@ -122,7 +125,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "open-wide",
         "sequential",
         "mpc",
-        "9e1ab715cbdd0644b5de01adcb7ab32e0a28ff436121853e5bd88c166a66f038",
+        "cd719917cf260f06f4c8e2bb6f230653d5524e13d6622a086b2d6da9f9844c5c",
     ),
     (
         "open-wide",

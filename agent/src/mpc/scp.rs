@@ -155,14 +155,14 @@ impl Mpc {
 
     /// The SCP loop from `best`: each convex subproblem within the trust radius, its
     /// solution accepted (into `best`) only when it is safe and lowers the merit; the
-    /// radius grows on an acceptance that used `trust_growth_share` of it and shrinks on a
-    /// rejection. Converged when a step moves less than `step_tolerance`, or an accepted
+    /// radius grows on an acceptance that used `trust_growth_share` of it, fits a shorter
+    /// accepted step (`trust_fit`) and shrinks on a rejection. Converged when a step moves less than `step_tolerance`, or an accepted
     /// one lowers the merit by less than `decrease_tolerance` of it or `decrease_floor`.
     fn descend(&mut self, step: &Step, best: &mut Iterate) -> Ended {
         let s = step.s;
         let h = step.problem.stages.len();
         let accept_tol = (0.5 * s.constraint_backoff).max(1e-9);
-        let (growth, floor) = step.growth_and_floor();
+        let (growth, fit, floor) = step.trust_rules();
         let mut rho = s.trust_radius;
         let mut ended = Ended {
             status: SolveStatus::IterationLimit,
@@ -220,6 +220,8 @@ impl Mpc {
                 ended.accepted_in = std::mem::replace(&mut at_current, step.safe_set(&best.inputs));
                 if moved >= growth * rho {
                     rho = (2.0 * rho).min(2.0 * s.max_step);
+                } else if fit > 0.0 {
+                    rho = rho.min((fit * moved).max(s.trust_radius));
                 }
                 if relative < s.decrease_tolerance || decrease < floor {
                     ended.status = SolveStatus::Solved;
@@ -322,14 +324,15 @@ impl<'p, 'a> Step<'p, 'a> {
         (m, cost, terms)
     }
 
-    /// The trust region's growth share and the decrease floor: the settings' for the point
-    /// mass; a body doubles on every accepted step and has no floor
-    /// (`SolverSettings::trust_growth_share`).
-    fn growth_and_floor(&self) -> (f64, f64) {
+    /// The trust region's growth share and fit, and the decrease floor: the settings' for
+    /// the point mass; a body doubles on every accepted step, keeps its box after a short
+    /// one and has no floor (`SolverSettings::trust_growth_share`).
+    fn trust_rules(&self) -> (f64, f64, f64) {
+        let s = self.s;
         if self.problem.motion.is_single() {
-            (self.s.trust_growth_share, self.s.decrease_floor)
+            (s.trust_growth_share, s.trust_fit, s.decrease_floor)
         } else {
-            (0.0, 0.0)
+            (0.0, 0.0, 0.0)
         }
     }
 

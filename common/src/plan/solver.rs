@@ -22,14 +22,21 @@ pub struct SolverSettings {
     /// `trust_growth_share` of it. Default 0.025.
     pub trust_radius: f64,
     /// The trust region doubles on an accepted step that moved the input by at least this
-    /// share of its radius, and stays as it is after a shorter one: a step well inside the
-    /// box was not held back by it, and a larger box only brings back rows the pruning left
-    /// out, a new sparsity pattern (a Clarabel setup) and, near the optimum, a zigzag of
-    /// rejected steps. 0 doubles it on every accepted step (before issue 34). From 0 to 1.
+    /// share of its radius, and does not grow after a shorter one (it fits it, `trust_fit`):
+    /// a step well inside the box was not held back by it, and a larger box only brings back
+    /// rows the pruning left out, a new sparsity pattern (a Clarabel setup) and, near the
+    /// optimum, a zigzag of rejected steps. 0 doubles it on every accepted step (before issue 34). From 0 to 1.
     /// The point mass only: under a body (double integrator, unicycle) the trust region
     /// doubles on every accepted step, as before, because there the rule lost up to 1.5e-4
     /// of J on a fig3-14 dump and fig3-14's outcome flipped. Default 0.5.
     pub trust_growth_share: f64,
+    /// After an accepted step shorter than `trust_growth_share` of the box, the box shrinks to
+    /// this many times that step (never below `trust_radius`): near the optimum the steps get
+    /// short, and a box fitted to them leaves the rows of a large one out of the next
+    /// subproblems (the same solution, as the box does not bind; about ten Clarabel
+    /// iterations each). 0 keeps the box as it is (before). The point mass only, as
+    /// `trust_growth_share`. Default 2.
+    pub trust_fit: f64,
     /// The trust region stops shrinking here: the SCP ends (m). Default 1e-7.
     pub min_trust_radius: f64,
     /// Largest number of SCP iterations (convex subproblems) per solve; reaching it gives
@@ -86,6 +93,7 @@ impl Default for SolverSettings {
             max_step: 0.25,
             trust_radius: 0.025,
             trust_growth_share: 0.5,
+            trust_fit: 2.0,
             min_trust_radius: 1e-7,
             max_iterations: 20,
             step_tolerance: 1e-6,
@@ -177,6 +185,7 @@ impl SolverSettings {
         }
         for (field, value) in [
             ("decrease_floor", self.decrease_floor),
+            ("trust_fit", self.trust_fit),
             ("constraint_backoff", self.constraint_backoff),
             ("relevance_margin", self.relevance_margin),
         ] {
@@ -230,6 +239,10 @@ mod tests {
         assert_eq!(
             bad(|s| s.trust_growth_share = 1.5).to_string(),
             "solver.trust_growth_share = 1.5 must be from 0 to 1"
+        );
+        assert_eq!(
+            bad(|s| s.trust_fit = -2.0).to_string(),
+            "solver.trust_fit = -2 must be a finite number, 0 or more"
         );
         assert_eq!(
             bad(|s| s.decrease_floor = f64::NAN).to_string(),
