@@ -33,7 +33,7 @@ fn measure(
     lines: &[ProblemLine],
     repeats: usize,
     settings: &SolverSettings,
-) -> (Vec<f64>, Vec<Counts>) {
+) -> Result<(Vec<f64>, Vec<Counts>), String> {
     let mut best = vec![f64::INFINITY; lines.len()];
     let mut counts = vec![Counts::default(); lines.len()];
     for _ in 0..repeats {
@@ -45,7 +45,9 @@ fn measure(
             let previous = last.filter(|(k, _)| k + 1 == line.step).map(|(_, u)| u);
             let setups = mpc.solver_reuse().0;
             let started = Instant::now();
-            let s = line.solve(mpc, previous).expect("a horizon-1 dump");
+            let s = line
+                .solve(mpc, previous)
+                .map_err(|e| format!("step {} agent {}: {e}", line.step, line.agent))?;
             best[i] = best[i].min(started.elapsed().as_secs_f64() * 1e6);
             counts[i] = Counts {
                 scp: s.scp_iterations,
@@ -56,25 +58,48 @@ fn measure(
             *last = Some((line.step, Vec2::new(line.input[0], line.input[1])));
         }
     }
-    (best, counts)
+    Ok((best, counts))
 }
 
-fn main() {
+/// The dump's problems, the repeats and the settings from the command line, or what is wrong
+/// with them.
+fn arguments() -> Result<(String, Vec<ProblemLine>, usize, SolverSettings), String> {
     let mut args = std::env::args().skip(1);
     let path = args
         .next()
-        .expect("usage: solve_tail FILE [REPEATS] [SETTINGS]");
-    let repeats: usize = args.next().map_or(5, |r| r.parse().expect("REPEATS"));
-    let settings: SolverSettings = args.next().map_or_else(SolverSettings::default, |j| {
-        serde_json::from_str(&j).expect("SETTINGS")
-    });
-    let text = std::fs::read_to_string(&path).expect("the dump");
-    let lines: Vec<ProblemLine> = text
+        .ok_or("usage: solve_tail FILE [REPEATS] [SETTINGS]")?;
+    let repeats: usize = match args.next() {
+        None => 5,
+        Some(r) => r
+            .parse()
+            .ok()
+            .filter(|&n| n > 0)
+            .ok_or(format!("REPEATS = {r:?}: a whole number, 1 or more"))?,
+    };
+    let settings: SolverSettings = match args.next() {
+        None => SolverSettings::default(),
+        Some(j) => serde_json::from_str(&j).map_err(|e| format!("SETTINGS: {e}"))?,
+    };
+    settings.validate().map_err(|e| format!("SETTINGS: {e}"))?;
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{path}: {e}"))?;
+    let lines = text
         .lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| serde_json::from_str(l).expect("a problem line"))
-        .collect();
-    let (best, counts) = measure(&lines, repeats, &settings);
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(k, l)| serde_json::from_str(l).map_err(|e| format!("{path}:{}: {e}", k + 1)))
+        .collect::<Result<_, _>>()?;
+    Ok((path, lines, repeats, settings))
+}
+
+fn main() {
+    let (path, lines, repeats, settings) = arguments().unwrap_or_else(|e| {
+        eprintln!("solve_tail: {e}");
+        std::process::exit(2)
+    });
+    let (best, counts) = measure(&lines, repeats, &settings).unwrap_or_else(|e| {
+        eprintln!("solve_tail: {path}: {e}");
+        std::process::exit(1)
+    });
     let mut order: Vec<usize> = (0..lines.len()).collect();
     order.sort_by(|&a, &b| best[a].total_cmp(&best[b]));
     let n = order.len();

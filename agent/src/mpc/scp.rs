@@ -156,8 +156,9 @@ impl Mpc {
     /// The SCP loop from `best`: each convex subproblem within the trust radius, its
     /// solution accepted (into `best`) only when it is safe and lowers the merit; the
     /// radius grows on an acceptance that used `trust_growth_share` of it, fits a shorter
-    /// accepted step (`trust_fit`) and shrinks on a rejection. Converged when a step moves less than `step_tolerance`, or an accepted
-    /// one lowers the merit by less than `decrease_tolerance` of it or `decrease_floor`.
+    /// accepted step (`trust_fit`) and shrinks on a rejection. Converged when a step moves
+    /// less than `step_tolerance`, or an accepted one lowers the merit by less than
+    /// `decrease_tolerance` of it or `decrease_floor`.
     fn descend(&mut self, step: &Step, best: &mut Iterate) -> Ended {
         let s = step.s;
         let h = step.problem.stages.len();

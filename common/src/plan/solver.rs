@@ -25,8 +25,8 @@ pub struct SolverSettings {
     /// share of its radius, and does not grow after a shorter one (it fits it, `trust_fit`):
     /// a step well inside the box was not held back by it, and a larger box only brings back
     /// rows the pruning left out, a new sparsity pattern (a Clarabel setup) and, near the
-    /// optimum, a zigzag of rejected steps. 0 doubles it on every accepted step (before issue 34). From 0 to 1.
-    /// The point mass only: under a body (double integrator, unicycle) the trust region
+    /// optimum, a zigzag of rejected steps. 0 doubles it on every accepted step (before
+    /// issue 34). From 0 to 1. The point mass only: under a body (double integrator, unicycle) the trust region
     /// doubles on every accepted step, as before, because there the rule lost up to 1.5e-4
     /// of J on a fig3-14 dump and fig3-14's outcome flipped. Default 0.5.
     pub trust_growth_share: f64,
