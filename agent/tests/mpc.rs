@@ -164,13 +164,15 @@ fn scp_matches_brute_force_on_small_instances() {
 
 #[test]
 fn the_trust_region_rules_lose_no_cost_against_the_plain_scp() {
-    // growth share, fit and decrease floor (issue 34) against the SCP without them (all 0)
+    // growth share, fit, decrease floor and forecast floor (issue 34) against the SCP
+    // without them (all 0)
     let params = Params::default();
     let rules = SolverSettings::default();
     let plain = SolverSettings {
         trust_growth_share: 0.0,
         trust_fit: 0.0,
         decrease_floor: 0.0,
+        forecast_floor: 0.0,
         ..rules.clone()
     };
     let mut rng = Rng::seeded(0x51_7cc1_b727_220a);

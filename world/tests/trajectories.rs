@@ -6,8 +6,9 @@
 //! box, re-linearised half-planes, trust radius 0.025): every preset kept its outcome and
 //! step count, processes and in-process identical; the gradient rows are unchanged. They
 //! were updated again for issue 34's trust-region rules (`trust_growth_share`,
-//! `decrease_floor`, `trust_fit`), with the same outcomes, step counts, min Fiedler values
-//! and closest pairs, and no J worse by 1e-8 in `resolve`.
+//! `decrease_floor`, `trust_fit`, then `forecast_floor` and the rejection within
+//! `decrease_floor`), each time with the same outcomes, step counts, min Fiedler values and
+//! closest pairs, and no J worse by 1e-8 in `resolve`.
 
 use tether_tests::{describe, trajectory_sha256, TempRun, WorldCmd};
 
@@ -17,7 +18,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "fig3-12",
         "simultaneous",
         "mpc",
-        "8fe1ed7732c6cde2e0b0e9dbd70c54c891643abe49ec3074f5c0b20d4b1748be",
+        "36d3fbcca8d04d2bdd620abb8b99a89a1843db784d7f113e96960ba8ee3d7dd3",
     ),
     (
         "fig3-12",
@@ -29,7 +30,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "fig3-12",
         "sequential",
         "mpc",
-        "897ed43f1ed72527dd82b78243874aef07b569854e682ee38c88a6244853139e",
+        "d54b42afb8e64d74c5c75095d9863b3bfc042d228b4c47a6fa1cbe25b3536984",
     ),
     (
         "fig3-12",
@@ -41,7 +42,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "fig3-13",
         "simultaneous",
         "mpc",
-        "fe736c01dad51d68f2187815d341e5172f3395dcc7c124bc4e2567227f376c4b",
+        "66e1b588ca31794672c6d93034790c5178137dff4506ad33bb701f4d047e7b79",
     ),
     (
         "fig3-13",
@@ -53,7 +54,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "fig3-13",
         "sequential",
         "mpc",
-        "fc1d34fb047ba35f981e8f72d4335dda0dff13eb2c8b89f9068821f9cfe06d3e",
+        "688776269f05defd8e2360bf3ecb5bd0c0721634050ee7b57b37c2b9bc368c57",
     ),
     (
         "fig3-13",
@@ -65,7 +66,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "fig3-14",
         "simultaneous",
         "mpc",
-        "7076e8bc3d06ad48e201c057a121021cf64ae588f88372272fb922e17af4ba8c",
+        "fdadcc5185e1a702bf847181392c9389d28156c5493623764c3a9f19b416020d",
     ),
     (
         "fig3-14",
@@ -77,7 +78,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "fig3-14",
         "sequential",
         "mpc",
-        "4bd6642e031569c77831f94a7aa3d71616a508d4419c4194ac3f93b486665d76",
+        "db0aa4eadc59f2e37f677be265259c6a3e1371979635eee5d17286a31334e46b",
     ),
     (
         "fig3-14",
@@ -113,7 +114,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "open-wide",
         "simultaneous",
         "mpc",
-        "75f56951ffbf1647318d2965ae728ed9db1eca1edd3fb72d986ac2a528189ef0",
+        "99cce6eec7b4ae16c8923e17194d601156b826237fee806da5614abe7f66255c",
     ),
     (
         "open-wide",
@@ -125,7 +126,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "open-wide",
         "sequential",
         "mpc",
-        "cd719917cf260f06f4c8e2bb6f230653d5524e13d6622a086b2d6da9f9844c5c",
+        "b81096b99a8be12696494b91645e961e22ee6b1159340a2cf96e78421c93714e",
     ),
     (
         "open-wide",

@@ -153,18 +153,15 @@ impl Mpc {
         }
     }
 
-    /// The SCP loop from `best`: each convex subproblem within the trust radius, its
-    /// solution accepted (into `best`) only when it is safe and lowers the merit; the
-    /// radius grows on an acceptance that used `trust_growth_share` of it, fits a shorter
-    /// accepted step (`trust_fit`) and shrinks on a rejection. Converged when a step moves
-    /// less than `step_tolerance`, or an accepted one lowers the merit by less than
-    /// `decrease_tolerance` of it or `decrease_floor`.
+    /// The SCP loop from `best`: each convex subproblem within the trust region
+    /// ([`TrustRegion`]), its solution accepted (into `best`) only when it is safe and lowers
+    /// the merit. Converged when a step moves less than `step_tolerance`, or when the trust
+    /// region says so.
     fn descend(&mut self, step: &Step, best: &mut Iterate) -> Ended {
         let s = step.s;
         let h = step.problem.stages.len();
         let accept_tol = (0.5 * s.constraint_backoff).max(1e-9);
-        let (growth, fit, floor) = step.trust_rules();
-        let mut rho = s.trust_radius;
+        let mut region = TrustRegion::new(step);
         let mut ended = Ended {
             status: SolveStatus::IterationLimit,
             scp: 0,
@@ -177,7 +174,7 @@ impl Mpc {
         while ended.scp < s.max_iterations {
             ended.scp += 1;
             let here = at_current.as_ref().unwrap_or(&step.limits);
-            let qp = build(step.problem, here, &step.layout, best, rho, s);
+            let qp = build(step.problem, here, &step.layout, best, region.rho, s);
             let result = match self.qp.solve(&qp) {
                 Ok(r) => r,
                 Err(e) => {
@@ -187,56 +184,113 @@ impl Mpc {
                 }
             };
             ended.ipm += result.iterations;
-            if !result.solved {
-                rho *= 0.5;
-                if rho < s.min_trust_radius {
+            let converged = if result.solved {
+                let motion = &step.problem.motion;
+                let controls = motion.candidate(&result.z, h, step.layout.controls);
+                let candidate = motion.displacements(&controls);
+                let mut moved = largest_move(&candidate, &best.inputs);
+                if step.layout.controls.is_some() {
+                    moved = moved.max(largest_move(&controls, &best.controls));
+                }
+                if moved < s.step_tolerance {
                     ended.status = SolveStatus::Solved;
                     break;
                 }
-                continue;
-            }
-            let motion = &step.problem.motion;
-            let controls = motion.candidate(&result.z, h, step.layout.controls);
-            let candidate = motion.displacements(&controls);
-            let mut moved = largest_move(&candidate, &best.inputs);
-            if step.layout.controls.is_some() {
-                moved = moved.max(largest_move(&controls, &best.controls));
-            }
-            if moved < s.step_tolerance {
+                let (m, c, tt) = step.merit(&candidate, &controls);
+                let safe =
+                    step.soft || here.violation(&Problem::positions(&candidate)) <= accept_tol;
+                if safe && m < best.merit {
+                    let converged = region.accepted(moved, best.merit, m);
+                    *best = Iterate {
+                        inputs: candidate,
+                        controls,
+                        merit: m,
+                        cost: c,
+                        terms: tt,
+                    };
+                    let relinearised = step.safe_set(&best.inputs);
+                    ended.accepted_in = std::mem::replace(&mut at_current, relinearised);
+                    converged
+                } else {
+                    region.rejected(moved, safe.then_some(m - best.merit))
+                }
+            } else {
+                region.unsolved()
+            };
+            if converged {
                 ended.status = SolveStatus::Solved;
                 break;
             }
-            let (m, c, tt) = step.merit(&candidate, &controls);
-            let safe = step.soft || here.violation(&Problem::positions(&candidate)) <= accept_tol;
-            if safe && m < best.merit {
-                let decrease = best.merit - m;
-                let relative = decrease / best.merit.abs().max(1e-12);
-                *best = Iterate {
-                    inputs: candidate,
-                    controls,
-                    merit: m,
-                    cost: c,
-                    terms: tt,
-                };
-                ended.accepted_in = std::mem::replace(&mut at_current, step.safe_set(&best.inputs));
-                if moved >= growth * rho {
-                    rho = (2.0 * rho).min(2.0 * s.max_step);
-                } else if fit > 0.0 {
-                    rho = rho.min((fit * moved).max(s.trust_radius));
-                }
-                if relative < s.decrease_tolerance || decrease < floor {
-                    ended.status = SolveStatus::Solved;
-                    break;
-                }
-            } else {
-                rho = 0.5 * rho.min(moved);
-                if rho < s.min_trust_radius {
-                    ended.status = SolveStatus::Solved;
-                    break;
-                }
-            }
         }
         ended
+    }
+}
+
+/// The SCP's trust region: the box's half-width `rho` and the rules that grow, fit and
+/// shrink it and that end the SCP (`SolverSettings`: `trust_radius`, `trust_growth_share`,
+/// `trust_fit`, `min_trust_radius`, `decrease_tolerance`, `decrease_floor`,
+/// `forecast_floor`; the rules beyond a plain trust region are the point mass's,
+/// [`Step::trust_rules`]).
+struct TrustRegion<'s> {
+    s: &'s SolverSettings,
+    rules: TrustRules,
+    rho: f64,
+    /// The merit's decrease at the last accepted step.
+    last_decrease: f64,
+}
+
+impl<'s> TrustRegion<'s> {
+    fn new(step: &Step<'s, '_>) -> Self {
+        Self {
+            s: step.s,
+            rules: step.trust_rules(),
+            rho: step.s.trust_radius,
+            last_decrease: f64::INFINITY,
+        }
+    }
+
+    /// After a step that moved `moved` and was accepted, the merit going from `before` to
+    /// `after`: the box doubles if the step used `trust_growth_share` of it and fits it
+    /// otherwise (`trust_fit`). Converged when the decrease is below `decrease_tolerance` of
+    /// the merit or `decrease_floor`, or the decrease still to come, forecast from this one
+    /// and the last as a geometric series, is below `forecast_floor`.
+    fn accepted(&mut self, moved: f64, before: f64, after: f64) -> bool {
+        let (s, rules) = (self.s, &self.rules);
+        let decrease = before - after;
+        let relative = decrease / before.abs().max(1e-12);
+        let held_back = moved >= rules.growth * self.rho;
+        if held_back {
+            self.rho = (2.0 * self.rho).min(2.0 * s.max_step);
+        } else if rules.fit > 0.0 {
+            self.rho = self.rho.min((rules.fit * moved).max(s.trust_radius));
+        }
+        let q = decrease / self.last_decrease;
+        let forecast = if held_back || !(q < 1.0 && self.last_decrease.is_finite()) {
+            f64::INFINITY
+        } else {
+            decrease * q / (1.0 - q)
+        };
+        self.last_decrease = decrease;
+        relative < s.decrease_tolerance || decrease < rules.floor || forecast < rules.forecast
+    }
+
+    /// After a step that moved `moved` and was rejected, `worse` by how much a safe one
+    /// raised the merit (`None`: unsafe). Converged when a safe one is within
+    /// `decrease_floor` of the best (what the model still promises is not there at this
+    /// scale); otherwise the box halves, and the SCP ends below `min_trust_radius`.
+    fn rejected(&mut self, moved: f64, worse: Option<f64>) -> bool {
+        if worse.is_some_and(|w| w < self.rules.floor) {
+            return true;
+        }
+        self.rho = 0.5 * self.rho.min(moved);
+        self.rho < self.s.min_trust_radius
+    }
+
+    /// After a subproblem Clarabel did not solve: the box halves, and the SCP ends below
+    /// `min_trust_radius`.
+    fn unsolved(&mut self) -> bool {
+        self.rho *= 0.5;
+        self.rho < self.s.min_trust_radius
     }
 }
 
@@ -272,6 +326,16 @@ struct Iterate {
     merit: f64,
     cost: f64,
     terms: Terms,
+}
+
+/// The SCP's rules beyond a plain trust region (all 0: off): `trust_growth_share`,
+/// `trust_fit`, `decrease_floor` and `forecast_floor` of [`SolverSettings`].
+#[derive(Default)]
+struct TrustRules {
+    growth: f64,
+    fit: f64,
+    floor: f64,
+    forecast: f64,
 }
 
 /// How the SCP loop ended, what it counted, and the safe set its last accepted iterate was
@@ -325,15 +389,20 @@ impl<'p, 'a> Step<'p, 'a> {
         (m, cost, terms)
     }
 
-    /// The trust region's growth share and fit, and the decrease floor: the settings' for
-    /// the point mass; a body doubles on every accepted step, keeps its box after a short
-    /// one and has no floor (`SolverSettings::trust_growth_share`).
-    fn trust_rules(&self) -> (f64, f64, f64) {
+    /// The trust region's rules and the floors of convergence: the settings' for the point
+    /// mass; a body doubles on every accepted step, keeps its box after a short one and has
+    /// no floors (`SolverSettings::trust_growth_share`).
+    fn trust_rules(&self) -> TrustRules {
         let s = self.s;
         if self.problem.motion.is_single() {
-            (s.trust_growth_share, s.trust_fit, s.decrease_floor)
+            TrustRules {
+                growth: s.trust_growth_share,
+                fit: s.trust_fit,
+                floor: s.decrease_floor,
+                forecast: s.forecast_floor,
+            }
         } else {
-            (0.0, 0.0, 0.0)
+            TrustRules::default()
         }
     }
 

@@ -49,11 +49,22 @@ pub struct SolverSettings {
     /// fraction of it. Default 1e-6.
     pub decrease_tolerance: f64,
     /// The SCP has also converged when an accepted step lowers the merit by less than this,
-    /// whatever the merit: near `J = 0` a fraction of it asks for decreases no trust region
-    /// reaches, and the SCP zigzags to its iteration limit. Below 1e-8 in all (the oracle's
+    /// whatever the merit, or a safe step is rejected for raising it by less than this: near
+    /// `J = 0` a fraction of it asks for decreases no trust region reaches, and at a kink of
+    /// a hinge the model promises decreases that `J` does not give at this scale; either way
+    /// the SCP would zigzag to its iteration limit. Below 1e-8 in all (the oracle's
     /// `resolve` bound). 0 turns it off. The point mass only, as `trust_growth_share`.
     /// Default 1e-10.
     pub decrease_floor: f64,
+    /// The SCP has also converged when the decrease still to come, forecast from the last
+    /// two accepted steps as a geometric series, is below this: after an accepted step that
+    /// the box did not hold back (shorter than `trust_growth_share` of it), lowering the
+    /// merit by `d` after `d'`, with `q = d / d' < 1`, the rest is `d q / (1 - q)`. Near the
+    /// optimum the SCP converges linearly, and its last two or three subproblems, each about
+    /// ten Clarabel iterations, lower `J` by less than this or are rejected. Below 1e-8 in
+    /// all (the oracle's `resolve` bound). 0 turns it off (before). The point mass only, as
+    /// `trust_growth_share`. Default 1e-9.
+    pub forecast_floor: f64,
     /// Every hard limit is tightened by this much in the solver (m), so that Clarabel's own
     /// tolerance never shows up as a violation on the ground truth. Default 1e-6.
     pub constraint_backoff: f64,
@@ -99,6 +110,7 @@ impl Default for SolverSettings {
             step_tolerance: 1e-6,
             decrease_tolerance: 1e-6,
             decrease_floor: 1e-10,
+            forecast_floor: 1e-9,
             constraint_backoff: 1e-6,
             relevance_margin: 0.01,
             soft_penalty: 1e4,
@@ -185,6 +197,7 @@ impl SolverSettings {
         }
         for (field, value) in [
             ("decrease_floor", self.decrease_floor),
+            ("forecast_floor", self.forecast_floor),
             ("trust_fit", self.trust_fit),
             ("constraint_backoff", self.constraint_backoff),
             ("relevance_margin", self.relevance_margin),
