@@ -515,3 +515,78 @@ fn build(
     }
     qp
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The point mass's trust region under the default settings.
+    fn region(s: &SolverSettings) -> TrustRegion<'_> {
+        TrustRegion {
+            s,
+            rules: TrustRules {
+                growth: s.trust_growth_share,
+                fit: s.trust_fit,
+                floor: s.decrease_floor,
+                forecast: s.forecast_floor,
+            },
+            rho: s.trust_radius,
+            last_decrease: f64::INFINITY,
+        }
+    }
+
+    /// An accepted step that moved `moved` and lowered a merit of 1e-3 by `d` (relative
+    /// decreases of 1e-5 or more, so that `decrease_tolerance` does not end it).
+    fn accept(r: &mut TrustRegion, moved: f64, d: f64) -> bool {
+        r.accepted(moved, 1e-3, 1e-3 - d)
+    }
+
+    #[test]
+    fn the_forecast_ends_a_shrinking_series_of_steps_inside_the_box() {
+        let s = SolverSettings::default();
+        let mut r = region(&s);
+        // a short step (inside the box) with no step before it: nothing to forecast from
+        assert!(!accept(&mut r, 1e-3, 1e-4));
+        // 1e-4 then 1e-6: q = 0.01, forecast 1e-8, above the floor of 1e-9
+        assert!(!accept(&mut r, 1e-4, 1e-6));
+        // then 1e-8: q = 0.01, forecast about 1e-10, below it
+        assert!(accept(&mut r, 1e-5, 1e-8));
+        // the same series with the forecast off runs on
+        let off = SolverSettings {
+            forecast_floor: 0.0,
+            ..s.clone()
+        };
+        let mut r = region(&off);
+        assert!(!accept(&mut r, 1e-3, 1e-4));
+        assert!(!accept(&mut r, 1e-4, 1e-6));
+        assert!(!accept(&mut r, 1e-5, 1e-8));
+    }
+
+    #[test]
+    fn a_step_the_box_held_back_is_not_forecast_and_grows_the_box() {
+        let s = SolverSettings::default();
+        let mut r = region(&s);
+        assert!(!accept(&mut r, 1e-3, 1e-4));
+        // a step that used the whole box: its small decrease says nothing of what follows
+        // (inside the box, q = 1e-4 would forecast 1e-12)
+        let rho = r.rho;
+        assert!(!accept(&mut r, rho, 1e-8));
+        assert_eq!(r.rho, 2.0 * rho);
+    }
+
+    #[test]
+    fn a_rejection_within_the_floor_ends_the_scp_and_others_halve_the_box() {
+        let s = SolverSettings::default();
+        let mut r = region(&s);
+        let rho = r.rho;
+        assert!(!r.rejected(1.0, Some(1e-6)), "worse by more than the floor");
+        assert_eq!(r.rho, 0.5 * rho);
+        assert!(!r.rejected(1.0, None), "unsafe");
+        assert_eq!(r.rho, 0.25 * rho);
+        assert!(r.rejected(1.0, Some(1e-13)), "worse by less than the floor");
+        // a body's region (no floors) never stops on a rejection
+        let mut body = region(&s);
+        body.rules = TrustRules::default();
+        assert!(!body.rejected(1.0, Some(0.0)));
+    }
+}
