@@ -181,7 +181,7 @@ fn every_attack_of_an_outsider_on_an_mtls_world_is_refused() {
         &["--bundle", &bundle(2), "--client"],
     );
     let two = report(two);
-    finish(&t, w, a);
+    let world_err = finish(&t, w, a);
     let s = assert_untouched(&t, &out);
     eprintln!("no certificate: {nobody}\nagent-6: {six}\nagent-2: {two}");
     eprintln!(
@@ -226,6 +226,16 @@ fn every_attack_of_an_outsider_on_an_mtls_world_is_refused() {
             k + 1
         );
     }
+    // and the world's own code saw one join of theirs only, agent 2's (the access policy
+    // kept every other from it, whatever the time the outsider waited for an answer)
+    let refused: Vec<&str> = world_err
+        .lines()
+        .filter(|l| l.contains("refused a join"))
+        .collect();
+    assert!(
+        refused.len() == 1 && refused[0].contains("agent 2 of run"),
+        "the joins the world refused: {refused:?}"
+    );
     // what agent 2's certificate could put, on agent 2's input, was forged: recorded, never
     // applied; nothing reached any agent's view, nothing strayed onto another id
     assert!(s["forged_messages"].as_u64() > Some(0), "{s}");

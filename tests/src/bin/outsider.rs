@@ -176,6 +176,12 @@ fn main() {
                     .and_then(|r| r.recv().ok())
                     .map(|reply| match reply.into_result() {
                         Ok(_) => "admitted".to_string(),
+                        // the querier's own session ends a query still pending at its
+                        // deadline with this error: no one answered in time (a flood on the
+                        // same link can hold back the world's final response past 300 ms)
+                        Err(e) if e.payload().to_bytes().as_ref() == b"Timeout" => {
+                            "no answer".to_string()
+                        }
                         Err(e) => format!(
                             "refused: {}",
                             String::from_utf8_lossy(&e.payload().to_bytes())
