@@ -241,10 +241,15 @@ struct TrustRegion<'s> {
 
 impl<'s> TrustRegion<'s> {
     fn new(step: &Step<'s, '_>) -> Self {
+        Self::with_rules(step.s, step.trust_rules())
+    }
+
+    /// The box at `trust_radius`, no step accepted yet.
+    fn with_rules(s: &'s SolverSettings, rules: TrustRules) -> Self {
         Self {
-            s: step.s,
-            rules: step.trust_rules(),
-            rho: step.s.trust_radius,
+            s,
+            rules,
+            rho: s.trust_radius,
             last_decrease: f64::INFINITY,
         }
     }
@@ -338,6 +343,18 @@ struct TrustRules {
     forecast: f64,
 }
 
+impl TrustRules {
+    /// The settings' rules (the point mass's).
+    fn of(s: &SolverSettings) -> Self {
+        Self {
+            growth: s.trust_growth_share,
+            fit: s.trust_fit,
+            floor: s.decrease_floor,
+            forecast: s.forecast_floor,
+        }
+    }
+}
+
 /// How the SCP loop ended, what it counted, and the safe set its last accepted iterate was
 /// accepted in.
 struct Ended {
@@ -393,14 +410,8 @@ impl<'p, 'a> Step<'p, 'a> {
     /// mass; a body doubles on every accepted step, keeps its box after a short one and has
     /// no floors (`SolverSettings::trust_growth_share`).
     fn trust_rules(&self) -> TrustRules {
-        let s = self.s;
         if self.problem.motion.is_single() {
-            TrustRules {
-                growth: s.trust_growth_share,
-                fit: s.trust_fit,
-                floor: s.decrease_floor,
-                forecast: s.forecast_floor,
-            }
+            TrustRules::of(self.s)
         } else {
             TrustRules::default()
         }
@@ -522,17 +533,7 @@ mod tests {
 
     /// The point mass's trust region under the default settings.
     fn region(s: &SolverSettings) -> TrustRegion<'_> {
-        TrustRegion {
-            s,
-            rules: TrustRules {
-                growth: s.trust_growth_share,
-                fit: s.trust_fit,
-                floor: s.decrease_floor,
-                forecast: s.forecast_floor,
-            },
-            rho: s.trust_radius,
-            last_decrease: f64::INFINITY,
-        }
+        TrustRegion::with_rules(s, TrustRules::of(s))
     }
 
     /// An accepted step that moved `moved` and lowered a merit of 1e-3 by `d` (relative
@@ -585,8 +586,7 @@ mod tests {
         assert_eq!(r.rho, 0.25 * rho);
         assert!(r.rejected(1.0, Some(1e-13)), "worse by less than the floor");
         // a body's region (no floors) never stops on a rejection
-        let mut body = region(&s);
-        body.rules = TrustRules::default();
+        let mut body = TrustRegion::with_rules(&s, TrustRules::default());
         assert!(!body.rejected(1.0, Some(0.0)));
     }
 }

@@ -26,9 +26,10 @@ pub struct SolverSettings {
     /// a step well inside the box was not held back by it, and a larger box only brings back
     /// rows the pruning left out, a new sparsity pattern (a Clarabel setup) and, near the
     /// optimum, a zigzag of rejected steps. 0 doubles it on every accepted step (before
-    /// issue 34). From 0 to 1. The point mass only: under a body (double integrator, unicycle) the trust region
-    /// doubles on every accepted step, as before, because there the rule lost up to 1.5e-4
-    /// of J on a fig3-14 dump and fig3-14's outcome flipped. Default 0.5.
+    /// issue 34). From 0 to 1. The point mass only: under a body (double integrator,
+    /// unicycle) the trust region doubles on every accepted step, as before, because there
+    /// the rule lost up to 1.5e-4 of J on a fig3-14 dump and fig3-14's outcome flipped.
+    /// Default 0.5.
     pub trust_growth_share: f64,
     /// After an accepted step shorter than `trust_growth_share` of the box, the box shrinks to
     /// this many times that step (never below `trust_radius`): near the optimum the steps get
@@ -256,6 +257,10 @@ mod tests {
         assert_eq!(
             bad(|s| s.trust_fit = -2.0).to_string(),
             "solver.trust_fit = -2 must be a finite number, 0 or more"
+        );
+        assert_eq!(
+            bad(|s| s.forecast_floor = f64::INFINITY).to_string(),
+            "solver.forecast_floor = inf must be a finite number, 0 or more"
         );
         assert_eq!(
             bad(|s| s.decrease_floor = f64::NAN).to_string(),
