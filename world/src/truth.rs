@@ -14,7 +14,8 @@ pub use fiedler::RESIDUAL as FIEDLER_RESIDUAL;
 
 /// The most present agents whose Fiedler value is computed densely (every eigenvalue of
 /// `L_n`, O(N^3): 256 agents take milliseconds, 10,000 would take minutes per step). Past it
-/// the value is found iteratively ([`fiedler`]: Krylov-Schur over the adjacency lists, within
+/// the value is found iteratively ([`fiedler`]: Krylov-Schur over the grounded Laplacian's
+/// inverse, within [`FIEDLER_RESIDUAL`] of the value relatively, so within
 /// [`FIEDLER_RESIDUAL`] x 2 d_max of the dense value); a disconnected `G_n` has 0 either way.
 pub const FIEDLER_MAX_AGENTS: usize = 256;
 

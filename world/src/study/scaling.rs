@@ -49,6 +49,18 @@ pub struct ScalingRow {
     pub step_us_per_agent: f64,
     /// The world's own work per step p50 (µs): sensing, ground truth, applying, judging.
     pub world_us: f64,
+    /// The share of agent-steps in motion (0 to 1). On `open-wide` the motion spreads from
+    /// the leader and the line's tail an agent or so a step, so a short run of a long line
+    /// is mostly agents at rest, whose solves are the cheap ones.
+    pub moving_share: f64,
+    /// SCP subproblems per decision.
+    pub subproblems: f64,
+    /// The agents' own work per agent-step (µs): the controllers' time, summed, over N and
+    /// the steps.
+    pub solve_us_per_agent: f64,
+    /// The whole steps over the agents' own work, both summed: t(N)/N read against the work
+    /// behind it, flat across N when the step is O(N) in that work.
+    pub step_per_work: f64,
 }
 
 /// Runs `open-wide` with each of `sizes` agents for `steps` simultaneous steps: in-process
@@ -77,6 +89,7 @@ pub fn scaling(
             let mut times = StepTimes::default();
             let started = Instant::now();
             let end = World::new(&scenario, update).run(flock, &mut times, &|| false);
+            let work = times.work;
             let times = times.percentiles();
             let step_us = times.step[0];
             rows.push(ScalingRow {
@@ -88,6 +101,10 @@ pub fn scaling(
                 step_us,
                 step_us_per_agent: step_us / n as f64,
                 world_us: times.world[0],
+                moving_share: work.moving_share(),
+                subproblems: work.subproblems_per_decision(),
+                solve_us_per_agent: work.solve_us_per_agent_step(),
+                step_per_work: work.step_per_work(),
             });
             progress.inc(format_args!("last N={n} {mode}"));
         };
@@ -115,6 +132,10 @@ pub fn scaling_markdown(rows: &[ScalingRow]) -> String {
         ("step p50 (µs)", R),
         ("t(N)/N (µs)", R),
         ("world's own work p50 (µs)", R),
+        ("in motion", R),
+        ("SCP / decision", R),
+        ("agents' work / agent-step (µs)", R),
+        ("step / agents' work", R),
     ];
     table(
         &columns,
@@ -128,6 +149,10 @@ pub fn scaling_markdown(rows: &[ScalingRow]) -> String {
                 format!("{:.0}", r.step_us),
                 format!("{:.1}", r.step_us_per_agent),
                 format!("{:.0}", r.world_us),
+                format!("{:.0} %", 100.0 * r.moving_share),
+                format!("{:.2}", r.subproblems),
+                format!("{:.1}", r.solve_us_per_agent),
+                format!("{:.2}", r.step_per_work),
             ]
         }),
     )

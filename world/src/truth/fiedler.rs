@@ -1,27 +1,38 @@
-//! The Fiedler value of `L_n` (3.9)-(3.10) past the dense cap: the largest eigenvalue of
-//! `c P - L` (`P` the projection off the constant vector, `c = 2 d_max >= lambda_max(L)`,
-//! Gershgorin), whose eigenvalues on the complement of `1` are `c - lambda_k`, so the largest
-//! is `c - lambda_2`. It is found by faer's Krylov-Schur (restarted Lanczos) solver over the
-//! graph's adjacency lists (O(E) a product, nothing dense), started from the last call's
-//! Fiedler vector when the flock has the same size (the vector moves little from one step to
-//! the next), else from a fixed pseudo-random vector.
+//! The Fiedler value of `L_n` (3.9)-(3.10) past the dense cap: `1 / mu`, `mu` the largest
+//! eigenvalue of `P L^+ P` (`P` the projection off the constant vector, `L^+` the
+//! pseudo-inverse), found by faer's Krylov-Schur (restarted Lanczos) solver. A product with
+//! `L^+` is a solve with the grounded Laplacian (the last vertex's row and column dropped,
+//! positive definite for a connected graph) by faer's sparse Cholesky factorisation, so the
+//! solver converges at the rate of `lambda_3 / lambda_2` whatever the flock's size: a line
+//! of 10,000 agents, whose `lambda_2` is 1e-7, takes a few dozen solves. It starts from the
+//! last call's Fiedler vector when the flock has the same size, else from a fixed
+//! pseudo-random vector, and scales the operator by a power step's estimate of `mu`.
 //!
-//! Tolerance: the solver stops when the Ritz residual `||A v - mu v||` is at most
-//! [`RESIDUAL`] x `c`; for a symmetric operator that bounds `|mu - (c - lambda_2)|`, so the
-//! value is within `RESIDUAL x 2 d_max` (absolute) of the dense one, and in practice far
-//! closer (the error is quadratic in the residual). A disconnected graph has 0, as densely.
+//! Tolerance: the solver stops when the Ritz residual of the scaled operator is at most
+//! [`RESIDUAL`], which bounds the relative error of `mu`, so of `lambda_2`, by about
+//! `RESIDUAL` (plus the factorisation's rounding, about `1e-16 lambda_max / lambda_2`); the
+//! value is then within `RESIDUAL x 2 d_max` (absolute) of the dense one, and in practice far
+//! closer. Should the factorisation fail, the value comes from the largest eigenvalue of
+//! `c P - L` (`c = 2 d_max`) to the same absolute bound, without the inverse (slow when
+//! `lambda_2` is small). A disconnected graph has 0, as densely.
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::solvers::Solve;
 use faer::matrix_free::eigen::{
     partial_self_adjoint_eigen, partial_self_adjoint_eigen_scratch, PartialEigenParams,
 };
 use faer::matrix_free::LinOp;
-use faer::{Col, Mat, MatMut, MatRef, Par};
+use faer::sparse::linalg::solvers::Llt;
+use faer::sparse::{SparseColMat, Triplet};
+use faer::{Col, Mat, MatMut, MatRef, Par, Side};
 use std::cell::RefCell;
 use tether_common::graph::Edge;
 
-/// The solver's stopping residual, relative to `c = 2 d_max`.
+/// The solver's stopping residual, relative to the value it finds.
 pub const RESIDUAL: f64 = 1e-10;
+
+/// Power steps with `L^+` before the solver, whose last norm scales the operator.
+const POWER_STEPS: usize = 3;
 
 /// Graphs of at most this many vertices are solved densely: the Krylov subspace is 64.
 const SMALL: usize = 64;
@@ -113,6 +124,131 @@ impl LinOp<f64> for Shifted {
     }
 }
 
+/// `s P L^+ P` of a connected graph: `L^+ b` for `b` off the constant vector is the solution
+/// of `L x = b` with the last vertex grounded (`x_last = 0`, the other rows solved with the
+/// grounded Laplacian's Cholesky factor), projected off the constant vector.
+#[derive(Debug)]
+struct Inverse {
+    llt: Llt<usize, f64>,
+    n: usize,
+    /// The scale `s`: one over the estimate of `mu`.
+    scale: f64,
+}
+
+impl Inverse {
+    /// The grounded Laplacian of the lists in `op` (`n >= 2` vertices), factorised; `None`
+    /// if the factorisation fails.
+    fn new(op: &Shifted) -> Option<Self> {
+        let n = op.nrows();
+        let m = n - 1;
+        let mut entries = Vec::with_capacity(m + op.nbr.len() / 2);
+        for i in 0..m {
+            let (lo, hi) = (op.start[i], op.start[i + 1]);
+            entries.push(Triplet::new(i, i, (hi - lo) as f64));
+            // the lower side: neighbours of smaller index, the grounded vertex left out
+            for &j in op.nbr[lo..hi].iter().filter(|&&j| j < i) {
+                entries.push(Triplet::new(i, j, -1.0));
+            }
+        }
+        let grounded = SparseColMat::<usize, f64>::try_new_from_triplets(m, m, &entries).ok()?;
+        let llt = grounded.sp_cholesky(Side::Lower).ok()?;
+        Some(Self { llt, n, scale: 1.0 })
+    }
+
+    /// `x <- P L^+ P x` (unscaled), in place.
+    fn apply_to(&self, x: &mut Col<f64>) {
+        let n = self.n;
+        let mean = x.iter().sum::<f64>() / n as f64;
+        let mut b = Col::<f64>::from_fn(n - 1, |i| x[i] - mean);
+        self.llt.solve_in_place(b.as_mat_mut());
+        let mean = b.iter().sum::<f64>() / n as f64;
+        for i in 0..n - 1 {
+            x[i] = b[i] - mean;
+        }
+        x[n - 1] = -mean;
+    }
+}
+
+impl LinOp<f64> for Inverse {
+    fn apply_scratch(&self, _rhs_ncols: usize, _par: Par) -> StackReq {
+        StackReq::EMPTY
+    }
+
+    fn nrows(&self) -> usize {
+        self.n
+    }
+
+    fn ncols(&self) -> usize {
+        self.n
+    }
+
+    fn apply(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, _par: Par, _: &mut MemStack) {
+        let mut out = out;
+        for k in 0..rhs.ncols() {
+            let mut x = Col::<f64>::from_fn(self.n, |i| rhs[(i, k)]);
+            self.apply_to(&mut x);
+            for i in 0..self.n {
+                out[(i, k)] = self.scale * x[i];
+            }
+        }
+    }
+
+    fn conj_apply(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, par: Par, s: &mut MemStack) {
+        self.apply(out, rhs, par, s)
+    }
+}
+
+/// The largest eigenvalue of `op` and its vector, by faer's Krylov-Schur from `v0`, to the
+/// Ritz residual `tol`.
+fn largest(op: &dyn LinOp<f64>, v0: &Col<f64>, tol: f64) -> (f64, Mat<f64>) {
+    let params = PartialEigenParams {
+        max_restarts: 10_000,
+        ..Default::default()
+    };
+    let mut vecs = Mat::<f64>::zeros(op.nrows(), 1);
+    let mut vals = [0.0f64];
+    let need = partial_self_adjoint_eigen_scratch(op, 1, Par::Seq, params);
+    let mut buf = MemBuffer::new(need);
+    partial_self_adjoint_eigen(
+        vecs.as_mut(),
+        &mut vals,
+        op,
+        v0.as_ref(),
+        tol,
+        Par::Seq,
+        MemStack::new(&mut buf),
+        params,
+    );
+    (vals[0], vecs)
+}
+
+/// The Fiedler value and vector of the graph of `op` by `L^+` from `v0` (see the module);
+/// `None` if the grounded Laplacian does not factorise.
+fn by_inverse(op: &Shifted, v0: &Col<f64>) -> Option<(f64, Mat<f64>)> {
+    let mut inverse = Inverse::new(op)?;
+    // power steps estimate mu from below: the scaled top eigenvalue is then at least 1, so
+    // the absolute residual RESIDUAL is relative to the value
+    let mut x = v0.clone();
+    let mut norm = 1.0;
+    for _ in 0..POWER_STEPS {
+        let len = x.norm_l2();
+        x.iter_mut().for_each(|v| *v /= len);
+        inverse.apply_to(&mut x);
+        norm = x.norm_l2();
+    }
+    inverse.scale = 1.0 / norm;
+    let (theta, vecs) = largest(&inverse, v0, RESIDUAL);
+    Some((1.0 / (theta * norm), vecs))
+}
+
+/// The Fiedler value and vector of the graph of `op` as `c - ` the largest eigenvalue of
+/// `c P - L`, from `v0`, to the absolute residual `RESIDUAL x c`: the fallback, slow when
+/// `lambda_2` is small against `c`.
+fn by_shift(op: &Shifted, v0: &Col<f64>) -> (f64, Mat<f64>) {
+    let (top, vecs) = largest(op, v0, RESIDUAL * op.c);
+    (op.c - top, vecs)
+}
+
 /// The solver's buffers, kept from call to call: the operator's lists and the last Fiedler
 /// vector (the next call's start).
 #[derive(Default)]
@@ -159,6 +295,14 @@ pub fn fiedler_iterative(n: usize, edges: &[Edge]) -> f64 {
     SOLVER.with_borrow_mut(|s| s.solve(n, edges))
 }
 
+/// The start vector of a flock of `n` without a last one: a fixed vector with no symmetry, the
+/// sines of the golden-ratio sequence.
+fn start(n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|i| ((i as f64 + 1.0) * 0.618_033_988_749_895).sin())
+        .collect()
+}
+
 impl Solver {
     fn solve(&mut self, n: usize, edges: &[Edge]) -> f64 {
         // faer's solver needs more vertices than its subspace (64); so few are cheap densely
@@ -168,34 +312,14 @@ impl Solver {
         }
         self.op.fill(n, edges);
         if self.last.len() != n {
-            // a fixed start with no symmetry: sin of the golden-ratio sequence
-            self.last = (0..n)
-                .map(|i| ((i as f64 + 1.0) * 0.618_033_988_749_895).sin())
-                .collect();
+            self.last = start(n);
         }
         let v0 = Col::<f64>::from_fn(n, |i| self.last[i]);
-        let params = PartialEigenParams {
-            max_restarts: 10_000,
-            ..Default::default()
-        };
-        let mut vecs = Mat::<f64>::zeros(n, 1);
-        let mut vals = [0.0f64];
-        let need = partial_self_adjoint_eigen_scratch(&self.op, 1, Par::Seq, params);
-        let mut buf = MemBuffer::new(need);
-        partial_self_adjoint_eigen(
-            vecs.as_mut(),
-            &mut vals,
-            &self.op,
-            v0.as_ref(),
-            RESIDUAL * self.op.c,
-            Par::Seq,
-            MemStack::new(&mut buf),
-            params,
-        );
+        let (value, vecs) = by_inverse(&self.op, &v0).unwrap_or_else(|| by_shift(&self.op, &v0));
         for i in 0..n {
             self.last[i] = vecs[(i, 0)];
         }
-        (self.op.c - vals[0]).max(0.0)
+        value.max(0.0)
     }
 }
 
@@ -222,7 +346,7 @@ mod tests {
     }
 
     #[test]
-    fn the_iterative_fiedler_value_is_the_dense_one_up_to_256_agents() {
+    fn the_iterative_fiedler_value_and_its_fallback_are_the_dense_one_up_to_256_agents() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(34);
         let mut checked = 0;
         for trial in 0..40 {
@@ -234,16 +358,41 @@ mod tests {
                 continue;
             }
             let dense = fiedler_value(&laplacian(n, &edges));
-            let it = fiedler_iterative(n, &edges);
-            let d_max = (0..n).map(|i| edges.iter().filter(|e| e.0 == i || e.1 == i).count());
-            let bound = RESIDUAL * 2.0 * d_max.max().unwrap() as f64;
+            let mut op = Shifted::default();
+            op.fill(n, &edges);
+            let s0 = start(n);
+            let v0 = Col::from_fn(n, |i| s0[i]);
+            // the inverse to about RESIDUAL relatively, the shift to RESIDUAL x 2 d_max
             assert!(
-                (it - dense).abs() <= bound.max(1e-12),
+                by_inverse(&op, &v0).is_some(),
+                "a connected graph factorises"
+            );
+            let it = fiedler_iterative(n, &edges);
+            let shift = by_shift(&op, &v0).0;
+            let bound = RESIDUAL * op.c;
+            assert!(
+                (it - dense).abs() <= (10.0 * RESIDUAL * dense + 1e-13).min(bound),
                 "trial {trial} n={n}: {it} vs {dense}"
+            );
+            assert!(
+                (shift - dense).abs() <= bound,
+                "trial {trial} n={n}: {shift} vs {dense}"
             );
             checked += 1;
         }
         assert!(checked >= 10, "{checked} connected graphs");
+    }
+
+    #[test]
+    fn a_line_of_ten_thousand_has_its_tiny_value_to_nine_digits() {
+        // lambda_2 = 4 sin^2(pi / 2n) ~ 1e-7 (as 2 - 2 cos(pi / n) it would lose 7 digits):
+        // less than three decades above the shift's absolute bound of 4e-10, but to nine
+        // digits by the inverse
+        let n = 10_000;
+        let edges: Vec<Edge> = (0..n - 1).map(|i| (i, i + 1)).collect();
+        let expect = 4.0 * (std::f64::consts::PI / (2 * n) as f64).sin().powi(2);
+        let got = fiedler_iterative(n, &edges);
+        assert!(((got - expect) / expect).abs() < 1e-9, "{got} vs {expect}");
     }
 
     #[test]

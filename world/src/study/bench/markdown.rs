@@ -378,6 +378,10 @@ mod tests {
             step_us: 77412.8,
             step_us_per_agent: 77.41,
             world_us: 3912.5,
+            moving_share: 0.031,
+            subproblems: 1.02,
+            solve_us_per_agent: 38.4,
+            step_per_work: 0.56,
         }];
         let text = [
             runtime_markdown(&runtime),
@@ -442,6 +446,10 @@ mod tests {
                 "77413",
                 "77.4",
                 "3912",
+                "3 %",
+                "1.02",
+                "38.4",
+                "0.56",
             ],
         ] {
             assert!(has_row(&text, row), "{row:?}\n{text}");
@@ -456,7 +464,10 @@ mod tests {
             right_aligned(&text, "preset"),
             [l, l, l, r, r, r, r, r, r, r, r, r, r, r]
         );
-        assert_eq!(right_aligned(&text, "N"), [r, l, r, r, r, r, r, r]);
+        assert_eq!(
+            right_aligned(&text, "N"),
+            [r, l, r, r, r, r, r, r, r, r, r, r]
+        );
         let zenoh = text.split("Over Zenoh").nth(1).expect("the Zenoh table");
         assert_eq!(
             right_aligned(zenoh, "scenario"),

@@ -36,6 +36,49 @@ pub(crate) struct StepTimes {
     pub(crate) world: Vec<u64>,
     /// The agents were served one after another.
     pub(crate) sequential: bool,
+    /// What the agents did over the run.
+    pub(crate) work: AgentWork,
+}
+
+/// What the agents did over a run's timed steps: how many moved and how much their
+/// controllers worked, so that a step time per agent can be read against the work behind it.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct AgentWork {
+    /// Agent-steps (one agent in one timed step).
+    pub(crate) agent_steps: u64,
+    /// Agent-steps whose input was not zero.
+    pub(crate) moving: u64,
+    /// Agent-steps with a decision.
+    pub(crate) decided: u64,
+    /// The decisions' SCP subproblems, summed.
+    pub(crate) subproblems: u64,
+    /// The decisions' controller times, summed (µs).
+    pub(crate) solve_us: f64,
+    /// The whole steps, summed (µs).
+    pub(crate) step_us: f64,
+}
+
+impl AgentWork {
+    /// The share of agent-steps in motion (0 to 1).
+    pub(crate) fn moving_share(&self) -> f64 {
+        self.moving as f64 / self.agent_steps.max(1) as f64
+    }
+
+    /// SCP subproblems per decision.
+    pub(crate) fn subproblems_per_decision(&self) -> f64 {
+        self.subproblems as f64 / self.decided.max(1) as f64
+    }
+
+    /// The controllers' time per agent-step (µs): the agents' own work.
+    pub(crate) fn solve_us_per_agent_step(&self) -> f64 {
+        self.solve_us / self.agent_steps.max(1) as f64
+    }
+
+    /// The whole steps over the agents' own work, both summed: flat across N when the step
+    /// is O(N) in that work (at best `1 / threads` in-process).
+    pub(crate) fn step_per_work(&self) -> f64 {
+        self.step_us / self.solve_us.max(1e-9)
+    }
 }
 
 impl Sink for StepTimes {
@@ -51,6 +94,17 @@ impl Sink for StepTimes {
         self.step.push(step);
         self.overhead.push(step.saturating_sub(work));
         self.world.push(step.saturating_sub(t.flock_ns));
+        let w = &mut self.work;
+        w.step_us += step as f64 / 1e3;
+        for a in &r.agents {
+            w.agent_steps += 1;
+            w.moving += u64::from(a.input != tether_common::Vec2::zeros());
+            if let Some(d) = &a.decision {
+                w.decided += 1;
+                w.subproblems += u64::from(d.scp_iterations);
+                w.solve_us += d.solve_us;
+            }
+        }
     }
     fn event(&mut self, _: &Event) {}
 }
