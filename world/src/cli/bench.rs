@@ -15,7 +15,8 @@ pub struct BenchArgs {
     #[arg(long)]
     pub solver: bool,
     /// Time the whole step against N instead (`open-wide`, simultaneous, `--steps` steps):
-    /// each N in-process, and as processes too up to 256, with t(N)/N.
+    /// each N in-process, and as processes too up to 256, with t(N)/N and the work behind it
+    /// (the share of agents in motion, their own work per agent-step, the steps over it).
     #[arg(long, value_delimiter = ',', value_name = "N,...", value_parser = parse_scaling_size)]
     pub scaling: Vec<usize>,
     /// The in-process engine's threads in `--scaling` (default: every core).

@@ -40,7 +40,8 @@ use tether_common::ipc::{
     self, Awaited, CreateError, Inbox, Liveness, RunConfig, StepError, WorldEnd,
 };
 use tether_common::plan::{Detection, FaultKind, FaultPolicy};
-use tether_common::{AgentId, Briefing, View};
+use tether_common::wire::WireError;
+use tether_common::{AgentId, Briefing, Decision, View};
 use thiserror::Error;
 use wait::HelloWait;
 
@@ -407,6 +408,25 @@ impl Processes {
                 ))
             }
         }
+    }
+
+    /// Takes what came for agent `id` at `step` (its view sent at `sent`), its refusals noted:
+    /// the decision (its hops recorded), or why the input does not decode; `None` when none
+    /// came.
+    fn take_input(
+        &mut self,
+        id: AgentId,
+        step: u64,
+        sent: Option<u64>,
+        inbox: Inbox,
+    ) -> Option<Result<Decision, WireError>> {
+        self.note_refusals(step, id, &inbox);
+        let input = inbox.input?;
+        if input.decision.is_ok() {
+            let (agent_ns, received_ns) = (input.agent_ns, input.received_ns);
+            self.hops.push(hops(id, step, sent, agent_ns, received_ns));
+        }
+        Some(input.decision)
     }
 
     /// Records what `inbox` of agent `id` at step `step` held besides its input: messages

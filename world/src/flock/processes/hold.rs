@@ -18,11 +18,11 @@
 //! hold is today's restart: the step goes on without it, the fault's detail says why the
 //! hold ran out, and the agent rejoins at the first later step it answers.
 
-use super::{hops, liveness, Processes};
+use super::{liveness, Processes};
 use crate::report::Event;
 use crate::report::{AgentFault, Reply};
 use std::time::Instant;
-use tether_common::ipc::{Awaited, Inbox, Received, StepError};
+use tether_common::ipc::{Awaited, Inbox, StepError};
 use tether_common::wire::WireError;
 use tether_common::{Decision, View};
 
@@ -79,20 +79,9 @@ impl Processes {
             }
         }
         let (sent, inbox) = self.ask(view, until)?;
-        self.note_refusals(step, id, &inbox);
-        match inbox.input {
-            Some(Received {
-                decision: Ok(d),
-                agent_ns,
-                received_ns,
-            }) => {
-                self.hops
-                    .push(hops(id, step, Some(sent), agent_ns, received_ns));
-                Ok(d)
-            }
-            Some(Received {
-                decision: Err(e), ..
-            }) => Err(HoldError::Invalid(e)),
+        match self.take_input(id, step, Some(sent), inbox) {
+            Some(Ok(d)) => Ok(d),
+            Some(Err(e)) => Err(HoldError::Invalid(e)),
             None if !self.liveness(id).alive => Err(HoldError::Died),
             None => Err(HoldError::NoAnswer { ms }),
         }

@@ -2,10 +2,10 @@
 //! [`Pipelined`] faces of [`Processes`] (the step's planned faults, each view sent, the
 //! replies gathered by the deadline) and the reply of one agent from what came for it.
 
-use super::{hops, liveness, Processes};
+use super::{liveness, Processes};
 use crate::flock::{Flock, Pipelined};
 use crate::report::{AgentFault, Event, FaultAction, Hops, PaceRow, Reply};
-use tether_common::ipc::{Awaited, Inbox, Liveness, Received};
+use tether_common::ipc::{Awaited, Inbox, Liveness};
 use tether_common::plan::{Detection, FaultKind, Injection};
 use tether_common::{AgentId, View};
 
@@ -173,22 +173,14 @@ impl Processes {
         sent: Option<u64>,
         inbox: Inbox,
     ) -> Reply {
-        self.note_refusals(step, id, &inbox);
-        match inbox.input {
-            Some(Received {
-                decision: Ok(d),
-                agent_ns,
-                received_ns,
-            }) => {
-                self.hops.push(hops(id, step, sent, agent_ns, received_ns));
+        match self.take_input(id, step, sent, inbox) {
+            Some(Ok(d)) => {
                 if self.rejoining.remove(&id) {
                     self.events.push(Event::Rejoined { step, agent: id });
                 }
                 Ok(d)
             }
-            Some(Received {
-                decision: Err(e), ..
-            }) => Err(AgentFault::new(
+            Some(Err(e)) => Err(AgentFault::new(
                 FaultKind::InvalidInput,
                 e.to_string(),
                 Detection::InputCheck,
