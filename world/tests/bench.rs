@@ -237,6 +237,18 @@ fn the_scaling_bench_gives_each_flock_size_in_process_and_as_processes() {
         // the world's own work is a part of the step
         assert!(positive(r, "world_us") <= step, "{r}");
         positive(r, "steps_per_s");
+        // the work behind t(N)/N: the leader moves from step 0, every agent decides
+        let moving = positive(r, "moving_share");
+        assert!(moving <= 1.0, "{r}");
+        positive(r, "subproblems");
+        positive(r, "solve_us_per_agent");
+        positive(r, "step_per_work");
+    }
+    // the same run either way, so the same motion and the same SCP work
+    for pair in rows.chunks(2) {
+        for key in ["moving_share", "subproblems"] {
+            assert_eq!(pair[0][key], pair[1][key], "{key}: {pair:?}");
+        }
     }
 }
 
