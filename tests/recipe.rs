@@ -11,7 +11,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use tether_tests::netns::{NetPair, Side, WORLD_ADDR};
+use tether_tests::netns::{tls_race_hint, NetPair, Side, WORLD_ADDR};
 use tether_tests::{bin, json, summary, trajectory_bytes, workspace_root, TempRun};
 
 /// The line of each block that names host A's address and the run.
@@ -56,7 +56,11 @@ fn bash(p: &NetPair, side: Side, dir: &Path, script: &str, log: &str) -> Child {
 fn succeeds(mut c: Child, dir: &Path, log: &str) {
     let status = c.wait().expect("a block of the recipe");
     let err = std::fs::read_to_string(dir.join(format!("{log}.err"))).unwrap_or_default();
-    assert!(status.success(), "{log}: {status}: {err}");
+    assert!(
+        status.success(),
+        "{log}: {status}: {err}{}",
+        tls_race_hint(&err)
+    );
 }
 
 #[test]
@@ -110,8 +114,9 @@ fn the_readmes_two_host_recipe_runs_as_written_across_two_namespaces() {
     succeeds(w, &host_a, "world");
     let out = host_a.join("runs/fig3-13/latest");
     let s = summary(&out);
-    assert_eq!(s["outcome"], "reached", "{s}");
-    assert_eq!(s["fault_count"], 0, "{s}");
+    let hint = tls_race_hint(&s.to_string());
+    assert_eq!(s["outcome"], "reached", "{s}{hint}");
+    assert_eq!(s["fault_count"], 0, "{s}{hint}");
     assert_eq!(s["forged_messages"], 0, "{s}");
     let remote = json(&out.join("world.json"))["remote"].clone();
     assert_eq!(remote["mutual_tls"], true, "{remote}");

@@ -21,7 +21,7 @@
 use serde_json::Value;
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
-use tether_tests::netns::{NetPair, Side, WORLD_ADDR};
+use tether_tests::netns::{tls_race_hint, NetPair, Side, WORLD_ADDR};
 use tether_tests::{
     agent_cmd, bin, json, leader_cmd, stderr, summary, trajectory_bytes, wait_for_lines, TempRun,
     WorldCmd,
@@ -112,7 +112,13 @@ fn finish(t: &TempRun, mut w: Child, agents: Vec<Child>) -> String {
     for (i, mut a) in agents.into_iter().enumerate() {
         let st = a.wait().expect("an agent");
         let log = std::fs::read_to_string(t.join(&format!("agent-{}.err", i + 1)));
-        assert!(st.success(), "agent {}: {}", i + 1, log.unwrap_or_default());
+        let log = log.unwrap_or_default();
+        assert!(
+            st.success(),
+            "agent {}: {log}{}",
+            i + 1,
+            tls_race_hint(&log)
+        );
     }
     err
 }

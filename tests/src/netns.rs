@@ -39,6 +39,21 @@ pub const RELAY_DELAY_MS: [f64; 2] = [1.0, 3.0];
 /// The netem delay of each veth end: mean and jitter (ms).
 pub const NETEM_DELAY_MS: [u32; 2] = [2, 1];
 
+/// What a failure over Zenoh TLS adds to its message when `text` (a process's stderr, a run's
+/// summary) shows a link lost by liveliness: zenoh-link-tls 1.10 reads and writes one rustls
+/// stream at once, and when the two meet, a good link closes (eclipse-zenoh/zenoh#2557,
+/// docs/guide/security.md, "What it does not defend"). Empty otherwise. The failure stands:
+/// this only says where to look.
+pub fn tls_race_hint(text: &str) -> &'static str {
+    if text.contains("liveliness") {
+        "\n(a link lost by liveliness: if the world's log, with RUST_LOG=zenoh_transport=debug, \
+         shows `handshake not complete`, this is the upstream race eclipse-zenoh/zenoh#2557, \
+         see docs/guide/security.md)"
+    } else {
+        ""
+    }
+}
+
 static COUNTER: AtomicU32 = AtomicU32::new(0);
 
 /// One of the pair's two namespaces.
@@ -467,4 +482,18 @@ fn pump(mut from: TcpStream, mut to: TcpStream, mut rng: Rng) -> [JoinHandle<()>
         let _ = to.shutdown(Shutdown::Both);
     });
     [reader, writer]
+}
+
+#[cfg(test)]
+mod hint_tests {
+    use super::tls_race_hint;
+
+    #[test]
+    fn a_link_lost_by_liveliness_points_at_the_upstream_race_and_nothing_else_does() {
+        let lost =
+            "tether-agent 1: the world of run \"r\" is gone (its Zenoh liveliness token went)";
+        assert!(tls_race_hint(lost).contains("zenoh#2557"));
+        assert!(tls_race_hint(r#"{"detected_by":"liveliness"}"#).contains("security.md"));
+        assert_eq!(tls_race_hint(r#"{"outcome":"deadlock","faults":[]}"#), "");
+    }
 }
