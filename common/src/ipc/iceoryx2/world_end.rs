@@ -6,7 +6,8 @@
 //! inputs all ring one event service, `tether/world/inbox`, so the world sleeps on a single
 //! listener and, when woken, reads every input that arrived. The run configuration is
 //! published once on `tether/config` with a history of one, so an agent started late
-//! (attach mode) still gets it.
+//! (attach mode) still gets it, and last, once every other service is there, so an agent
+//! started early finds its own services as soon as it has the configuration.
 
 use super::capacity::{check_capacity, raise_fd_limit, shm_free};
 use super::channel::{
@@ -94,7 +95,6 @@ impl Iceoryx2World {
         })?;
         let config = config_topic.outlet()?;
         let json = serde_json::to_string(run_config).map_err(CreateError::Encode)?;
-        config.publish(|m: &mut ConfigMsg| Ok::<(), CreateError>(m.fill(&json)?))?;
         let inbox_event = Event::create(&node, INBOX, |b| {
             b.max_notifiers(nodes).max_listeners(2).max_nodes(nodes)
         })?;
@@ -124,6 +124,9 @@ impl Iceoryx2World {
                 _services: (view, input),
             });
         }
+        // The configuration last: an agent started by hand takes it as the sign that every
+        // service of the run is there, and opens its own at once.
+        config.publish(|m: &mut ConfigMsg| Ok::<(), CreateError>(m.fill(&json)?))?;
         Ok(Self {
             run: run_config.run.clone(),
             agents,
