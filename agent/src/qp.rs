@@ -166,9 +166,11 @@ pub fn position(t: usize, axis: usize, c: f64) -> impl Iterator<Item = (usize, f
     (0..=t).map(move |s| (2 * s + axis, c))
 }
 
-/// The entries of `a . y_t`.
+/// The entries of `a . y_t`, with room for one more (a slack or violation column).
 pub fn dot(t: usize, a: Vec2) -> Vec<(usize, f64)> {
-    position(t, 0, a.x).chain(position(t, 1, a.y)).collect()
+    let mut e = Vec::with_capacity(2 * (t + 1) + 1);
+    e.extend(position(t, 0, a.x).chain(position(t, 1, a.y)));
+    e
 }
 
 /// `||y_t - centre|| <= radius (+ extra)` as the rows of one cone:
@@ -347,7 +349,13 @@ fn assemble(
         (0..n).all(|j| (0..j).all(|i| j < qp.dense || qp.p[(i, j)] == 0.0)),
         "P has an entry outside its dense block and diagonal"
     );
-    let (mut pi, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
+    let dense = qp.dense.min(n);
+    let entries = dense * (dense + 1) / 2 + (n - dense);
+    let (mut pi, mut pj, mut pv) = (
+        Vec::with_capacity(entries),
+        Vec::with_capacity(entries),
+        Vec::with_capacity(entries),
+    );
     for j in 0..n {
         let top = if j < qp.dense { 0 } else { j };
         for i in top..=j {
@@ -358,9 +366,15 @@ fn assemble(
     }
     let p = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
     let m = qp.rows.len() + 3 * qp.cones.len() + qp.eqs.len();
-    let (mut ai, mut aj, mut av) = (Vec::new(), Vec::new(), Vec::new());
+    let all = || qp.rows.iter().chain(qp.cones.iter().flatten());
+    let entries = all().chain(&qp.eqs).map(|r| r.entries.len()).sum();
+    let (mut ai, mut aj, mut av) = (
+        Vec::with_capacity(entries),
+        Vec::with_capacity(entries),
+        Vec::with_capacity(entries),
+    );
     let mut b = Vec::with_capacity(m);
-    let all = qp.rows.iter().chain(qp.cones.iter().flatten());
+    let all = all();
     for (r, row) in all.chain(&qp.eqs).enumerate() {
         for &(col, val) in &row.entries {
             ai.push(r);

@@ -5,6 +5,7 @@
 use super::problem::{Problem, Stage};
 use crate::qp::{self, Qp};
 use crate::SolverSettings;
+use std::f64::consts::SQRT_2;
 use tether_common::geometry::{closest_point_on_segment, unit_or_x};
 use tether_common::{Circle, UpdateMode, Vec2};
 
@@ -109,9 +110,13 @@ impl Limits {
                 let (n, bound) = collision_plane(problem, x, yields, y, backoff);
                 push(n, bound);
             }
+            // circles too far to give a plane `push` keeps are skipped unbuilt (3.3)
+            let far = obstacle_reach(y, corner, settings, p.d_o);
             for c in problem.obstacles {
-                let (n, bound) = obstacle_plane(problem, c, y, backoff);
-                push(n, bound);
+                if !beyond(c, y, far) {
+                    let (n, bound) = obstacle_plane(problem, c, y, backoff);
+                    push(n, bound);
+                }
             }
             let end = if sequential { y } else { origin };
             match sight {
@@ -217,6 +222,22 @@ pub fn obstacle_plane(problem: &Problem, c: &Circle, at: Vec2, backoff: f64) -> 
     )
 }
 
+/// How far from `y` (less the radius) a circle's centre must lie for its obstacle plane
+/// (3.3) at `y` to fail `push`'s test in [`Limits::at_with`], `corner` being the stage's
+/// `(t+1) max_step`: the plane is `n . y' >= n . c + r + D_o + backoff` with `n` the unit
+/// vector from `c` to `y`, and `n . c <= |y| - |y - c|`, so from `|y - c| >= far + r` on its
+/// bound is at most `-corner sqrt 2 - margin`, below the test's `-corner ||n||_1 - margin`.
+fn obstacle_reach(y: Vec2, corner: f64, settings: &SolverSettings, d_o: f64) -> f64 {
+    y.norm() + corner * SQRT_2 + settings.relevance_margin + d_o + settings.constraint_backoff
+}
+
+/// Whether the centre of `c` lies at least `far + r` from `y`, with a relative margin of
+/// 1e-6 on the squared distance so that rounding never skips a circle at the edge.
+fn beyond(c: &Circle, y: Vec2, far: f64) -> bool {
+    let k = far + c.radius;
+    k > 0.0 && (c.center - y).norm_squared() >= k * k * (1.0 + 1e-6)
+}
+
 /// How far the agent can get by stage `t` under the input box: `(t+1) max_step sqrt(2)`.
 pub fn reach(settings: &SolverSettings, t: usize) -> f64 {
     (t + 1) as f64 * settings.max_step * std::f64::consts::SQRT_2
@@ -261,5 +282,54 @@ fn sight_stage(
             let a = unit_or_x(c.center, sp.point);
             push(a, a.dot(&c.center) + c.radius + d_l + backoff);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use tether_tests::Rng;
+
+    /// A circle [`beyond`] skips would have had its plane dropped by `push`'s test (the
+    /// bound at or below `-corner ||n||_1 - margin`), whatever the iterate and the circle;
+    /// and near circles are not skipped.
+    #[test]
+    fn a_skipped_circle_never_had_a_plane_to_keep() {
+        let params = tether_common::Params::default();
+        let problem = Problem {
+            params: &params,
+            update: UpdateMode::Simultaneous,
+            obstacles: &[],
+            stages: vec![Default::default()],
+            cohesion: 0.1,
+            motion: super::super::Motion::single(),
+        };
+        let s = SolverSettings::default();
+        let mut rng = Rng::seeded(0x5eed_0b57);
+        let (mut skipped, mut kept) = (0, 0);
+        for _ in 0..20_000 {
+            let t = rng.below(3);
+            let corner = (t + 1) as f64 * s.max_step;
+            let y = Vec2::new(rng.uniform(-corner, corner), rng.uniform(-corner, corner));
+            let c = Circle::new(
+                rng.uniform(-2.5, 2.5),
+                rng.uniform(-2.5, 2.5),
+                rng.uniform(0.0, 0.3),
+            );
+            let backoff = s.constraint_backoff;
+            let far = obstacle_reach(y, corner, &s, params.d_o);
+            let (n, bound) = obstacle_plane(&problem, &c, y, backoff);
+            let keeps = bound > -corner * n.lp_norm(1) - s.relevance_margin;
+            if beyond(&c, y, far) {
+                skipped += 1;
+                assert!(!keeps, "skipped a plane push keeps: {c:?} at {y:?}");
+            } else if keeps {
+                kept += 1;
+            }
+        }
+        assert!(
+            skipped > 5_000 && kept > 1_000,
+            "{skipped} skipped, {kept} kept"
+        );
     }
 }

@@ -9,35 +9,41 @@
 
 use super::{hinge_row, Planned, StageModel, Surroundings, Term, Value};
 use crate::qp::{Columns, Qp};
-use tether_common::geometry::unit_or_x;
+use tether_common::geometry::{self, unit_or_x};
 use tether_common::{Circle, Params, Vec2};
 
 /// Distance from `y` to a circle's surface and its gradient (the unit normal from the
 /// centre), the closest obstacle point of (3.15).
 pub fn surface_distance(y: Vec2, c: &Circle) -> Value {
-    let u = unit_or_x(c.center, y);
     Value {
-        value: (y - c.center).norm() - c.radius,
-        gradient: u,
+        value: geometry::surface_distance(y, c),
+        gradient: unit_or_x(c.center, y),
     }
 }
 
 /// `f2` (3.14): `hinge(D_or - min_o ||y - o||)^2` on the nearest sensed circle's surface.
+/// The nearest circle is found by distance alone; only its normal is computed.
 pub fn value(y: Vec2, obstacles: &[Circle], params: &Params) -> Value {
     let nearest = obstacles
         .iter()
-        .map(|c| surface_distance(y, c))
-        .min_by(|a, b| a.value.total_cmp(&b.value));
+        .map(|c| (c, geometry::surface_distance(y, c)))
+        .min_by(|a, b| a.1.total_cmp(&b.1));
     match nearest {
-        Some(d) if d.value < params.d_or => {
-            let h = params.d_or - d.value;
+        Some((c, d)) if d < params.d_or => {
+            let h = params.d_or - d;
             Value {
                 value: h * h,
-                gradient: -2.0 * h * d.gradient,
+                gradient: -2.0 * h * unit_or_x(c.center, y),
             }
         }
         _ => Value::default(),
     }
+}
+
+/// Whether circle `c` can come within `D_or` of a position within `reach` of the agent: its
+/// surface within `D_or + reach` of the agent now. Elsewhere in reach its hinge is zero.
+fn within(c: &Circle, p: &Params, reach: f64) -> bool {
+    geometry::surface_distance(Vec2::zeros(), c) <= p.d_or + reach
 }
 
 /// `f2` as a term of `J`.
@@ -46,9 +52,7 @@ pub struct F2;
 impl Term for F2 {
     fn plan(&self, stage: &Surroundings, p: &Params, reach: f64, columns: &mut Columns) -> Planned {
         let near: Vec<usize> = (0..stage.obstacles.len())
-            .filter(|&k| {
-                surface_distance(Vec2::zeros(), &stage.obstacles[k]).value <= p.d_or + reach
-            })
+            .filter(|&k| within(&stage.obstacles[k], p, reach))
             .collect();
         Box::new(Hinge(if near.is_empty() || p.c2 == 0.0 {
             None

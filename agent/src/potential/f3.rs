@@ -13,7 +13,7 @@
 
 use super::{hinge, hinge_row, Link, Planned, StageModel, Surroundings, Term, Value};
 use crate::qp::{Columns, Qp};
-use tether_common::geometry::{closest_point_on_segment, unit_or_x};
+use tether_common::geometry::{closest_point_on_segment, unit_or_x, SegmentPoint};
 use tether_common::{Circle, LosMargin, Params, Vec2};
 
 /// Clearance of the line of sight from `y` to `x_j` against a circle, `||l_ij - o_ij||` of
@@ -21,20 +21,25 @@ use tether_common::{Circle, LosMargin, Params, Vec2};
 /// gradient in `y`: `(1 - t) n`, `t` the segment parameter of `l_ij` and `n` the unit normal
 /// from the centre to `l_ij` (the envelope theorem).
 pub fn clearance(y: Vec2, x_j: Vec2, c: &Circle) -> Value {
-    let sp = closest_point_on_segment(c.center, y, x_j);
-    let u = unit_or_x(c.center, sp.point);
+    with_slope(c, closest_point_on_segment(c.center, y, x_j))
+}
+
+/// The clearance of a circle from the segment's point `sp` nearest its centre, and its slope.
+fn with_slope(c: &Circle, sp: SegmentPoint) -> Value {
     Value {
         value: sp.distance - c.radius,
-        gradient: (1.0 - sp.t) * u,
+        gradient: (1.0 - sp.t) * unit_or_x(c.center, sp.point),
     }
 }
 
-/// The smallest clearance of the link `y`-`x_j` over the sensed circles.
+/// The smallest clearance of the link `y`-`x_j` over the sensed circles (found by distance
+/// alone; only the nearest circle's slope is computed).
 pub fn link_clearance(y: Vec2, x_j: Vec2, obstacles: &[Circle]) -> Option<Value> {
     obstacles
         .iter()
-        .map(|c| clearance(y, x_j, c))
-        .min_by(|a, b| a.value.total_cmp(&b.value))
+        .map(|c| (c, closest_point_on_segment(c.center, y, x_j)))
+        .min_by(|a, b| (a.1.distance - a.0.radius).total_cmp(&(b.1.distance - b.0.radius)))
+        .map(|(c, sp)| with_slope(c, sp))
 }
 
 /// `f3` (3.21): with [`LosMargin::Weighted`], `sum_j w_ij hinge(D_lr - clearance_j)^2`; with
@@ -65,18 +70,22 @@ pub fn value(y: Vec2, links: &[Link], obstacles: &[Circle], params: &Params) -> 
     }
 }
 
+/// Whether circle `c` can come within `D_lr` of the line of sight to `x_j` from a position
+/// within `reach` of the agent: its clearance now within `D_lr + reach` (a clearance changes
+/// by at most the distance `y` moves). Elsewhere in reach its hinge is zero.
+fn covers(x_j: Vec2, c: &Circle, p: &Params, reach: f64) -> bool {
+    closest_point_on_segment(c.center, Vec2::zeros(), x_j).distance - c.radius <= p.d_lr + reach
+}
+
 /// `f3` as a term of `J`.
 pub struct F3;
 
 impl Term for F3 {
     fn plan(&self, stage: &Surroundings, p: &Params, reach: f64, columns: &mut Columns) -> Planned {
         let mut slacks = Vec::new();
-        let covers = |li: usize| -> Vec<(usize, usize)> {
+        let pairs_of = |li: usize| -> Vec<(usize, usize)> {
             (0..stage.obstacles.len())
-                .filter(|&k| {
-                    clearance(Vec2::zeros(), stage.links[li].position, &stage.obstacles[k]).value
-                        <= p.d_lr + reach
-                })
+                .filter(|&k| covers(stage.links[li].position, &stage.obstacles[k], p, reach))
                 .map(|k| (li, k))
                 .collect()
         };
@@ -84,7 +93,7 @@ impl Term for F3 {
             match p.los_margin {
                 LosMargin::Weighted => {
                     for (li, l) in stage.links.iter().enumerate() {
-                        let pairs = covers(li);
+                        let pairs = pairs_of(li);
                         if !pairs.is_empty() && l.weight > 0.0 {
                             slacks.push(Slack {
                                 col: columns.take(),
@@ -95,7 +104,7 @@ impl Term for F3 {
                     }
                 }
                 LosMargin::Min => {
-                    let pairs: Vec<_> = (0..stage.links.len()).flat_map(covers).collect();
+                    let pairs: Vec<_> = (0..stage.links.len()).flat_map(pairs_of).collect();
                     if !pairs.is_empty() {
                         slacks.push(Slack {
                             col: columns.take(),
