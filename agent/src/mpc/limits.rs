@@ -292,7 +292,7 @@ mod tests {
 
     /// A circle [`beyond`] skips would have had its plane dropped by `push`'s test (the
     /// bound at or below `-corner ||n||_1 - margin`), whatever the iterate and the circle;
-    /// and near circles are not skipped.
+    /// the draws cover both sides (thousands skipped, thousands kept).
     #[test]
     fn a_skipped_circle_never_had_a_plane_to_keep() {
         let params = tether_common::Params::default();
