@@ -45,6 +45,9 @@ pub struct Qp {
     pub cones: Vec<[Row; 3]>,
     /// `a . z = b`: a motion model's linearisation (none under the point mass).
     pub eqs: Vec<Row>,
+    /// While set ([`Qp::prune_from_now`]), a row added that holds everywhere in this box is
+    /// left out at once, as [`Qp::prune`] would leave it out.
+    pruning: Option<Vec<(f64, f64)>>,
 }
 
 impl Qp {
@@ -63,12 +66,33 @@ impl Qp {
             rows: Vec::new(),
             cones: Vec::new(),
             eqs: Vec::new(),
+            pruning: None,
         }
     }
 
-    /// Adds the row `a . z <= b`.
+    /// Adds the row `a . z <= b` (unless [`Qp::prune_from_now`] leaves it out).
     pub fn le(&mut self, entries: Vec<(usize, f64)>, b: f64) {
-        self.rows.push(Row { entries, b });
+        if !self.implied(entries.iter().copied(), b) {
+            self.rows.push(Row { entries, b });
+        }
+    }
+
+    /// [`Qp::le`] from the entries' iterator, which is only collected for a row kept.
+    pub fn le_from(&mut self, entries: impl Iterator<Item = (usize, f64)> + Clone, b: f64) {
+        if !self.implied(entries.clone(), b) {
+            self.rows.push(Row {
+                entries: entries.collect(),
+                b,
+            });
+        }
+    }
+
+    /// Whether the row is left out by the box of [`Qp::prune_from_now`], if one is set.
+    fn implied(&self, entries: impl Iterator<Item = (usize, f64)>, b: f64) -> bool {
+        self.pruning.as_deref().is_some_and(|boxes| {
+            let (_, hi, inputs) = range(entries, boxes);
+            inputs && hi <= b
+        })
     }
 
     /// Adds `curvature/2 s^2` to the cost and the row `s >= 0` for the epigraph slack in
@@ -97,24 +121,11 @@ impl Qp {
     /// Leaves out the rows and cones that hold everywhere in the box `boxes[c] = (lo, hi)`
     /// of the input columns `c < boxes.len()`, every other column being nonnegative (the
     /// epigraph slacks and violation variables): exact, the box and `z >= 0` imply them. A
-    /// row without an input column (such as `s >= 0`) is kept.
+    /// row without an input column (such as `s >= 0`) is kept. Rows added after it are kept
+    /// whatever they are ([`Qp::prune_from_now`] ends here).
     pub fn prune(&mut self, boxes: &[(f64, f64)]) {
-        // the range of `a . z` over the box and z >= 0 beyond it
-        let range = |r: &Row| -> (f64, f64, bool) {
-            let (mut lo, mut hi, mut inputs) = (0.0, 0.0, false);
-            for &(c, a) in &r.entries {
-                if let Some(&(l, h)) = boxes.get(c) {
-                    inputs = true;
-                    lo += (a * l).min(a * h);
-                    hi += (a * l).max(a * h);
-                } else if a < 0.0 {
-                    lo = f64::NEG_INFINITY;
-                } else if a > 0.0 {
-                    hi = f64::INFINITY;
-                }
-            }
-            (lo, hi, inputs)
-        };
+        self.pruning = None;
+        let range = |r: &Row| range(r.entries.iter().copied(), boxes);
         self.rows.retain(|r| {
             let (_, hi, inputs) = range(r);
             !inputs || hi > r.b
@@ -134,6 +145,33 @@ impl Qp {
             )
         });
     }
+}
+
+impl Qp {
+    /// From now until [`Qp::prune`], leaves out each row added that holds everywhere in
+    /// `boxes` as [`Qp::prune`] would (the same rows kept, in the same order), before its
+    /// entries are collected; the rows already there and the cones wait for [`Qp::prune`].
+    pub fn prune_from_now(&mut self, boxes: &[(f64, f64)]) {
+        self.pruning = Some(boxes.to_vec());
+    }
+}
+
+/// The range of `a . z` over the box `boxes` of the input columns and `z >= 0` beyond them,
+/// and whether the row has an input column.
+fn range(entries: impl Iterator<Item = (usize, f64)>, boxes: &[(f64, f64)]) -> (f64, f64, bool) {
+    let (mut lo, mut hi, mut inputs) = (0.0, 0.0, false);
+    for (c, a) in entries {
+        if let Some(&(l, h)) = boxes.get(c) {
+            inputs = true;
+            lo += (a * l).min(a * h);
+            hi += (a * l).max(a * h);
+        } else if a < 0.0 {
+            lo = f64::NEG_INFINITY;
+        } else if a > 0.0 {
+            hi = f64::INFINITY;
+        }
+    }
+    (lo, hi, inputs)
 }
 
 /// Hands out the columns after the inputs, in order, while a subproblem's layout is planned.
@@ -162,15 +200,20 @@ impl Columns {
 
 /// The columns of `u_s` for `s <= t`, paired with the coefficient `c` on axis `axis`: the
 /// entries of `c * y_t[axis]`.
-pub fn position(t: usize, axis: usize, c: f64) -> impl Iterator<Item = (usize, f64)> {
+pub fn position(t: usize, axis: usize, c: f64) -> impl Iterator<Item = (usize, f64)> + Clone {
     (0..=t).map(move |s| (2 * s + axis, c))
 }
 
 /// The entries of `a . y_t`, with room for one more (a slack or violation column).
 pub fn dot(t: usize, a: Vec2) -> Vec<(usize, f64)> {
     let mut e = Vec::with_capacity(2 * (t + 1) + 1);
-    e.extend(position(t, 0, a.x).chain(position(t, 1, a.y)));
+    e.extend(dot_entries(t, a));
     e
+}
+
+/// The entries of `a . y_t` as an iterator ([`Qp::le_from`]).
+pub fn dot_entries(t: usize, a: Vec2) -> impl Iterator<Item = (usize, f64)> + Clone {
+    position(t, 0, a.x).chain(position(t, 1, a.y))
 }
 
 /// `||y_t - centre|| <= radius (+ extra)` as the rows of one cone:
@@ -475,5 +518,44 @@ mod tests {
         assert_eq!(bs, vec![0.0, 0.29, 0.5]);
         assert_eq!(qp.cones.len(), 1);
         assert_eq!(qp.cones[0][0].b, 0.2);
+    }
+
+    /// Rows left out as they are added ([`Qp::prune_from_now`]) are the rows [`Qp::prune`]
+    /// leaves out at the end: the same rows kept, in the same order, on random rows.
+    #[test]
+    fn pruning_as_rows_come_keeps_what_pruning_at_the_end_keeps() {
+        let mut rng = tether_tests::Rng::seeded(0x5eed_9e0e);
+        let boxes = [(-0.1, 0.2), (-0.25, 0.05), (0.0, 0.1), (-0.2, -0.1)];
+        let rows: Vec<Row> = (0..2_000)
+            .map(|_| Row {
+                entries: (0..1 + rng.below(4))
+                    .map(|_| (rng.below(6), rng.uniform(-1.0, 1.0)))
+                    .collect(),
+                b: rng.uniform(-0.3, 0.3),
+            })
+            .collect();
+        let (mut late, mut early) = (Qp::new(6), Qp::new(6));
+        early.prune_from_now(&boxes);
+        for (k, r) in rows.iter().enumerate() {
+            late.le(r.entries.clone(), r.b);
+            if k % 2 == 0 {
+                early.le(r.entries.clone(), r.b);
+            } else {
+                early.le_from(r.entries.iter().copied(), r.b);
+            }
+        }
+        // (some were left out as they came, before any prune)
+        assert!(early.rows.len() < late.rows.len(), "{}", early.rows.len());
+        late.prune(&boxes);
+        early.prune(&boxes);
+        assert_eq!(early.rows, late.rows);
+        let kept = late.rows.len();
+        assert!(
+            kept > 200 && kept < 1_800,
+            "{kept} of 2000 kept: both sides drawn"
+        );
+        // and after prune, rows are no longer left out
+        early.le(vec![(0, 1.0)], 1.0);
+        assert_eq!(early.rows.len(), kept + 1);
     }
 }

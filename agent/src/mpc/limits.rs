@@ -144,9 +144,11 @@ impl Limits {
     pub fn write(&self, qp: &mut Qp, v: Option<usize>, w: Option<usize>) {
         let relax = |stage: usize| if stage == 0 { v } else { w };
         for hp in &self.half_planes {
-            let mut e: Vec<(usize, f64)> = qp::dot(hp.stage, -hp.normal);
-            e.extend(relax(hp.stage).map(|v| (v, -1.0)));
-            qp.le(e, -hp.bound);
+            let relaxed = relax(hp.stage).map(|v| (v, -1.0));
+            qp.le_from(
+                qp::dot_entries(hp.stage, -hp.normal).chain(relaxed),
+                -hp.bound,
+            );
         }
         for b in &self.balls {
             qp.cones

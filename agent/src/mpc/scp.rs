@@ -477,7 +477,8 @@ impl<'p, 'a> Step<'p, 'a> {
 /// The convex subproblem at the iterate `at` with trust radius `rho`: every term's model
 /// (all stages of one term, then the next), the hard limits, the violation variables' cost,
 /// then the input box and trust region (their intersection, one interval per input). With
-/// `prune_to_trust_region` the rows and cones that cannot bind inside that box are left out.
+/// `prune_to_trust_region` the rows and cones that cannot bind inside that box are left out
+/// (each row as it is written, before its entries are collected; the cones at the end).
 /// The motion model's rows come last ([`super::Motion::write`]).
 fn build(
     problem: &Problem,
@@ -489,6 +490,19 @@ fn build(
 ) -> Qp {
     let current = &at.inputs;
     let mut qp = Qp::with_dense(layout.n, 2 * current.len());
+    // The input box and the trust region, per stage and axis: one interval, two rows.
+    let mut boxes = Vec::with_capacity(2 * current.len());
+    for u in current {
+        for axis in 0..2 {
+            boxes.push((
+                (u[axis] - rho).max(-s.max_step),
+                (u[axis] + rho).min(s.max_step),
+            ));
+        }
+    }
+    if s.prune_to_trust_region {
+        qp.prune_from_now(&boxes);
+    }
     let ys = Problem::positions(current);
     for planned in &layout.models {
         for (t, (model, y)) in planned.iter().zip(&ys).enumerate() {
@@ -500,16 +514,6 @@ fn build(
     for v in [layout.v, layout.w].into_iter().flatten() {
         qp.q[v] += s.soft_penalty;
         qp.le(vec![(v, -1.0)], 0.0);
-    }
-    // The input box and the trust region, per stage and axis: one interval, two rows.
-    let mut boxes = Vec::with_capacity(2 * current.len());
-    for u in current {
-        for axis in 0..2 {
-            boxes.push((
-                (u[axis] - rho).max(-s.max_step),
-                (u[axis] + rho).min(s.max_step),
-            ));
-        }
     }
     if s.prune_to_trust_region {
         qp.prune(&boxes);
