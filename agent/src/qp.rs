@@ -45,8 +45,8 @@ pub struct Qp {
     pub cones: Vec<[Row; 3]>,
     /// `a . z = b`: a motion model's linearisation (none under the point mass).
     pub eqs: Vec<Row>,
-    /// While set ([`Qp::prune_from_now`]), a row added that holds everywhere in this box is
-    /// left out at once, as [`Qp::prune`] would leave it out.
+    /// While set ([`Qp::prune_from_now`] to [`Qp::end_pruning`]), a row added that holds
+    /// everywhere in this box is left out at once, as [`Qp::prune`] would leave it out.
     pruning: Option<Vec<(f64, f64)>>,
 }
 
@@ -121,15 +121,31 @@ impl Qp {
     /// Leaves out the rows and cones that hold everywhere in the box `boxes[c] = (lo, hi)`
     /// of the input columns `c < boxes.len()`, every other column being nonnegative (the
     /// epigraph slacks and violation variables): exact, the box and `z >= 0` imply them. A
-    /// row without an input column (such as `s >= 0`) is kept. Rows added after it are kept
-    /// whatever they are ([`Qp::prune_from_now`] ends here).
+    /// row without an input column (such as `s >= 0`) is kept. [`Qp::prune_from_now`] then
+    /// [`Qp::end_pruning`].
     pub fn prune(&mut self, boxes: &[(f64, f64)]) {
-        self.pruning = None;
-        let range = |r: &Row| range(r.entries.iter().copied(), boxes);
+        self.prune_from_now(boxes);
+        self.end_pruning();
+    }
+
+    /// Leaves out the rows there that hold everywhere in `boxes` ([`Qp::prune`]), and from now
+    /// until [`Qp::end_pruning`] each row added that does, before its entries are collected:
+    /// the same rows kept, in the same order, as pruning them all at the end.
+    pub fn prune_from_now(&mut self, boxes: &[(f64, f64)]) {
         self.rows.retain(|r| {
-            let (_, hi, inputs) = range(r);
+            let (_, hi, inputs) = range(r.entries.iter().copied(), boxes);
             !inputs || hi > r.b
         });
+        self.pruning = Some(boxes.to_vec());
+    }
+
+    /// Leaves out the cones that hold everywhere in the box of [`Qp::prune_from_now`]; rows
+    /// added from now on are kept whatever they are. Nothing without a box.
+    pub fn end_pruning(&mut self) {
+        let Some(boxes) = self.pruning.take() else {
+            return;
+        };
+        let range = |r: &Row| range(r.entries.iter().copied(), &boxes);
         self.cones.retain(|[head, r1, r2]| {
             // largest |b - a . z| of an axis row, smallest b - a . z of the head
             let reach = |r: &Row| {
@@ -144,15 +160,6 @@ impl Qp {
                 Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
             )
         });
-    }
-}
-
-impl Qp {
-    /// From now until [`Qp::prune`], leaves out each row added that holds everywhere in
-    /// `boxes` as [`Qp::prune`] would (the same rows kept, in the same order), before its
-    /// entries are collected; the rows already there and the cones wait for [`Qp::prune`].
-    pub fn prune_from_now(&mut self, boxes: &[(f64, f64)]) {
-        self.pruning = Some(boxes.to_vec());
     }
 }
 
@@ -409,16 +416,18 @@ fn assemble(
     }
     let p = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
     let m = qp.rows.len() + 3 * qp.cones.len() + qp.eqs.len();
-    let all = || qp.rows.iter().chain(qp.cones.iter().flatten());
-    let entries = all().chain(&qp.eqs).map(|r| r.entries.len()).sum();
+    let all = || {
+        let rows = qp.rows.iter().chain(qp.cones.iter().flatten());
+        rows.chain(&qp.eqs)
+    };
+    let entries = all().map(|r| r.entries.len()).sum();
     let (mut ai, mut aj, mut av) = (
         Vec::with_capacity(entries),
         Vec::with_capacity(entries),
         Vec::with_capacity(entries),
     );
     let mut b = Vec::with_capacity(m);
-    let all = all();
-    for (r, row) in all.chain(&qp.eqs).enumerate() {
+    for (r, row) in all().enumerate() {
         for &(col, val) in &row.entries {
             ai.push(r);
             aj.push(col);
@@ -547,14 +556,14 @@ mod tests {
         // (some were left out as they came, before any prune)
         assert!(early.rows.len() < late.rows.len(), "{}", early.rows.len());
         late.prune(&boxes);
-        early.prune(&boxes);
+        early.end_pruning();
         assert_eq!(early.rows, late.rows);
         let kept = late.rows.len();
         assert!(
             kept > 200 && kept < 1_800,
             "{kept} of 2000 kept: both sides drawn"
         );
-        // and after prune, rows are no longer left out
+        // and after it, rows are no longer left out
         early.le(vec![(0, 1.0)], 1.0);
         assert_eq!(early.rows.len(), kept + 1);
     }

@@ -242,7 +242,7 @@ fn beyond(c: &Circle, y: Vec2, far: f64) -> bool {
 
 /// How far the agent can get by stage `t` under the input box: `(t+1) max_step sqrt(2)`.
 pub fn reach(settings: &SolverSettings, t: usize) -> f64 {
-    (t + 1) as f64 * settings.max_step * std::f64::consts::SQRT_2
+    (t + 1) as f64 * settings.max_step * SQRT_2
 }
 
 /// Per stage, the line-of-sight half-planes `(a, bound)` (3.5) before the reach filter,

@@ -515,9 +515,7 @@ fn build(
         qp.q[v] += s.soft_penalty;
         qp.le(vec![(v, -1.0)], 0.0);
     }
-    if s.prune_to_trust_region {
-        qp.prune(&boxes);
-    }
+    qp.end_pruning();
     for (col, &(lo, hi)) in boxes.iter().enumerate() {
         qp.le(vec![(col, 1.0)], hi);
         qp.le(vec![(col, -1.0)], -lo);

@@ -5,9 +5,9 @@
 //! positive definite for a connected graph) by faer's sparse Cholesky factorisation, so the
 //! solver converges at the rate of `lambda_3 / lambda_2` whatever the flock's size: a line
 //! of 10,000 agents, whose `lambda_2` is 1e-7, takes 0.14 s from a cold start (25 s on
-//! `c P - L`, whose rate is the gap over `c`). It starts from the
-//! last call's Fiedler vector when the flock has the same size, else from a fixed
-//! pseudo-random vector, and scales the operator by a power step's estimate of `mu`.
+//! `c P - L`, whose rate is the gap over `c`). It starts from the last call's Fiedler vector
+//! when the flock has the same size, else from a fixed pseudo-random vector, and scales the
+//! operator by a power step's estimate of `mu`.
 //!
 //! Tolerance: the solver stops when the Ritz residual of the scaled operator is at most
 //! [`RESIDUAL`], which bounds the relative error of `mu`, so of `lambda_2`, by about
