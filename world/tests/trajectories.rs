@@ -7,7 +7,8 @@
 //! step count, processes and in-process identical; the gradient rows are unchanged. They
 //! were updated again for issue 34's trust-region rules (`trust_growth_share`,
 //! `decrease_floor`, `trust_fit`, then `forecast_floor` and the rejection within
-//! `decrease_floor`), each time with the same outcomes, step counts, min Fiedler values and
+//! `decrease_floor`, then `extrapolation_ratio` with `decrease_floor` at 1e-9; fig3-13 and
+//! fig3-14 only), each time with the same outcomes, step counts, min Fiedler values and
 //! closest pairs, and no J worse by 1e-8 in `resolve`.
 
 use tether_tests::{describe, trajectory_sha256, TempRun, WorldCmd};
@@ -42,7 +43,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "fig3-13",
         "simultaneous",
         "mpc",
-        "66e1b588ca31794672c6d93034790c5178137dff4506ad33bb701f4d047e7b79",
+        "25c9bc9cad9624abc547a132ef808599c5e539a708d21be51367b31e2514589f",
     ),
     (
         "fig3-13",
@@ -54,7 +55,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "fig3-13",
         "sequential",
         "mpc",
-        "688776269f05defd8e2360bf3ecb5bd0c0721634050ee7b57b37c2b9bc368c57",
+        "82e91433de00fe7d58578d030b3edbde9d8bfcda42db9651eab2acc98d2ef627",
     ),
     (
         "fig3-13",
@@ -66,7 +67,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "fig3-14",
         "simultaneous",
         "mpc",
-        "fdadcc5185e1a702bf847181392c9389d28156c5493623764c3a9f19b416020d",
+        "a9ec884f36306190976fad7e4cc953e9b2170f27b90570135da82775402411fb",
     ),
     (
         "fig3-14",
@@ -78,7 +79,7 @@ const RECORDED: [(&str, &str, &str, &str); 20] = [
         "fig3-14",
         "sequential",
         "mpc",
-        "db0aa4eadc59f2e37f677be265259c6a3e1371979635eee5d17286a31334e46b",
+        "f2dbcb5879ea4e03c2c215df0054cb810d5530bc09d5e1d4e41a85a839448b85",
     ),
     (
         "fig3-14",

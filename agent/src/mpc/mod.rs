@@ -17,8 +17,10 @@
 //! - [`model`]: the follower's motion model ([`Motion`]), which ties its controls to the
 //!   stage displacements (decision 14 in docs/decisions.md);
 //! - [`momentum`]: a double integrator's soft limits to stop and to catch up;
-//! - [`scp`]: the SCP loop ([`Mpc`]) and its result ([`Solution`]).
+//! - [`scp`]: the SCP loop ([`Mpc`]) and its result ([`Solution`]);
+//! - [`extrapolation`]: the end of a linearly converging SCP's geometric series of steps.
 
+pub mod extrapolation;
 pub mod limits;
 pub mod model;
 pub mod momentum;

@@ -7,6 +7,7 @@
 //! (always soft: they rest on extrapolated neighbours), and, for a unicycle, its controls
 //! `(v_t, omega_t)` ([`super::model`]).
 
+use super::extrapolation::series_end;
 use super::limits::{reach, sight_planes, Limits, SightPlanes};
 use super::model::ControlColumns;
 use super::momentum::Momentum;
@@ -155,8 +156,9 @@ impl Mpc {
 
     /// The SCP loop from `best`: each convex subproblem within the trust region
     /// ([`TrustRegion`]), its solution accepted (into `best`) only when it is safe and lowers
-    /// the merit. Converged when a step moves less than `step_tolerance`, or when the trust
-    /// region says so.
+    /// the merit, and then replaced by the end of the series of the last two accepted steps
+    /// when that is better ([`super::extrapolation`]). Converged when a step moves less than
+    /// `step_tolerance`, or when the trust region says so.
     fn descend(&mut self, step: &Step, best: &mut Iterate) -> Ended {
         let s = step.s;
         let h = step.problem.stages.len();
@@ -171,6 +173,8 @@ impl Mpc {
         let mut at_current = step.safe_set(&best.inputs);
         // the safe set the iterate was accepted in (its own for the start)
         ended.accepted_in = at_current.clone();
+        // the last accepted step's stage displacements
+        let mut last_step: Option<Vec<Vec2>> = None;
         while ended.scp < s.max_iterations {
             ended.scp += 1;
             let here = at_current.as_ref().unwrap_or(&step.limits);
@@ -201,15 +205,24 @@ impl Mpc {
                     step.soft || here.violation(&Problem::positions(&candidate)) <= accept_tol;
                 if safe && m < best.merit {
                     let converged = region.accepted(moved, best.merit, m);
-                    *best = Iterate {
+                    let candidate = Iterate {
                         inputs: candidate,
                         controls,
                         merit: m,
                         cost: c,
                         terms: tt,
                     };
-                    let relinearised = step.safe_set(&best.inputs);
-                    ended.accepted_in = std::mem::replace(&mut at_current, relinearised);
+                    let last = last_step.as_deref();
+                    let (accepted_in, taken) = step.advance(
+                        best,
+                        candidate,
+                        &mut at_current,
+                        &mut region,
+                        last,
+                        converged,
+                    );
+                    ended.accepted_in = accepted_in;
+                    last_step = Some(taken);
                     converged
                 } else {
                     region.rejected(moved, safe.then_some(m - best.merit))
@@ -279,6 +292,13 @@ impl<'s> TrustRegion<'s> {
         relative < s.decrease_tolerance || decrease < rules.floor || forecast < rules.forecast
     }
 
+    /// After the iterate jumped to the end of a series of steps ([`super::extrapolation`]):
+    /// the next step's decrease is not the next term of the series, so nothing is forecast
+    /// from it.
+    fn jumped(&mut self) {
+        self.last_decrease = f64::INFINITY;
+    }
+
     /// After a step that moved `moved` and was rejected, `worse` by how much a safe one
     /// raised the merit (`None`: unsafe). Converged when a safe one is within
     /// `decrease_floor` of the best (what the model still promises is not there at this
@@ -334,13 +354,16 @@ struct Iterate {
 }
 
 /// The SCP's rules beyond a plain trust region (all 0: off): `trust_growth_share`,
-/// `trust_fit`, `decrease_floor` and `forecast_floor` of [`SolverSettings`].
+/// `trust_fit`, `decrease_floor`, `forecast_floor` and `extrapolation_ratio` of
+/// [`SolverSettings`].
 #[derive(Default)]
 struct TrustRules {
     growth: f64,
     fit: f64,
     floor: f64,
     forecast: f64,
+    /// `extrapolation_ratio` (used by the SCP loop, not the region).
+    extrapolation: f64,
 }
 
 impl TrustRules {
@@ -351,6 +374,7 @@ impl TrustRules {
             fit: s.trust_fit,
             floor: s.decrease_floor,
             forecast: s.forecast_floor,
+            extrapolation: s.extrapolation_ratio,
         }
     }
 }
@@ -426,6 +450,65 @@ impl<'p, 'a> Step<'p, 'a> {
         })
     }
 
+    /// Moves `best` to the accepted `candidate`, then on to the end of the series it makes
+    /// with `last`, the step before it, when that is better ([`super::extrapolation`]; not
+    /// after a step that `converged`). Re-linearises the safe set at the new iterate into
+    /// `at`; returns the safe set the iterate was accepted in and the step `candidate` took.
+    fn advance(
+        &self,
+        best: &mut Iterate,
+        candidate: Iterate,
+        at: &mut Option<Limits>,
+        region: &mut TrustRegion,
+        last: Option<&[Vec2]>,
+        converged: bool,
+    ) -> (Option<Limits>, Vec<Vec2>) {
+        let taken: Vec<Vec2> = (candidate.inputs.iter().zip(&best.inputs))
+            .map(|(a, b)| a - b)
+            .collect();
+        *best = candidate;
+        let mut accepted_in = std::mem::replace(at, self.safe_set(&best.inputs));
+        let ratio = region.rules.extrapolation;
+        let further = (!converged && ratio > 0.0)
+            .then(|| {
+                let end = series_end(last?, &taken, &best.inputs, ratio)?;
+                self.improves(end, at.as_ref(), best.merit)
+            })
+            .flatten();
+        if let Some(further) = further {
+            region.jumped();
+            *best = further;
+            accepted_in = std::mem::replace(at, self.safe_set(&best.inputs));
+        }
+        (accepted_in, taken)
+    }
+
+    /// Whether a plan of stage displacements is inside the input box, `|u| <= max_step`.
+    fn inside(&self, inputs: &[Vec2]) -> bool {
+        inputs.iter().all(|u| u.amax() <= self.s.max_step)
+    }
+
+    /// The point mass's `inputs` as an iterate, when they are inside the input box, safe in
+    /// `limits` (`None`: the safe set fixed at `y = 0`) and of lower merit than `merit`.
+    fn improves(&self, inputs: Vec<Vec2>, limits: Option<&Limits>, merit: f64) -> Option<Iterate> {
+        debug_assert!(
+            self.problem.motion.is_single(),
+            "a body's controls are not its inputs"
+        );
+        let limits = limits.unwrap_or(&self.limits);
+        if !(self.inside(&inputs) && limits.violation(&Problem::positions(&inputs)) <= 0.0) {
+            return None;
+        }
+        let (m, cost, terms) = self.merit(&inputs, &inputs);
+        (m < merit).then(|| Iterate {
+            controls: inputs.clone(),
+            inputs,
+            merit: m,
+            cost,
+            terms,
+        })
+    }
+
     /// Where the loop starts: at rest ([`super::Motion::rest`]: staying put, or braking),
     /// or the last plan of controls shifted by one stage when its displacements are inside
     /// the input box, safe, and of lower merit (never in the soft solve).
@@ -449,7 +532,7 @@ impl<'p, 'a> Step<'p, 'a> {
         controls.resize(h, *previous.last().unwrap_or(&Vec2::zeros()));
         let controls = motion.admissible(&controls);
         let shifted = motion.displacements(&controls);
-        let inside = shifted.iter().all(|u| u.amax() <= self.s.max_step);
+        let inside = self.inside(&shifted);
         // (the safe set re-linearised there only when the plan is inside the box)
         if inside
             && self

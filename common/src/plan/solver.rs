@@ -55,7 +55,8 @@ pub struct SolverSettings {
     /// a hinge the model promises decreases that `J` does not give at this scale; either way
     /// the SCP would zigzag to its iteration limit. Below 1e-8 in all (the oracle's
     /// `resolve` bound). 0 turns it off. The point mass only, as `trust_growth_share`.
-    /// Default 1e-10.
+    /// Default 1e-9 (1e-10 before the extrapolation; the tail's last rejected subproblems
+    /// raised the merit by 1e-10 to 2e-9 at moves of 1e-5 m).
     pub decrease_floor: f64,
     /// The SCP has also converged when the decrease still to come, forecast from the last
     /// two accepted steps as a geometric series, is below this: after an accepted step that
@@ -66,6 +67,15 @@ pub struct SolverSettings {
     /// all (the oracle's `resolve` bound). 0 turns it off (before). The point mass only, as
     /// `trust_growth_share`. Default 1e-9.
     pub forecast_floor: f64,
+    /// After an accepted step that goes on in the direction of the one before (cosine at
+    /// least 0.99 over the whole plan) and is shorter by a ratio `r` of at most this, the SCP
+    /// also tries, for the cost of one merit, the end of the geometric series the two begin,
+    /// `r / (1 - r)` times the step further, and takes it when it is inside the input box,
+    /// safe in the limits of the accepted iterate and of lower merit. Near an active `f2` or
+    /// `f3` the SCP converges linearly along a line, and each subproblem it spares is about
+    /// ten Clarabel iterations. 0 turns it off (before). From 0 to 1. The point mass only, as
+    /// `trust_growth_share`. Default 0.8.
+    pub extrapolation_ratio: f64,
     /// Every hard limit is tightened by this much in the solver (m), so that Clarabel's own
     /// tolerance never shows up as a violation on the ground truth. Default 1e-6.
     pub constraint_backoff: f64,
@@ -110,8 +120,9 @@ impl Default for SolverSettings {
             max_iterations: 20,
             step_tolerance: 1e-6,
             decrease_tolerance: 1e-6,
-            decrease_floor: 1e-10,
+            decrease_floor: 1e-9,
             forecast_floor: 1e-9,
+            extrapolation_ratio: 0.8,
             constraint_backoff: 1e-6,
             relevance_margin: 0.01,
             soft_penalty: 1e4,
@@ -215,11 +226,13 @@ impl SolverSettings {
                 return Err(SettingsError::Iterations { field, value });
             }
         }
-        if !(0.0..=1.0).contains(&self.trust_growth_share) {
-            return Err(SettingsError::Share {
-                field: "trust_growth_share",
-                value: self.trust_growth_share,
-            });
+        for (field, value) in [
+            ("trust_growth_share", self.trust_growth_share),
+            ("extrapolation_ratio", self.extrapolation_ratio),
+        ] {
+            if !(0.0..=1.0).contains(&value) {
+                return Err(SettingsError::Share { field, value });
+            }
         }
         if self.min_trust_radius >= self.trust_radius {
             return Err(SettingsError::TrustRadii {
@@ -253,6 +266,10 @@ mod tests {
         assert_eq!(
             bad(|s| s.trust_growth_share = 1.5).to_string(),
             "solver.trust_growth_share = 1.5 must be from 0 to 1"
+        );
+        assert_eq!(
+            bad(|s| s.extrapolation_ratio = -0.5).to_string(),
+            "solver.extrapolation_ratio = -0.5 must be from 0 to 1"
         );
         assert_eq!(
             bad(|s| s.trust_fit = -2.0).to_string(),
