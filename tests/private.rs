@@ -227,7 +227,7 @@ fn another_user_racing_for_a_runs_shared_memory_never_gets_a_writable_handle() {
     for k in 0..16 {
         t.world("ch2-open")
             .set("run.max_steps=3")
-            .out(t.join(&format!("run{k}")))
+            .out(t.join(format!("run{k}")))
             .quiet()
             .succeeds();
     }

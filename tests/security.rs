@@ -69,7 +69,7 @@ fn agents(p: &NetPair, t: &TempRun, endpoint: &str, keys: Option<&Path>) -> Vec<
                 cmd.arg("--keys").arg(k.join(format!("agent-{id}")));
             }
             // (to a file: an agent's pipe nobody reads while it runs would stop it)
-            let log = std::fs::File::create(t.join(&format!("agent-{id}.err"))).unwrap();
+            let log = std::fs::File::create(t.join(format!("agent-{id}.err"))).unwrap();
             p.command(Side::Agents, cmd)
                 .stderr(log)
                 .spawn()
@@ -111,7 +111,7 @@ fn finish(t: &TempRun, mut w: Child, agents: Vec<Child>) -> String {
     assert!(status.success(), "the world: {err}");
     for (i, mut a) in agents.into_iter().enumerate() {
         let st = a.wait().expect("an agent");
-        let log = std::fs::read_to_string(t.join(&format!("agent-{}.err", i + 1)));
+        let log = std::fs::read_to_string(t.join(format!("agent-{}.err", i + 1)));
         let log = log.unwrap_or_default();
         assert!(
             st.success(),

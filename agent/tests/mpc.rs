@@ -58,7 +58,7 @@ fn random_surroundings(
             weight: rng.uniform(0.2, 2.0),
         })
         .collect();
-    let others = if case % 2 == 0 {
+    let others = if case.is_multiple_of(2) {
         vec![Vec2::from(rng.polar(1.1, 1.9))]
     } else {
         vec![]

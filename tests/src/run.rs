@@ -284,6 +284,19 @@ pub fn engine_of(supervisor: u32) -> u32 {
     }
 }
 
+/// The resident memory of process `pid` (kB, `VmRSS` of `/proc/<pid>/status`), while it
+/// lives.
+pub fn rss_kb(pid: u32) -> Option<u64> {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmRSS:"))?
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -351,17 +364,4 @@ mod tests {
         drop(t);
         assert!(!dir.exists(), "a clean run's folder is removed");
     }
-}
-
-/// The resident memory of process `pid` (kB, `VmRSS` of `/proc/<pid>/status`), while it
-/// lives.
-pub fn rss_kb(pid: u32) -> Option<u64> {
-    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
-    status
-        .lines()
-        .find_map(|l| l.strip_prefix("VmRSS:"))?
-        .split_whitespace()
-        .next()?
-        .parse()
-        .ok()
 }

@@ -223,7 +223,7 @@ fn a_point_mass_has_no_heading_or_velocity_anywhere() {
 fn draw_ticks_the_initial_heading_of_a_body() {
     let t = TempRun::new("body-draw");
     for (model, ticks) in [("single", 0), ("unicycle", N + 1)] {
-        let svg = t.join(&format!("{model}.svg"));
+        let svg = t.join(format!("{model}.svg"));
         let o = WorldCmd::draw("fig3-14")
             .out(&svg)
             .set(&format!("dynamics={model}"))

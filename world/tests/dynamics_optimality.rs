@@ -69,7 +69,7 @@ fn search(
                 }
             }
         }
-        let Some(b) = best else { return None };
+        let b = best?;
         centre = b.0;
         half *= 4.0 / n as f64;
     }

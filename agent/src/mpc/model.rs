@@ -336,10 +336,10 @@ mod tests {
         let z: Vec<f64> = u.iter().flat_map(|v| [v.x, v.y]).collect();
         let value = |r: &Row| r.b - r.entries.iter().map(|&(c, x)| x * z[c]).sum::<f64>();
         let mut v = m.state.velocity;
-        for t in 0..3 {
+        for (t, &at) in a.iter().enumerate() {
             let [_, ax, ay] = &qp.cones[2 * t];
-            assert!((Vec2::new(value(ax), value(ay)) - a[t]).norm() < 1e-15);
-            v += a[t];
+            assert!((Vec2::new(value(ax), value(ay)) - at).norm() < 1e-15);
+            v += at;
             let [_, vx, vy] = &qp.cones[2 * t + 1];
             assert!((Vec2::new(value(vx), value(vy)) - v).norm() < 1e-15);
         }

@@ -285,11 +285,11 @@ fn check_profile(
     Ok(Some(profile.clone()))
 }
 
+/// A corridor's centre line: its points, and its turns as `(angle, length)`.
+type CentreLine = (Vec<Vec2>, Vec<(f64, f64)>);
+
 /// The corridor's centre line (decision 8) and its turns as `(angle, length)`.
-fn centre_line(
-    c: &CorridorSpec,
-    label: &str,
-) -> Result<(Vec<Vec2>, Vec<(f64, f64)>), ScenarioError> {
+fn centre_line(c: &CorridorSpec, label: &str) -> Result<CentreLine, ScenarioError> {
     non_negative(label, "corridor.first_length", c.first_length)?;
     for (k, t) in c.turns.iter().enumerate() {
         if !(t.angle.is_finite() && t.angle.abs() < 180.0) {

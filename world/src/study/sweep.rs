@@ -140,7 +140,7 @@ pub fn plan(path: &Path) -> Result<Plan, PlanError> {
             progress.set(k as u64 + 1, format_args!("building {}", c.id));
             scenario_of(c, &file).map_err(|source| PlanError::Scenario {
                 path: shown.clone(),
-                source,
+                source: Box::new(source),
             })
         })
         .collect::<Result<Vec<_>, _>>()?;
@@ -237,8 +237,10 @@ pub fn run_case(plan: &Plan, k: usize, keep: Option<&Path>) -> Result<Row, RunCa
                 .map_err(folder)?;
             let end = world.run(flock, &mut record, &|| false);
             let finished = record.finish(scenario, &end).map_err(folder)?;
-            crate::run::draw(dir, scenario, &finished)
-                .map_err(|source| RunCaseError::Draw { case: id(), source })?;
+            crate::run::draw(dir, scenario, &finished).map_err(|source| RunCaseError::Draw {
+                case: id(),
+                source: Box::new(source),
+            })?;
             finished.summary
         }
     };

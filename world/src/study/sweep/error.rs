@@ -192,7 +192,7 @@ pub enum PlanError {
         /// The sweep file.
         path: String,
         /// The case and why.
-        source: CaseScenarioError,
+        source: Box<CaseScenarioError>,
     },
     /// Its columns cannot be made.
     #[error(transparent)]
@@ -248,7 +248,7 @@ pub enum RunCaseError {
         /// The case's id.
         case: String,
         /// Why.
-        source: RunError,
+        source: Box<RunError>,
     },
 }
 
