@@ -113,7 +113,10 @@ fn an_agent_whose_link_goes_down_mid_run_is_detected_and_removed() {
         .out(&out)
         .quiet()
         .connect_timeout(30.0)
-        .deadline_ms(300)
+        // (a skipped step waits out the deadline: at 1 s, the 3 s lease ends long before the
+        // flock, which goes on without the stuck agent, tears; at 300 ms fig3-13 tore 13-15
+        // steps after the cut, and a loaded machine saw the lease end too late)
+        .deadline_ms(1000)
         .args([
             "--listen",
             &format!("tcp/{WORLD_ADDR}:{port}"),
