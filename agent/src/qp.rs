@@ -46,7 +46,7 @@ pub struct Qp {
     /// `a . z = b`: a motion model's linearisation (none under the point mass).
     pub eqs: Vec<Row>,
     /// While set ([`Qp::prune_from_now`] to [`Qp::end_pruning`]), a row added that holds
-    /// everywhere in this box is left out at once, as [`Qp::prune`] would leave it out.
+    /// everywhere in this box is left out at once.
     pruning: Option<Vec<(f64, f64)>>,
 }
 
@@ -118,19 +118,12 @@ impl Qp {
 }
 
 impl Qp {
-    /// Leaves out the rows and cones that hold everywhere in the box `boxes[c] = (lo, hi)`
-    /// of the input columns `c < boxes.len()`, every other column being nonnegative (the
-    /// epigraph slacks and violation variables): exact, the box and `z >= 0` imply them. A
-    /// row without an input column (such as `s >= 0`) is kept. [`Qp::prune_from_now`] then
-    /// [`Qp::end_pruning`].
-    pub fn prune(&mut self, boxes: &[(f64, f64)]) {
-        self.prune_from_now(boxes);
-        self.end_pruning();
-    }
-
-    /// Leaves out the rows there that hold everywhere in `boxes` ([`Qp::prune`]), and from now
-    /// until [`Qp::end_pruning`] each row added that does, before its entries are collected:
-    /// the same rows kept, in the same order, as pruning them all at the end.
+    /// Pruning, first of two steps: leaves out the rows that hold everywhere in the box
+    /// `boxes[c] = (lo, hi)` of the input columns `c < boxes.len()`, every other column being
+    /// nonnegative (the epigraph slacks and violation variables): exact, the box and `z >= 0`
+    /// imply them. A row without an input column (such as `s >= 0`) is kept. From now until
+    /// [`Qp::end_pruning`] each row added is judged the same way before its entries are
+    /// collected: the same rows kept, in the same order, as pruning them all at the end.
     pub fn prune_from_now(&mut self, boxes: &[(f64, f64)]) {
         self.rows.retain(|r| {
             let (_, hi, inputs) = range(r.entries.iter().copied(), boxes);
@@ -139,8 +132,9 @@ impl Qp {
         self.pruning = Some(boxes.to_vec());
     }
 
-    /// Leaves out the cones that hold everywhere in the box of [`Qp::prune_from_now`]; rows
-    /// added from now on are kept whatever they are. Nothing without a box.
+    /// Pruning, second step: leaves out the cones that hold everywhere in the box of
+    /// [`Qp::prune_from_now`]; rows added from now on are kept whatever they are. Nothing
+    /// without a box.
     pub fn end_pruning(&mut self) {
         let Some(boxes) = self.pruning.take() else {
             return;
@@ -211,15 +205,8 @@ pub fn position(t: usize, axis: usize, c: f64) -> impl Iterator<Item = (usize, f
     (0..=t).map(move |s| (2 * s + axis, c))
 }
 
-/// The entries of `a . y_t`, with room for one more (a slack or violation column).
-pub fn dot(t: usize, a: Vec2) -> Vec<(usize, f64)> {
-    let mut e = Vec::with_capacity(2 * (t + 1) + 1);
-    e.extend(dot_entries(t, a));
-    e
-}
-
-/// The entries of `a . y_t` as an iterator ([`Qp::le_from`]).
-pub fn dot_entries(t: usize, a: Vec2) -> impl Iterator<Item = (usize, f64)> + Clone {
+/// The entries of `a . y_t` ([`Qp::le_from`] collects them only for a row it keeps).
+pub fn dot(t: usize, a: Vec2) -> impl Iterator<Item = (usize, f64)> + Clone {
     position(t, 0, a.x).chain(position(t, 1, a.y))
 }
 
@@ -522,15 +509,16 @@ mod tests {
         let disc = |r: f64| ball(0, Vec2::zeros(), r, Some(2));
         qp.cones.push(disc(0.3)); // farthest corner at 0.224: implied
         qp.cones.push(disc(0.2)); // the corner (0.1, 0.2) lies outside: kept
-        qp.prune(&boxes);
+        qp.prune_from_now(&boxes);
+        qp.end_pruning();
         let bs: Vec<f64> = qp.rows.iter().map(|r| r.b).collect();
         assert_eq!(bs, vec![0.0, 0.29, 0.5]);
         assert_eq!(qp.cones.len(), 1);
         assert_eq!(qp.cones[0][0].b, 0.2);
     }
 
-    /// Rows left out as they are added ([`Qp::prune_from_now`]) are the rows [`Qp::prune`]
-    /// leaves out at the end: the same rows kept, in the same order, on random rows.
+    /// Rows left out as they are added ([`Qp::prune_from_now`]) are the rows pruning leaves
+    /// out at the end: the same rows kept, in the same order, on random rows.
     #[test]
     fn pruning_as_rows_come_keeps_what_pruning_at_the_end_keeps() {
         let mut rng = tether_tests::Rng::seeded(0x5eed_9e0e);
@@ -555,7 +543,8 @@ mod tests {
         }
         // (some were left out as they came, before any prune)
         assert!(early.rows.len() < late.rows.len(), "{}", early.rows.len());
-        late.prune(&boxes);
+        late.prune_from_now(&boxes);
+        late.end_pruning();
         early.end_pruning();
         assert_eq!(early.rows, late.rows);
         let kept = late.rows.len();

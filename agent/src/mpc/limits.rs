@@ -145,10 +145,7 @@ impl Limits {
         let relax = |stage: usize| if stage == 0 { v } else { w };
         for hp in &self.half_planes {
             let relaxed = relax(hp.stage).map(|v| (v, -1.0));
-            qp.le_from(
-                qp::dot_entries(hp.stage, -hp.normal).chain(relaxed),
-                -hp.bound,
-            );
+            qp.le_from(qp::dot(hp.stage, -hp.normal).chain(relaxed), -hp.bound);
         }
         for b in &self.balls {
             qp.cones

@@ -18,6 +18,7 @@
 //!   stage displacements (decision 14 in docs/decisions.md);
 //! - [`momentum`]: a double integrator's soft limits to stop and to catch up;
 //! - [`scp`]: the SCP loop ([`Mpc`]) and its result ([`Solution`]);
+//! - `trust`: the SCP's trust region and when it has converged;
 //! - [`extrapolation`]: the end of a linearly converging SCP's geometric series of steps.
 
 pub mod extrapolation;
@@ -26,6 +27,7 @@ pub mod model;
 pub mod momentum;
 pub mod problem;
 pub mod scp;
+mod trust;
 
 pub use limits::{reach, Ball, HalfPlane, Limits};
 pub use model::Motion;

@@ -14,7 +14,7 @@
 //!   candidate is then moved by the exact model before the SCP judges it.
 //!
 //! The stage displacements of a plan are always those of the exact model
-//! ([`tether_common::dynamics::step`], the world's own), so the SCP accepts a step only when
+//! ([`tether_common::dynamics::step()`], the world's own), so the SCP accepts a step only when
 //! the true predicted positions keep every hard limit.
 
 use crate::qp::{Columns, Qp, Row};

@@ -151,7 +151,7 @@ fn hinge(x: f64) -> f64 {
 /// `-g . y_t - slack <= d - g . ybar - margin`, with `d`, `g` the distance and its gradient
 /// at `ybar`.
 fn hinge_row(qp: &mut Qp, t: usize, slack: usize, d: Value, ybar: Vec2, margin: f64) {
-    let e = qp::dot_entries(t, -d.gradient).chain(std::iter::once((slack, -1.0)));
+    let e = qp::dot(t, -d.gradient).chain(std::iter::once((slack, -1.0)));
     qp.le_from(e, d.value - d.gradient.dot(&ybar) - margin);
 }
 
