@@ -14,6 +14,7 @@
 //! - [`trajectory`]: the rows of `trajectory.csv`, the one type that writes and reads them;
 //! - [`body_record`]: the rows of `body.csv`, the bodies' states and applied inputs under
 //!   `double` and `unicycle`;
+//! - [`vector_state`]: the upper halves of the vector registers, cleared after SIMD code;
 //! - [`view`]: what one agent's sensors give it at one step, and what a controller answers;
 //! - [`wire`]: the same, as fixed-size `#[repr(C)]` messages written in place in shared memory;
 //! - `args` (feature `clap`): the value parsers of every number and name on the command lines;
@@ -36,6 +37,7 @@ pub mod profile;
 pub mod random;
 pub mod run_name;
 pub mod trajectory;
+pub mod vector_state;
 pub mod view;
 pub mod wire;
 

@@ -293,7 +293,11 @@ pub fn cached(n: usize, edges: &[Edge], compute: impl FnOnce() -> f64) -> f64 {
 /// The Fiedler value of the connected graph with `n >= 2` vertices and `edges`, iteratively
 /// (see the module); the caller gives 0 for a disconnected graph.
 pub fn fiedler_iterative(n: usize, edges: &[Edge]) -> f64 {
-    SOLVER.with_borrow_mut(|s| s.solve(n, edges))
+    let value = SOLVER.with_borrow_mut(|s| s.solve(n, edges));
+    // faer returns with the vector registers' upper halves in use, which slows this thread's
+    // SSE code, and every thread spawned from it, by 1.7x on AMD Zen 5 (see the module)
+    tether_common::vector_state::clear_upper();
+    value
 }
 
 /// The start vector of a flock of `n` without a last one: a fixed vector with no symmetry, the
@@ -400,6 +404,16 @@ mod tests {
         let expect = 4.0 * (std::f64::consts::PI / (2 * n) as f64).sin().powi(2);
         let got = fiedler_iterative(n, &edges);
         assert!(((got - expect) / expect).abs() < 1e-9, "{got} vs {expect}");
+    }
+
+    #[test]
+    fn the_iterative_value_leaves_the_vector_registers_upper_halves_unused() {
+        let edges: Vec<Edge> = (0..999).map(|i| (i, i + 1)).collect();
+        assert!(fiedler_iterative(1000, &edges) > 0.0);
+        match tether_common::vector_state::upper_in_use() {
+            Some(in_use) => assert!(!in_use, "faer's upper halves left in use"),
+            None => eprintln!("skipped: this CPU does not report XINUSE (xgetbv with ecx = 1)"),
+        }
     }
 
     #[test]
