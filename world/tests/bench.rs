@@ -253,6 +253,35 @@ fn the_scaling_bench_gives_each_flock_size_in_process_and_as_processes() {
 }
 
 #[test]
+fn the_scaling_bench_takes_overrides_of_its_scenario_but_not_of_its_size() {
+    let t = TempRun::new("bench-scaling-set");
+    // open-wide's line sets off from its ends; the staggered flock moves as one from step 0
+    let share = |sets: &[&str]| -> Vec<f64> {
+        let args = [&["--scaling", "10", "--steps", "2"], sets].concat();
+        let b = bench_json(&t, &args);
+        b.as_array()
+            .expect("rows")
+            .iter()
+            .map(|r| r["moving_share"].as_f64().unwrap())
+            .collect()
+    };
+    assert!(share(&[]).iter().all(|&s| s < 1.0));
+    assert_eq!(share(&["--set", "formation.kind=staggered"]), [1.0, 1.0]);
+    for (set, says) in [
+        ("params.agents=7", "--scaling"),
+        ("run.max_steps=9", "--steps"),
+    ] {
+        let o = WorldCmd::new(["bench", "--scaling", "10", "--set", set])
+            .cwd(t.dir())
+            .quiet()
+            .output();
+        assert!(!o.status.success(), "{set}");
+        let e = tether_tests::stderr(&o);
+        assert!(e.contains(set) && e.contains(says), "{e}");
+    }
+}
+
+#[test]
 fn the_paced_bench_gives_each_run_its_late_ticks_per_agent() {
     let t = TempRun::new("bench-paced-json");
     let b = bench_json(

@@ -1,7 +1,8 @@
 //! `tether-world bench`: its options, and the bench asked for printed as a table or JSON.
 
 use super::flags::{
-    parse_bench_steps, parse_flock_size, parse_repeat, parse_scaling_size, parse_threads,
+    parse_bench_steps, parse_flock_size, parse_repeat, parse_scaling_override, parse_scaling_size,
+    parse_threads,
 };
 use super::{parse_solver_settings, pretty};
 use tether_common::plan::Late;
@@ -19,6 +20,10 @@ pub struct BenchArgs {
     /// (the share of agents in motion, their own work per agent-step, the steps over it).
     #[arg(long, value_delimiter = ',', value_name = "N,...", value_parser = parse_scaling_size)]
     pub scaling: Vec<usize>,
+    /// Overrides of `--scaling`'s `open-wide`, as `run --set` takes them (repeatable), e.g.
+    /// `--set formation.kind=staggered`: a flock every agent of which moves from the start.
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_scaling_override)]
+    pub set: Vec<String>,
     /// The in-process engine's threads in `--scaling` (default: every core).
     #[arg(long, value_parser = parse_threads)]
     pub threads: Option<usize>,
@@ -96,8 +101,15 @@ pub(super) fn bench(args: &BenchArgs) -> Result<(), String> {
             std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
         });
         let steps = args.steps.unwrap_or(bench::RUNTIME_STEPS);
-        let rows = scaling::scaling(&args.scaling, steps, threads, &settings, args.quiet)
-            .map_err(|e| e.to_string())?;
+        let rows = scaling::scaling(
+            &args.scaling,
+            steps,
+            threads,
+            &settings,
+            &args.set,
+            args.quiet,
+        )
+        .map_err(|e| e.to_string())?;
         if args.json {
             pretty(&rows)?
         } else {

@@ -121,6 +121,17 @@ pub(super) fn parse_scaling_size(arg: &str) -> Result<usize, String> {
     .map(|n| n as usize)
 }
 
+/// An override of `bench --scaling`'s scenario, as `run --set` takes it; not of the flock's
+/// size or its steps, which `--scaling` and `--steps` give.
+pub(super) fn parse_scaling_override(arg: &str) -> Result<String, String> {
+    let o = crate::scenario::parse_override(arg).map_err(|e| e.to_string())?;
+    match o.key.as_str() {
+        "params.agents" => Err(format!("--set {arg:?}: the sizes are --scaling's")),
+        "run.max_steps" => Err(format!("--set {arg:?}: the steps are --steps'")),
+        _ => Ok(arg.to_string()),
+    }
+}
+
 /// A flock size of `bench --agents`: 2 to the processes mode's cap.
 pub(super) fn parse_flock_size(arg: &str) -> Result<usize, String> {
     args::count(

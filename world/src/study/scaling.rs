@@ -6,7 +6,7 @@ use crate::flock::processes::{Launch, Processes, StartError};
 use crate::flock::InProcess;
 use crate::progress::Progress;
 use crate::simulation::World;
-use crate::study::bench::{open_wide, BenchScenarioError, StepTimes};
+use crate::study::bench::{open_wide_with, BenchScenarioError, StepTimes};
 use serde::Serialize;
 use std::time::Instant;
 use tether_agent::BuildError;
@@ -70,6 +70,7 @@ pub fn scaling(
     steps: u64,
     threads: usize,
     settings: &SolverSettings,
+    sets: &[String],
     quiet: bool,
 ) -> Result<Vec<ScalingRow>, ScalingError> {
     let cap = tether_common::ipc::MAX_PROCESS_AGENTS;
@@ -77,7 +78,7 @@ pub fn scaling(
     let progress = Progress::new("case", cases, quiet);
     let mut rows = Vec::new();
     for &n in sizes {
-        let scenario = open_wide(n, steps)?;
+        let scenario = open_wide_with(n, steps, sets)?;
         let update = UpdateMode::Simultaneous;
         let plan = RunPlan {
             update,

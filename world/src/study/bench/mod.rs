@@ -167,10 +167,20 @@ pub(crate) fn bench_scenario(
 
 /// The obstacle-free `open-wide` preset with `n` agents and a step limit of `steps`.
 pub(crate) fn open_wide(n: usize, steps: u64) -> Result<scenario::Scenario, BenchScenarioError> {
-    let sets = [
+    open_wide_with(n, steps, &[])
+}
+
+/// `open-wide` as [`open_wide`], then the overrides `extra` (as `--set` takes them).
+pub(crate) fn open_wide_with(
+    n: usize,
+    steps: u64,
+    extra: &[String],
+) -> Result<scenario::Scenario, BenchScenarioError> {
+    let mut sets = vec![
         format!("params.agents={n}"),
         format!("run.max_steps={steps}"),
     ];
+    sets.extend_from_slice(extra);
     bench_scenario("open-wide", &sets)
 }
 
