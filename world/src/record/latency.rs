@@ -75,10 +75,67 @@ pub struct Latency {
     pub world: BTreeMap<String, Percentiles>,
 }
 
+/// Steps of one agent whose stage times are kept as they come: as many as take the room of a
+/// histogram per stage (5 x 229 kB; 10,000 agents' would be 11 GB), so a long run of a few
+/// agents counts them and a short run of many keeps them.
+const KEPT_STEPS: usize = 28_672;
+
+/// One agent's stage times: kept as they come for its first [`KEPT_STEPS`] steps, then
+/// counted in one histogram per stage. Either way the same percentiles.
+enum AgentTimes {
+    Kept(Vec<[u64; 5]>),
+    Counted(Vec<Histogram<u64>>),
+}
+
+impl AgentTimes {
+    fn record(&mut self, st: [u64; 5]) {
+        match self {
+            Self::Kept(kept) if kept.len() < KEPT_STEPS => kept.push(st),
+            Self::Kept(kept) => {
+                let mut hs: Vec<_> = (0..5).map(|_| histogram()).collect();
+                for s in kept.iter().chain([&st]) {
+                    count(&mut hs, s);
+                }
+                *self = Self::Counted(hs);
+            }
+            Self::Counted(hs) => count(hs, &st),
+        }
+    }
+
+    /// Its percentiles per stage, counted in `scratch` (5 histograms) when kept.
+    fn percentiles(&self, scratch: &mut [Histogram<u64>]) -> BTreeMap<String, Percentiles> {
+        let hs = match self {
+            Self::Counted(hs) => hs.as_slice(),
+            Self::Kept(kept) => {
+                scratch.iter_mut().for_each(Histogram::reset);
+                kept.iter().for_each(|s| count(scratch, s));
+                scratch
+            }
+        };
+        named(hs, &AGENT_STAGES)
+    }
+}
+
+/// Counts one step's stage times `st` in the histograms `hs` of the stages.
+fn count(hs: &mut [Histogram<u64>], st: &[u64; 5]) {
+    for (h, &ns) in hs.iter_mut().zip(st) {
+        h.saturating_record(ns.max(1));
+    }
+}
+
+/// The percentiles of histograms `hs`, by the stage names `names`.
+fn named(hs: &[Histogram<u64>], names: &[&str]) -> BTreeMap<String, Percentiles> {
+    names
+        .iter()
+        .zip(hs)
+        .map(|(n, h)| (n.to_string(), percentiles(h)))
+        .collect()
+}
+
 /// Collects the stage times of a run and writes them per step to `latency.csv`.
 pub struct Profile<W: Write> {
     all: Vec<Histogram<u64>>,
-    per_agent: BTreeMap<u32, Vec<Histogram<u64>>>,
+    per_agent: BTreeMap<u32, AgentTimes>,
     world: Vec<Histogram<u64>>,
     csv: W,
     error: Option<io::Error>,
@@ -103,19 +160,13 @@ impl<W: Write> Profile<W> {
 
     /// The percentiles so far.
     pub fn latency(&self) -> Latency {
-        let named = |hs: &[Histogram<u64>], names: &[&str]| -> BTreeMap<String, Percentiles> {
-            names
-                .iter()
-                .zip(hs)
-                .map(|(n, h)| (n.to_string(), percentiles(h)))
-                .collect()
-        };
+        let mut scratch: Vec<_> = (0..5).map(|_| histogram()).collect();
         Latency {
             all: named(&self.all, &AGENT_STAGES),
             per_agent: self
                 .per_agent
                 .iter()
-                .map(|(id, hs)| (id.to_string(), named(hs, &AGENT_STAGES)))
+                .map(|(id, times)| (id.to_string(), times.percentiles(&mut scratch)))
                 .collect(),
             world: named(&self.world, &WORLD_STAGES),
         }
@@ -136,14 +187,11 @@ impl<W: Write> Sink for Profile<W> {
         self.world[1].saturating_record(step_ns.max(1));
         for h in &t.hops {
             let st = stages(h);
-            let mine = self
-                .per_agent
+            count(&mut self.all, &st);
+            self.per_agent
                 .entry(h.agent)
-                .or_insert_with(|| (0..5).map(|_| histogram()).collect());
-            for (k, &ns) in st.iter().enumerate() {
-                self.all[k].saturating_record(ns.max(1));
-                mine[k].saturating_record(ns.max(1));
-            }
+                .or_insert_with(|| AgentTimes::Kept(Vec::new()))
+                .record(st);
             if self.error.is_none() {
                 let us = |ns: u64| ns as f64 / 1000.0;
                 self.error = writeln!(
@@ -159,9 +207,12 @@ impl<W: Write> Sink for Profile<W> {
                     us(world_ns),
                     us(step_ns)
                 )
-                .and_then(|_| self.csv.flush())
                 .err();
             }
+        }
+        // a step's rows at once: what is recorded is on disk, one write a step
+        if self.error.is_none() {
+            self.error = self.csv.flush().err();
         }
     }
 
@@ -192,6 +243,33 @@ pub fn table(l: &Latency) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_agents_kept_times_take_no_more_room_than_its_histograms() {
+        // a step's five times (40 B) against one count (8 B) of each stage's histogram
+        assert_eq!(KEPT_STEPS, histogram().distinct_values());
+    }
+
+    #[test]
+    fn an_agents_percentiles_are_the_same_kept_or_counted() {
+        let mut direct: Vec<_> = (0..5).map(|_| histogram()).collect();
+        let mut times = AgentTimes::Kept(Vec::new());
+        let mut scratch: Vec<_> = (0..5).map(|_| histogram()).collect();
+        for k in 0..=KEPT_STEPS as u64 {
+            let st = [k % 977, 3 * k % 7919, k * k % 104_729 + 1, 1, 10 * k];
+            count(&mut direct, &st);
+            times.record(st);
+            if k == 1000 || k == KEPT_STEPS as u64 - 1 {
+                assert!(matches!(times, AgentTimes::Kept(_)), "{k}");
+                let expect = named(&direct, &AGENT_STAGES);
+                assert_eq!(times.percentiles(&mut scratch), expect, "{k}");
+            }
+        }
+        assert!(matches!(times, AgentTimes::Counted(_)));
+        let expect = named(&direct, &AGENT_STAGES);
+        assert_eq!(times.percentiles(&mut scratch), expect);
+        assert_eq!(expect["uplink"].count, KEPT_STEPS as u64 + 1);
+    }
 
     #[test]
     fn stages_add_up_to_the_round_trip() {
