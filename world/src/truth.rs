@@ -13,11 +13,13 @@ mod fiedler;
 pub use fiedler::RESIDUAL as FIEDLER_RESIDUAL;
 
 /// The most present agents whose Fiedler value is computed densely (every eigenvalue of
-/// `L_n`, O(N^3): 256 agents take milliseconds, 10,000 would take minutes per step). Past it
+/// `L_n`, O(N^3): 256 agents take 4 ms a step, 10,000 would take minutes; the iterative value
+/// at 256 costs the world 2.8 ms a step less, `bench --scaling 256 --steps 100 --set
+/// formation.kind=staggered`). As many as the iterative solver's subspace. Past it
 /// the value is found iteratively ([`fiedler`]: Krylov-Schur over the grounded Laplacian's
 /// inverse, within [`FIEDLER_RESIDUAL`] of the value relatively, so within
 /// [`FIEDLER_RESIDUAL`] x 2 d_max of the dense value); a disconnected `G_n` has 0 either way.
-pub const FIEDLER_MAX_AGENTS: usize = 256;
+pub const FIEDLER_MAX_AGENTS: usize = 64;
 
 /// What the world knows of one configuration.
 #[derive(Debug, Clone, PartialEq)]

@@ -39,7 +39,7 @@ fn ten_thousand_agents_run_in_process() {
     let (rows, s) = run(10_000, 2, "inprocess");
     assert_eq!(rows, 3 * 10_000);
     // a line whose agents link only to the next ones: the path's 4 sin^2(pi / 2N), 1e-7, to
-    // eight digits (past 256 agents the value is iterative)
+    // eight digits (past 64 agents the value is iterative)
     let path = 4.0 * (std::f64::consts::PI / 20_000.0).sin().powi(2);
     let fiedler = s["min_fiedler"].as_f64().expect("min_fiedler");
     assert!(
