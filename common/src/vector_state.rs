@@ -5,8 +5,8 @@
 //! the state of the thread that spawns it. faer's kernels (the Fiedler value past the dense
 //! cap) return with them in use: on AMD Zen 5, every solve of the in-process engine's threads
 //! spawned after that, and of the world's own thread, then took 1.7x as long (`bench
-//! --scaling 1000,1000`: 110 against 190 µs per agent-step). [`clear_upper`] after such code
-//! ends it.
+//! --scaling 1000,1000 --steps 25 --set formation.kind=staggered`: 107 µs of work per
+//! agent-step in the first row, 197 in the second). [`clear_upper`] after such code ends it.
 
 /// Marks the upper halves of the vector registers unused (`vzeroupper`) where the CPU has
 /// AVX; nothing elsewhere. No value any code reads changes.
