@@ -19,7 +19,7 @@ pub use fiedler::RESIDUAL as FIEDLER_RESIDUAL;
 /// the value is found iteratively ([`fiedler`]: Krylov-Schur over the grounded Laplacian's
 /// inverse, within [`FIEDLER_RESIDUAL`] of the value relatively, so within
 /// [`FIEDLER_RESIDUAL`] x 2 d_max of the dense value); a disconnected `G_n` has 0 either way.
-pub const FIEDLER_MAX_AGENTS: usize = 64;
+pub const FIEDLER_MAX_AGENTS: usize = fiedler::SMALL;
 
 /// What the world knows of one configuration.
 #[derive(Debug, Clone, PartialEq)]

@@ -35,8 +35,9 @@ pub const RESIDUAL: f64 = 1e-10;
 /// Power steps with `L^+` before the solver, whose last norm scales the operator.
 const POWER_STEPS: usize = 3;
 
-/// Graphs of at most this many vertices are solved densely: the Krylov subspace is 64.
-const SMALL: usize = 64;
+/// Graphs of at most this many vertices are solved densely: the Krylov subspace is 64 (the
+/// world's cap, [`super::FIEDLER_MAX_AGENTS`]).
+pub(super) const SMALL: usize = 64;
 
 /// `c P - L` of a graph, by adjacency lists (CSR: `nbr[start[i]..start[i + 1]]`).
 #[derive(Debug, Default)]
