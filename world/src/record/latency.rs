@@ -49,7 +49,16 @@ pub struct Percentiles {
 /// The histogram of every percentile tether reports: values from 1 to 1e11 (ns or µs) at 3
 /// significant figures; larger samples saturate at the top.
 pub fn histogram() -> Histogram<u64> {
-    Histogram::new_with_bounds(1, 100_000_000_000, 3).expect("valid histogram bounds")
+    histogram_to(TOP)
+}
+
+/// The top of [`histogram`]'s values.
+const TOP: u64 = 100_000_000_000;
+
+/// [`histogram`] with room for values up to `high` only (at most [`TOP`]): the same buckets
+/// from 1 up, so the same percentiles of samples up to `high`, and fewer counts to allocate.
+fn histogram_to(high: u64) -> Histogram<u64> {
+    Histogram::new_with_bounds(1, high.clamp(2, TOP), 3).expect("valid histogram bounds")
 }
 
 fn percentiles(h: &Histogram<u64>) -> Percentiles {
@@ -102,17 +111,19 @@ impl AgentTimes {
         }
     }
 
-    /// Its percentiles per stage, counted in `scratch` (5 histograms) when kept.
-    fn percentiles(&self, scratch: &mut [Histogram<u64>]) -> BTreeMap<String, Percentiles> {
-        let hs = match self {
-            Self::Counted(hs) => hs.as_slice(),
+    /// Its percentiles per stage; kept times are counted in histograms as large as their
+    /// largest value needs.
+    fn percentiles(&self) -> BTreeMap<String, Percentiles> {
+        match self {
+            Self::Counted(hs) => named(hs, &AGENT_STAGES),
             Self::Kept(kept) => {
-                scratch.iter_mut().for_each(Histogram::reset);
-                kept.iter().for_each(|s| count(scratch, s));
-                scratch
+                let mut hs: Vec<_> = (0..5)
+                    .map(|k| histogram_to(kept.iter().map(|s| s[k]).max().unwrap_or(0)))
+                    .collect();
+                kept.iter().for_each(|s| count(&mut hs, s));
+                named(&hs, &AGENT_STAGES)
             }
-        };
-        named(hs, &AGENT_STAGES)
+        }
     }
 }
 
@@ -160,13 +171,12 @@ impl<W: Write> Profile<W> {
 
     /// The percentiles so far.
     pub fn latency(&self) -> Latency {
-        let mut scratch: Vec<_> = (0..5).map(|_| histogram()).collect();
         Latency {
             all: named(&self.all, &AGENT_STAGES),
             per_agent: self
                 .per_agent
                 .iter()
-                .map(|(id, times)| (id.to_string(), times.percentiles(&mut scratch)))
+                .map(|(id, times)| (id.to_string(), times.percentiles()))
                 .collect(),
             world: named(&self.world, &WORLD_STAGES),
         }
@@ -254,20 +264,21 @@ mod tests {
     fn an_agents_percentiles_are_the_same_kept_or_counted() {
         let mut direct: Vec<_> = (0..5).map(|_| histogram()).collect();
         let mut times = AgentTimes::Kept(Vec::new());
-        let mut scratch: Vec<_> = (0..5).map(|_| histogram()).collect();
         for k in 0..=KEPT_STEPS as u64 {
-            let st = [k % 977, 3 * k % 7919, k * k % 104_729 + 1, 1, 10 * k];
+            // stage 3: one sample past the top, which saturates either way
+            let top = if k == 500 { u64::MAX } else { 1 };
+            let st = [k % 977, 3 * k % 7919, k * k % 104_729 + 1, top, 10 * k];
             count(&mut direct, &st);
             times.record(st);
             if k == 1000 || k == KEPT_STEPS as u64 - 1 {
                 assert!(matches!(times, AgentTimes::Kept(_)), "{k}");
                 let expect = named(&direct, &AGENT_STAGES);
-                assert_eq!(times.percentiles(&mut scratch), expect, "{k}");
+                assert_eq!(times.percentiles(), expect, "{k}");
             }
         }
         assert!(matches!(times, AgentTimes::Counted(_)));
         let expect = named(&direct, &AGENT_STAGES);
-        assert_eq!(times.percentiles(&mut scratch), expect);
+        assert_eq!(times.percentiles(), expect);
         assert_eq!(expect["uplink"].count, KEPT_STEPS as u64 + 1);
     }
 
