@@ -50,6 +50,7 @@ pub struct SegmentPoint {
 }
 
 /// Closest point of the segment `a`-`b` to `p`. A zero-length segment is the point `a`.
+#[inline]
 pub fn closest_point_on_segment(p: Vec2, a: Vec2, b: Vec2) -> SegmentPoint {
     let ab = b - a;
     let len2 = ab.norm_squared();
@@ -66,6 +67,47 @@ pub fn closest_point_on_segment(p: Vec2, a: Vec2, b: Vec2) -> SegmentPoint {
     }
 }
 
+/// A segment `a`-`b` with the ball that holds it, for skipping far points cheaply: every
+/// point of the segment lies within `half` (half its length) of its midpoint `mid`, so
+/// `||p - mid|| - half` bounds the distance from `p` to it from below.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Segment {
+    a: Vec2,
+    b: Vec2,
+    mid: Vec2,
+    half: f64,
+}
+
+impl Segment {
+    /// The segment from `a` to `b`.
+    #[inline]
+    pub fn new(a: Vec2, b: Vec2) -> Self {
+        Self {
+            a,
+            b,
+            mid: 0.5 * (a + b),
+            half: 0.5 * (b - a).norm(),
+        }
+    }
+
+    /// Its point closest to `p`: [`closest_point_on_segment`], the same arithmetic.
+    #[inline]
+    pub fn closest(&self, p: Vec2) -> SegmentPoint {
+        closest_point_on_segment(p, self.a, self.b)
+    }
+
+    /// Whether the whole segment lies more than `d` from `p`, judged from the ball alone
+    /// (no closest point, no square root): `||p - mid||^2 >= (d + half)^2`, with a relative
+    /// margin of 1e-6 on the squared distance so that rounding never says yes at the edge.
+    /// `false` for `d + half <= 0` and for a NaN anywhere, so a caller that skips on `true`
+    /// skips only what it would have discarded.
+    #[inline]
+    pub fn surely_beyond(&self, p: Vec2, d: f64) -> bool {
+        let k = d + self.half;
+        k > 0.0 && (p - self.mid).norm_squared() >= k * k * (1.0 + 1e-6)
+    }
+}
+
 /// Distance from `p` to the segment `a`-`b`.
 pub fn point_segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f64 {
     closest_point_on_segment(p, a, b).distance
@@ -73,6 +115,7 @@ pub fn point_segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f64 {
 
 /// Unit vector from `from` to `to`; the x axis when the two coincide, so that callers
 /// never divide by zero.
+#[inline]
 pub fn unit_or_x(from: Vec2, to: Vec2) -> Vec2 {
     let d = to - from;
     let n = d.norm();
@@ -84,6 +127,7 @@ pub fn unit_or_x(from: Vec2, to: Vec2) -> Vec2 {
 }
 
 /// Distance from `p` to the surface of `circle`: negative inside it.
+#[inline]
 pub fn surface_distance(p: Vec2, circle: &Circle) -> f64 {
     (p - circle.center).norm() - circle.radius
 }
@@ -183,6 +227,40 @@ mod tests {
         // zero-length segment
         let sp = closest_point_on_segment(v(3.0, 4.0), a, a);
         assert_eq!((sp.t, sp.distance), (0.0, 5.0));
+    }
+
+    /// `surely_beyond` says yes only when the segment's closest point is farther than `d`,
+    /// and says yes to most points well beyond (its ball is at most `half` too generous).
+    #[test]
+    fn surely_beyond_is_never_wrong() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x00be_700d);
+        let mut u = |lo: f64, hi: f64| rng.random_range(lo..hi);
+        let (mut yes, mut far) = (0, 0);
+        for _ in 0..20_000 {
+            let (a, b) = (v(u(-1.0, 1.0), u(-1.0, 1.0)), v(u(-1.0, 1.0), u(-1.0, 1.0)));
+            let seg = Segment::new(a, b);
+            let (p, d) = (v(u(-3.0, 3.0), u(-3.0, 3.0)), u(0.0, 2.0));
+            let distance = point_segment_distance(p, a, b);
+            assert_eq!(seg.closest(p), closest_point_on_segment(p, a, b));
+            if seg.surely_beyond(p, d) {
+                yes += 1;
+                assert!(
+                    distance > d,
+                    "{p:?} is {distance} from {a:?}-{b:?}, not beyond {d}"
+                );
+            }
+            far += usize::from(distance > d + (b - a).norm());
+        }
+        assert!(
+            yes > 5_000 && yes >= far,
+            "{yes} said beyond of {far} surely beyond"
+        );
+        let zero = Segment::new(v(1.0, 1.0), v(1.0, 1.0));
+        assert!(
+            !zero.surely_beyond(v(1.0, 1.0), 0.0) && !zero.surely_beyond(v(9.0, 9.0), f64::NAN)
+        );
+        assert!(zero.surely_beyond(v(4.0, 5.0), 4.99) && !zero.surely_beyond(v(4.0, 5.0), 5.0));
     }
 
     #[test]

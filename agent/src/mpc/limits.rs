@@ -6,7 +6,7 @@ use super::problem::{Problem, Stage};
 use crate::qp::{self, Qp};
 use crate::SolverSettings;
 use std::f64::consts::SQRT_2;
-use tether_common::geometry::{closest_point_on_segment, unit_or_x};
+use tether_common::geometry::{unit_or_x, Segment};
 use tether_common::{Circle, UpdateMode, Vec2};
 
 /// `normal . y_t >= bound`: a keep-out limit as a half-plane.
@@ -112,8 +112,9 @@ impl Limits {
             }
             // circles too far to give a plane `push` keeps are skipped unbuilt (3.3)
             let far = obstacle_reach(y, corner, settings, p.d_o);
+            let here = Segment::new(y, y);
             for c in problem.obstacles {
-                if !beyond(c, y, far) {
+                if !here.surely_beyond(c.center, far + c.radius) {
                     let (n, bound) = obstacle_plane(problem, c, y, backoff);
                     push(n, bound);
                 }
@@ -121,7 +122,10 @@ impl Limits {
             let end = if sequential { y } else { origin };
             match sight {
                 Some(planes) => planes[t].iter().for_each(|&(a, bound)| push(a, bound)),
-                None => sight_stage(problem, stage, end, backoff, &mut push),
+                None => {
+                    let far = sight_reach(end, corner, settings, p.d_l);
+                    sight_stage(problem, stage, end, backoff, far, &mut push)
+                }
             }
             for (k, l) in stage.links.iter().enumerate() {
                 // (3.4) about where the neighbour will be (a body: moved on, decision 14)
@@ -230,11 +234,15 @@ fn obstacle_reach(y: Vec2, corner: f64, settings: &SolverSettings, d_o: f64) -> 
     y.norm() + corner * SQRT_2 + settings.relevance_margin + d_o + settings.constraint_backoff
 }
 
-/// Whether the centre of `c` lies at least `far + r` from `y`, with a relative margin of
-/// 1e-6 on the squared distance so that rounding never skips a circle at the edge.
-fn beyond(c: &Circle, y: Vec2, far: f64) -> bool {
-    let k = far + c.radius;
-    k > 0.0 && (c.center - y).norm_squared() >= k * k * (1.0 + 1e-6)
+/// How far from the line of sight `end`-`x_j` (less the radius) a circle's centre must lie
+/// for its line-of-sight plane (3.5) to fail `push`'s test in [`Limits::at_with`], `corner`
+/// being the stage's `(t+1) max_step`: the plane is `a . y >= a . c + r + D_l + backoff`
+/// with `a` the unit vector from `c` to the segment's point `l` nearest it, so
+/// `a . c = a . l - |l - c|`, and `a . l <= a . end <= |end|` (`l` is the projection of `c`
+/// onto the segment); from `|l - c| >= far + r` on its bound is at most
+/// `-corner sqrt 2 - margin`, below the test's `-corner ||a||_1 - margin`.
+fn sight_reach(end: Vec2, corner: f64, settings: &SolverSettings, d_l: f64) -> f64 {
+    end.norm() + corner * SQRT_2 + settings.relevance_margin + d_l + settings.constraint_backoff
 }
 
 /// How far the agent can get by stage `t` under the input box: `(t+1) max_step sqrt(2)`.
@@ -257,7 +265,8 @@ pub fn sight_planes(problem: &Problem, settings: &SolverSettings) -> Option<Sigh
             .map(|stage| {
                 let mut planes = Vec::new();
                 let mut keep = |a: Vec2, bound: f64| planes.push((a, bound));
-                sight_stage(problem, stage, Vec2::zeros(), backoff, &mut keep);
+                let every = f64::INFINITY;
+                sight_stage(problem, stage, Vec2::zeros(), backoff, every, &mut keep);
                 planes
             })
             .collect()
@@ -266,18 +275,24 @@ pub fn sight_planes(problem: &Problem, settings: &SolverSettings) -> Option<Sigh
 
 /// The line-of-sight half-plane (3.5) of each active link and circle of `stage`, for the
 /// agent's end of the segment at `end`: `a . y >= a . c + r + D_l` (tightened by
-/// `backoff`), handed to `push`.
+/// `backoff`), handed to `push`; circles surely `far` (plus their radius) or more from the
+/// segment are skipped unbuilt ([`sight_reach`]; infinite: none).
 fn sight_stage(
     problem: &Problem,
     stage: &Stage,
     end: Vec2,
     backoff: f64,
+    far: f64,
     push: &mut impl FnMut(Vec2, f64),
 ) {
     let d_l = problem.params.d_l;
     for l in &stage.links {
+        let sight = Segment::new(end, l.position);
         for c in problem.obstacles {
-            let sp = closest_point_on_segment(c.center, end, l.position);
+            if sight.surely_beyond(c.center, far + c.radius) {
+                continue;
+            }
+            let sp = sight.closest(c.center);
             let a = unit_or_x(c.center, sp.point);
             push(a, a.dot(&c.center) + c.radius + d_l + backoff);
         }
@@ -289,9 +304,9 @@ mod tests {
     use super::*;
     use tether_tests::Rng;
 
-    /// A circle [`beyond`] skips would have had its plane dropped by `push`'s test (the
-    /// bound at or below `-corner ||n||_1 - margin`), whatever the iterate and the circle;
-    /// the draws cover both sides (thousands skipped, thousands kept).
+    /// A circle [`obstacle_reach`] skips would have had its plane dropped by `push`'s test
+    /// (the bound at or below `-corner ||n||_1 - margin`), whatever the iterate and the
+    /// circle; the draws cover both sides (thousands skipped, thousands kept).
     #[test]
     fn a_skipped_circle_never_had_a_plane_to_keep() {
         let params = tether_common::Params::default();
@@ -319,7 +334,7 @@ mod tests {
             let far = obstacle_reach(y, corner, &s, params.d_o);
             let (n, bound) = obstacle_plane(&problem, &c, y, backoff);
             let keeps = bound > -corner * n.lp_norm(1) - s.relevance_margin;
-            if beyond(&c, y, far) {
+            if Segment::new(y, y).surely_beyond(c.center, far + c.radius) {
                 skipped += 1;
                 assert!(!keeps, "skipped a plane push keeps: {c:?} at {y:?}");
             } else if keeps {
@@ -328,6 +343,67 @@ mod tests {
         }
         assert!(
             skipped > 5_000 && kept > 1_000,
+            "{skipped} skipped, {kept} kept"
+        );
+    }
+
+    /// The line-of-sight planes (3.5) [`sight_stage`] builds with [`sight_reach`]'s skip
+    /// are exactly those it builds without, less planes `push`'s test drops: the same kept
+    /// planes in the same order, bit for bit, whatever the iterate, link and circle.
+    #[test]
+    fn a_skipped_line_of_sight_never_had_a_plane_to_keep() {
+        let params = tether_common::Params::default();
+        let s = SolverSettings::default();
+        let mut rng = Rng::seeded(0x0051_6417);
+        let (mut skipped, mut kept) = (0, 0);
+        for _ in 0..20_000 {
+            let t = rng.below(3);
+            let corner = (t + 1) as f64 * s.max_step;
+            let end = Vec2::new(rng.uniform(-corner, corner), rng.uniform(-corner, corner));
+            let obstacles: [Circle; 3] = std::array::from_fn(|_| {
+                let (x, y) = (rng.uniform(-2.5, 2.5), rng.uniform(-2.5, 2.5));
+                Circle::new(x, y, rng.uniform(0.0, 0.3))
+            });
+            let link = crate::potential::Link {
+                id: 2,
+                position: Vec2::new(rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)),
+                weight: 1.0,
+            };
+            let stage = Stage {
+                links: vec![link],
+                ..Default::default()
+            };
+            let problem = Problem {
+                params: &params,
+                update: UpdateMode::Sequential,
+                obstacles: &obstacles,
+                stages: vec![stage.clone()],
+                cohesion: 0.1,
+                motion: super::super::Motion::single(),
+            };
+            let planes = |far: f64| {
+                let mut planes = Vec::new();
+                let mut push = |a: Vec2, bound: f64| {
+                    if bound > -corner * a.lp_norm(1) - s.relevance_margin {
+                        planes.push((a.x.to_bits(), a.y.to_bits(), bound.to_bits()));
+                    }
+                };
+                let backoff = s.constraint_backoff;
+                sight_stage(&problem, &stage, end, backoff, far, &mut push);
+                planes
+            };
+            let all = planes(f64::INFINITY);
+            let far = sight_reach(end, corner, &s, params.d_l);
+            assert_eq!(planes(far), all, "{obstacles:?} from {end:?} to {link:?}");
+            let sight = Segment::new(end, link.position);
+            let skips = obstacles
+                .iter()
+                .filter(|c| sight.surely_beyond(c.center, far + c.radius));
+            skipped += skips.count();
+            kept += all.len();
+        }
+        assert!(
+            skipped > 10_000 && kept > 5_000,
             "{skipped} skipped, {kept} kept"
         );
     }

@@ -13,7 +13,7 @@
 
 use super::{hinge, hinge_row, Link, Planned, StageModel, Surroundings, Term, Value};
 use crate::qp::{Columns, Qp};
-use tether_common::geometry::{closest_point_on_segment, unit_or_x, SegmentPoint};
+use tether_common::geometry::{closest_point_on_segment, unit_or_x, Segment, SegmentPoint};
 use tether_common::{Circle, LosMargin, Params, Vec2};
 
 /// Clearance of the line of sight from `y` to `x_j` against a circle, `||l_ij - o_ij||` of
@@ -32,14 +32,26 @@ fn with_slope(c: &Circle, sp: SegmentPoint) -> Value {
     }
 }
 
-/// The smallest clearance of the link `y`-`x_j` over the sensed circles (found by distance
-/// alone; only the nearest circle's slope is computed).
+/// The smallest clearance of the link `y`-`x_j` over the sensed circles, the first circle
+/// in order on a tie (found by distance alone; only that circle's slope is computed). A
+/// circle whose clearance surely exceeds the smallest so far is skipped before its closest
+/// point ([`Segment::surely_beyond`]): it could not have been the minimum.
 pub fn link_clearance(y: Vec2, x_j: Vec2, obstacles: &[Circle]) -> Option<Value> {
-    obstacles
-        .iter()
-        .map(|c| (c, closest_point_on_segment(c.center, y, x_j)))
-        .min_by(|a, b| (a.1.distance - a.0.radius).total_cmp(&(b.1.distance - b.0.radius)))
-        .map(|(c, sp)| with_slope(c, sp))
+    let sight = Segment::new(y, x_j);
+    let mut nearest: Option<(&Circle, SegmentPoint, f64)> = None;
+    for c in obstacles {
+        if let Some((_, _, least)) = nearest {
+            if sight.surely_beyond(c.center, least + c.radius) {
+                continue;
+            }
+        }
+        let sp = sight.closest(c.center);
+        let clearance = sp.distance - c.radius;
+        if nearest.is_none_or(|(_, _, least)| clearance.total_cmp(&least).is_lt()) {
+            nearest = Some((c, sp, clearance));
+        }
+    }
+    nearest.map(|(c, sp, _)| with_slope(c, sp))
 }
 
 /// `f3` (3.21): with [`LosMargin::Weighted`], `sum_j w_ij hinge(D_lr - clearance_j)^2`; with
@@ -145,6 +157,45 @@ impl StageModel for Hinges {
 mod tests {
     use super::super::testing::{check_gradient, links, v, Modelled};
     use super::*;
+
+    /// The skipping minimum is the plain one, bit for bit: the same circle (the first on a
+    /// tie) and so the same value and slope, over corridors of near circles, with ties
+    /// (duplicated circles) and lines of sight through circles.
+    #[test]
+    fn link_clearance_skips_only_circles_that_could_not_be_the_minimum() {
+        let plain = |y: Vec2, x_j: Vec2, obstacles: &[Circle]| {
+            let clearance = |(c, sp): &(&Circle, SegmentPoint)| sp.distance - c.radius;
+            let all = obstacles.iter();
+            all.map(|c| (c, closest_point_on_segment(c.center, y, x_j)))
+                .min_by(|a, b| clearance(a).total_cmp(&clearance(b)))
+                .map(|(c, sp)| with_slope(c, sp))
+        };
+        let bits =
+            |v: Option<Value>| v.map(|v| [v.value, v.gradient.x, v.gradient.y].map(f64::to_bits));
+        let mut rng = tether_tests::Rng::seeded(0xc1ea_7a9e);
+        for _ in 0..2_000 {
+            let mut obstacles: Vec<Circle> = (0..40)
+                .map(|k| {
+                    let side = if k % 2 == 0 { 0.25 } else { -0.25 };
+                    Circle::new(rng.uniform(-2.0, 2.0), side + rng.uniform(-0.1, 0.1), 0.05)
+                })
+                .collect();
+            obstacles.push(obstacles[rng.below(40)]);
+            obstacles.push(Circle::new(
+                rng.uniform(-1.0, 1.0),
+                rng.uniform(-0.3, 0.3),
+                0.1,
+            ));
+            let y = v(rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3));
+            let x_j = v(rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0));
+            assert_eq!(
+                bits(link_clearance(y, x_j, &obstacles)),
+                bits(plain(y, x_j, &obstacles)),
+                "{y:?} to {x_j:?}"
+            );
+        }
+        assert_eq!(link_clearance(v(0.0, 0.0), v(1.0, 0.0), &[]), None);
+    }
 
     #[test]
     fn weighted_and_min_with_gradients() {
