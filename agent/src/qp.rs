@@ -8,6 +8,8 @@
 //! [`Qp::add_position_quadratic`] write a stage's position `y_t = sum_{s <= t} u_s` (3.28) in
 //! terms of them.
 
+mod csc;
+
 use crate::SolverSettings;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -388,41 +390,29 @@ fn assemble(
     );
     let dense = qp.dense.min(n);
     let entries = dense * (dense + 1) / 2 + (n - dense);
-    let (mut pi, mut pj, mut pv) = (
-        Vec::with_capacity(entries),
+    // already by column, then by row
+    let (mut colptr, mut rowval, mut nzval) = (
+        Vec::with_capacity(n + 1),
         Vec::with_capacity(entries),
         Vec::with_capacity(entries),
     );
     for j in 0..n {
+        colptr.push(rowval.len());
         let top = if j < qp.dense { 0 } else { j };
         for i in top..=j {
-            pi.push(i);
-            pj.push(j);
-            pv.push(0.5 * (qp.p[(i, j)] + qp.p[(j, i)]));
+            rowval.push(i);
+            nzval.push(0.5 * (qp.p[(i, j)] + qp.p[(j, i)]));
         }
     }
-    let p = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
+    colptr.push(rowval.len());
+    let p = CscMatrix::new(n, n, colptr, rowval, nzval);
     let m = qp.rows.len() + 3 * qp.cones.len() + qp.eqs.len();
     let all = || {
         let rows = qp.rows.iter().chain(qp.cones.iter().flatten());
         rows.chain(&qp.eqs)
     };
-    let entries = all().map(|r| r.entries.len()).sum();
-    let (mut ai, mut aj, mut av) = (
-        Vec::with_capacity(entries),
-        Vec::with_capacity(entries),
-        Vec::with_capacity(entries),
-    );
-    let mut b = Vec::with_capacity(m);
-    for (r, row) in all().enumerate() {
-        for &(col, val) in &row.entries {
-            ai.push(r);
-            aj.push(col);
-            av.push(val);
-        }
-        b.push(row.b);
-    }
-    let a = CscMatrix::new_from_triplets(m, n, ai, aj, av);
+    let a = csc::from_rows(m, n, all().map(|r| r.entries.as_slice()));
+    let b: Vec<f64> = all().map(|r| r.b).collect();
     let mut cones = Vec::new();
     if !qp.rows.is_empty() {
         cones.push(SupportedConeT::NonnegativeConeT(qp.rows.len()));

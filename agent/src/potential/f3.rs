@@ -82,11 +82,14 @@ pub fn value(y: Vec2, links: &[Link], obstacles: &[Circle], params: &Params) -> 
     }
 }
 
-/// Whether circle `c` can come within `D_lr` of the line of sight to `x_j` from a position
-/// within `reach` of the agent: its clearance now within `D_lr + reach` (a clearance changes
-/// by at most the distance `y` moves). Elsewhere in reach its hinge is zero.
-fn covers(x_j: Vec2, c: &Circle, p: &Params, reach: f64) -> bool {
-    closest_point_on_segment(c.center, Vec2::zeros(), x_j).distance - c.radius <= p.d_lr + reach
+/// Whether circle `c` can come within `D_lr` of the line of sight `sight` (from the agent
+/// to a neighbour) from a position within `reach` of the agent: its clearance now within
+/// `D_lr + reach` (a clearance changes by at most the distance `y` moves). Elsewhere in
+/// reach its hinge is zero. A circle surely beyond is judged without its closest point.
+fn covers(sight: &Segment, c: &Circle, p: &Params, reach: f64) -> bool {
+    let within = p.d_lr + reach;
+    !sight.surely_beyond(c.center, within + c.radius)
+        && sight.closest(c.center).distance - c.radius <= within
 }
 
 /// `f3` as a term of `J`.
@@ -96,8 +99,9 @@ impl Term for F3 {
     fn plan(&self, stage: &Surroundings, p: &Params, reach: f64, columns: &mut Columns) -> Planned {
         let mut slacks = Vec::new();
         let pairs_of = |li: usize| -> Vec<(usize, usize)> {
+            let sight = Segment::new(Vec2::zeros(), stage.links[li].position);
             (0..stage.obstacles.len())
-                .filter(|&k| covers(stage.links[li].position, &stage.obstacles[k], p, reach))
+                .filter(|&k| covers(&sight, &stage.obstacles[k], p, reach))
                 .map(|k| (li, k))
                 .collect()
         };
