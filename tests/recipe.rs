@@ -6,12 +6,16 @@
 //! keystore and the world, the test copies `keys/agent-*` to host B, as the recipe says.
 //!
 //! The run reaches with mutual TLS recorded, nothing forged, and the in-process trajectory
-//! byte for byte. Where network namespaces cannot be made, it says why and passes as
-//! skipped; CI runs as root.
+//! byte for byte. It runs again, at most twice, when a log of a failed run shows the upstream
+//! race that closes a good TLS link (eclipse-zenoh/zenoh#2557; what it prints says so, and
+//! the failed run's folder is kept). Where network namespaces cannot be made, it says
+//! why and passes as skipped; CI runs as root.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use tether_tests::netns::{tls_race_hint, NetPair, Side, WORLD_ADDR};
+use tether_tests::netns::{
+    again_after_the_tls_race, tls_race_hint, NetPair, Side, TLS_RACE_LOG, WORLD_ADDR,
+};
 use tether_tests::{bin, json, summary, trajectory_bytes, workspace_root, TempRun};
 
 /// The line of each block that names host A's address and the run.
@@ -45,7 +49,7 @@ fn bash(p: &NetPair, side: Side, dir: &Path, script: &str, log: &str) -> Child {
     let mut cmd = Command::new("bash");
     cmd.args(["-e", "-c", script])
         .current_dir(dir)
-        .env_remove("RUST_LOG")
+        .env("RUST_LOG", TLS_RACE_LOG)
         .stdin(Stdio::null())
         .stdout(std::fs::File::create(dir.join(format!("{log}.out"))).unwrap())
         .stderr(std::fs::File::create(dir.join(format!("{log}.err"))).unwrap());
@@ -63,12 +67,20 @@ fn succeeds(mut c: Child, dir: &Path, log: &str) {
     );
 }
 
+/// Again only after the upstream TLS race ([`again_after_the_tls_race`]).
 #[test]
 fn the_readmes_two_host_recipe_runs_as_written_across_two_namespaces() {
+    let logs = |t: &TempRun| {
+        let world = t.join("host-a/world.err");
+        vec![world, t.join("host-b/agents.err")]
+    };
+    again_after_the_tls_race("recipe", logs, the_recipe_as_written);
+}
+
+fn the_recipe_as_written(t: &TempRun) {
     let Some(p) = NetPair::or_skip(31) else {
         return;
     };
-    let t = TempRun::new("recipe");
     let blocks = recipe();
     assert_eq!(blocks.len(), 2, "host A's block and host B's: {blocks:?}");
     let ours = format!("A={WORLD_ADDR} RUN={}", t.name());
@@ -86,7 +98,7 @@ fn the_readmes_two_host_recipe_runs_as_written_across_two_namespaces() {
             )
         })
         .expect("host A's block says where to copy the agents' bundles");
-    let (host_a, host_b) = (host(&t, "host-a"), host(&t, "host-b"));
+    let (host_a, host_b) = (host(t, "host-a"), host(t, "host-b"));
     succeeds(
         bash(&p, Side::World, &host_a, &keys, "keys"),
         &host_a,

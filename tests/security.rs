@@ -15,13 +15,19 @@
 //! - A world that would listen beyond loopback without mutual TLS refuses to start unless
 //!   `--insecure` is given.
 //!
+//! The mutual-TLS test runs again, at most twice, when a log of a failed run shows the upstream
+//! race that closes a good TLS link (eclipse-zenoh/zenoh#2557; what it prints says so, and
+//! the failed run's folder is kept).
+//!
 //! Where network namespaces cannot be made (no CAP_NET_ADMIN, or no `ip`), each test says
 //! why and passes as skipped; CI runs as root.
 
 use serde_json::Value;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use tether_tests::netns::{tls_race_hint, NetPair, Side, WORLD_ADDR};
+use tether_tests::netns::{
+    again_after_the_tls_race, tls_race_hint, NetPair, Side, TLS_RACE_LOG, WORLD_ADDR,
+};
 use tether_tests::{
     agent_cmd, bin, json, leader_cmd, stderr, summary, trajectory_bytes, wait_for_lines, TempRun,
     WorldCmd,
@@ -47,6 +53,8 @@ fn world(p: &NetPair, t: &TempRun, out: &Path, endpoint: &str, extra: &[&str]) -
         ])
         .args(extra)
         .command();
+    let mut cmd = cmd;
+    cmd.env("RUST_LOG", TLS_RACE_LOG);
     // (to a file: a pipe nobody reads while it runs would stop it)
     let log = std::fs::File::create(t.join("world.err")).unwrap();
     p.command(Side::World, cmd)
@@ -64,7 +72,8 @@ fn agents(p: &NetPair, t: &TempRun, endpoint: &str, keys: Option<&Path>) -> Vec<
             } else {
                 agent_cmd(t.name(), id)
             };
-            cmd.args(["--connect", endpoint, "--connect-timeout", "30"]);
+            cmd.args(["--connect", endpoint, "--connect-timeout", "30"])
+                .env("RUST_LOG", TLS_RACE_LOG);
             if let Some(k) = keys {
                 cmd.arg("--keys").arg(k.join(format!("agent-{id}")));
             }
@@ -144,12 +153,22 @@ fn assert_untouched(t: &TempRun, out: &Path) -> Value {
     s
 }
 
+/// The logs of a run of [`world`] and [`agents`], where the upstream TLS race shows.
+fn logs(t: &TempRun) -> Vec<PathBuf> {
+    let agents = (1..=5).map(|id| t.join(format!("agent-{id}.err")));
+    std::iter::once(t.join("world.err")).chain(agents).collect()
+}
+
+/// Again only after the upstream TLS race ([`again_after_the_tls_race`]).
 #[test]
 fn every_attack_of_an_outsider_on_an_mtls_world_is_refused() {
+    again_after_the_tls_race("mtls", logs, every_attack_on_an_mtls_world);
+}
+
+fn every_attack_on_an_mtls_world(t: &TempRun) {
     let Some(p) = NetPair::or_skip(30) else {
         return;
     };
-    let t = TempRun::new("mtls");
     let keys = t.join("keys");
     // six agents' bundles: agent-6 is the keystore's, but not the run's
     WorldCmd::new(["keys", "init"])
@@ -159,7 +178,7 @@ fn every_attack_of_an_outsider_on_an_mtls_world_is_refused() {
     let endpoint = format!("tls/{WORLD_ADDR}:{}", p.world_port());
     let out = t.join("run");
     let keys_flag = keys.display().to_string();
-    let w = world(&p, &t, &out, &endpoint, &["--keys", &keys_flag]);
+    let w = world(&p, t, &out, &endpoint, &["--keys", &keys_flag]);
     let ca = keys.join("ca.pem").display().to_string();
     let bundle = |id: u32| keys.join(format!("agent-{id}")).display().to_string();
     // before the agents: a peer with the CA but no certificate, and agent 6 of the keystore.
@@ -176,7 +195,7 @@ fn every_attack_of_an_outsider_on_an_mtls_world_is_refused() {
         &["--bundle", &bundle(6), "--client"],
     );
     let (nobody, six) = (report(nobody), report(six));
-    let a = agents(&p, &t, &endpoint, Some(&keys));
+    let a = agents(&p, t, &endpoint, Some(&keys));
     // once the run is under way (agent 2 joined): one holding agent 2's own certificate
     wait_for_lines(&out, 5 * 10);
     let two = outsider(
@@ -187,8 +206,8 @@ fn every_attack_of_an_outsider_on_an_mtls_world_is_refused() {
         &["--bundle", &bundle(2), "--client"],
     );
     let two = report(two);
-    let world_err = finish(&t, w, a);
-    let s = assert_untouched(&t, &out);
+    let world_err = finish(t, w, a);
+    let s = assert_untouched(t, &out);
     eprintln!("no certificate: {nobody}\nagent-6: {six}\nagent-2: {two}");
     eprintln!(
         "forged {} refused_views {} stray {}",

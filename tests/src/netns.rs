@@ -16,6 +16,7 @@
 //! and its environment and working directory are the command's.
 
 use crate::rng::Rng;
+use crate::run::TempRun;
 use std::fs::File;
 use std::io::{Read, Write};
 use std::net::{Ipv4Addr, Shutdown, SocketAddr, TcpListener, TcpStream};
@@ -52,6 +53,51 @@ pub fn tls_race_hint(text: &str) -> &'static str {
     } else {
         ""
     }
+}
+
+/// The `RUST_LOG` of a process in a test over Zenoh TLS: tether's default filter, and Zenoh's
+/// transport at debug, which logs why a link closed (what [`again_after_the_tls_race`]
+/// looks for).
+pub const TLS_RACE_LOG: &str = "warn,zenoh=error,zenoh_transport=debug";
+
+/// What rustls reports, in a log of [`TLS_RACE_LOG`], when the upstream race closed a link.
+const TLS_RACE: &str = "handshake not complete";
+
+/// How many times [`again_after_the_tls_race`] runs an attempt at most.
+pub const TLS_RACE_ATTEMPTS: usize = 3;
+
+/// Runs `attempt` on a fresh [`TempRun`] tagged `tag`. If it fails, and one of its logs
+/// (`logs(&t)`, written with [`TLS_RACE_LOG`]) shows rustls' `handshake not complete`, it runs
+/// again on another, up to [`TLS_RACE_ATTEMPTS`] in all. That line is the upstream race of
+/// zenoh-link-tls 1.10, which reads and writes one rustls stream at once and so closes a
+/// good link (eclipse-zenoh/zenoh#2557, docs/guide/security.md). Each failed attempt's
+/// folder is kept, and what happened is printed. Any other failure fails the test at once,
+/// and so does the last attempt's.
+pub fn again_after_the_tls_race(
+    tag: &str,
+    logs: impl Fn(&TempRun) -> Vec<std::path::PathBuf>,
+    attempt: impl Fn(&TempRun),
+) {
+    for k in 1..TLS_RACE_ATTEMPTS {
+        let t = TempRun::new(tag);
+        let failed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| attempt(&t)));
+        let Err(panic) = failed else {
+            return;
+        };
+        let raced = logs(&t)
+            .into_iter()
+            .find(|log| std::fs::read_to_string(log).is_ok_and(|text| text.contains(TLS_RACE)));
+        let Some(log) = raced else {
+            std::panic::resume_unwind(panic)
+        };
+        eprintln!(
+            "attempt {k} of {TLS_RACE_ATTEMPTS} lost a TLS link to the upstream race \
+             eclipse-zenoh/zenoh#2557 (`{TLS_RACE}` in {}): again",
+            log.display()
+        );
+        t.keep();
+    }
+    attempt(&TempRun::new(tag));
 }
 
 static COUNTER: AtomicU32 = AtomicU32::new(0);
@@ -486,7 +532,8 @@ fn pump(mut from: TcpStream, mut to: TcpStream, mut rng: Rng) -> [JoinHandle<()>
 
 #[cfg(test)]
 mod hint_tests {
-    use super::tls_race_hint;
+    use super::{again_after_the_tls_race, tls_race_hint, TempRun, TLS_RACE, TLS_RACE_ATTEMPTS};
+    use std::cell::Cell;
 
     #[test]
     fn a_link_lost_by_liveliness_points_at_the_upstream_race_and_nothing_else_does() {
@@ -495,5 +542,42 @@ mod hint_tests {
         assert!(tls_race_hint(lost).contains("zenoh#2557"));
         assert!(tls_race_hint(r#"{"detected_by":"liveliness"}"#).contains("security.md"));
         assert_eq!(tls_race_hint(r#"{"outcome":"deadlock","faults":[]}"#), "");
+    }
+
+    /// An attempt that fails with the race in its log runs again, on a folder of its own;
+    /// one that fails without it, or fails every time, fails.
+    #[test]
+    fn only_the_upstream_race_earns_a_second_attempt() {
+        let log = |t: &TempRun| vec![t.join("world.err")];
+        let write = |t: &TempRun, text: &str| std::fs::write(t.join("world.err"), text).unwrap();
+        let (runs, folders) = (Cell::new(0), std::cell::RefCell::new(Vec::new()));
+        again_after_the_tls_race("race-once", log, |t| {
+            runs.set(runs.get() + 1);
+            folders.borrow_mut().push(t.dir().to_path_buf());
+            if runs.get() == 1 {
+                write(t, &format!("link closed: {TLS_RACE}"));
+                panic!("lost a link");
+            }
+        });
+        let folders = folders.into_inner();
+        assert_eq!(runs.get(), 2);
+        assert!(folders[0] != folders[1] && folders[0].join("world.err").exists());
+        std::fs::remove_dir_all(&folders[0]).unwrap();
+        for race in [false, true] {
+            let kept = std::cell::RefCell::new(Vec::new());
+            let failed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                again_after_the_tls_race("race-not", log, |t| {
+                    kept.borrow_mut().push(t.dir().to_path_buf());
+                    write(t, if race { TLS_RACE } else { "deadlock" });
+                    panic!("failed");
+                })
+            }));
+            let kept = kept.into_inner();
+            assert!(failed.is_err(), "race in the log: {race}");
+            assert_eq!(kept.len(), if race { TLS_RACE_ATTEMPTS } else { 1 });
+            for dir in kept {
+                std::fs::remove_dir_all(dir).unwrap();
+            }
+        }
     }
 }

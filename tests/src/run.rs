@@ -118,6 +118,12 @@ impl TempRun {
         Self { name, dir }
     }
 
+    /// Keeps the folder, as a failed test does (a failed attempt's evidence).
+    pub fn keep(self) {
+        eprintln!("kept {} of a failed attempt", self.dir.display());
+        std::mem::forget(self);
+    }
+
     /// The run name (`--run`).
     pub fn name(&self) -> &str {
         &self.name
