@@ -71,7 +71,8 @@ pub const TLS_RACE_ATTEMPTS: usize = 3;
 /// again on another, up to [`TLS_RACE_ATTEMPTS`] in all. That line is the upstream race of
 /// zenoh-link-tls 1.10, which reads and writes one rustls stream at once and so closes a
 /// good link (eclipse-zenoh/zenoh#2557, docs/guide/security.md). Each failed attempt's
-/// folder is kept, and what happened is printed. Any other failure fails the test at once,
+/// folder is kept, and what happened is printed past the harness's capture (it shows when
+/// the test passes too). Any other failure fails the test at once,
 /// and so does the last attempt's.
 pub fn again_after_the_tls_race(
     tag: &str,
@@ -90,11 +91,14 @@ pub fn again_after_the_tls_race(
         let Some(log) = raced else {
             std::panic::resume_unwind(panic)
         };
-        eprintln!(
-            "attempt {k} of {TLS_RACE_ATTEMPTS} lost a TLS link to the upstream race \
-             eclipse-zenoh/zenoh#2557 (`{TLS_RACE}` in {}): again",
+        // straight to the process's stderr, past the test harness's capture: a passing
+        // test's retry shows in CI's log too
+        let said = format!(
+            "{tag}: attempt {k} of {TLS_RACE_ATTEMPTS} lost a TLS link to the upstream race \
+             eclipse-zenoh/zenoh#2557 (`{TLS_RACE}` in {}): again\n",
             log.display()
         );
+        let _ = std::io::Write::write_all(&mut std::io::stderr(), said.as_bytes());
         t.keep();
     }
     attempt(&TempRun::new(tag));

@@ -304,6 +304,19 @@ mod tests {
     use super::*;
     use tether_tests::Rng;
 
+    /// One of three stages' `corner`, `(t+1) max_step`, and a point inside its input box.
+    fn stage_point(rng: &mut Rng, s: &SolverSettings) -> (f64, Vec2) {
+        let corner = (rng.below(3) + 1) as f64 * s.max_step;
+        let y = Vec2::new(rng.uniform(-corner, corner), rng.uniform(-corner, corner));
+        (corner, y)
+    }
+
+    /// A circle centred within 2.5 m on each axis, of radius up to 0.3 m.
+    fn circle(rng: &mut Rng) -> Circle {
+        let (x, y) = (rng.uniform(-2.5, 2.5), rng.uniform(-2.5, 2.5));
+        Circle::new(x, y, rng.uniform(0.0, 0.3))
+    }
+
     /// A circle [`obstacle_reach`] skips would have had its plane dropped by `push`'s test
     /// (the bound at or below `-corner ||n||_1 - margin`), whatever the iterate and the
     /// circle; the draws cover both sides (thousands skipped, thousands kept).
@@ -322,14 +335,8 @@ mod tests {
         let mut rng = Rng::seeded(0x5eed_0b57);
         let (mut skipped, mut kept) = (0, 0);
         for _ in 0..20_000 {
-            let t = rng.below(3);
-            let corner = (t + 1) as f64 * s.max_step;
-            let y = Vec2::new(rng.uniform(-corner, corner), rng.uniform(-corner, corner));
-            let c = Circle::new(
-                rng.uniform(-2.5, 2.5),
-                rng.uniform(-2.5, 2.5),
-                rng.uniform(0.0, 0.3),
-            );
+            let (corner, y) = stage_point(&mut rng, &s);
+            let c = circle(&mut rng);
             let backoff = s.constraint_backoff;
             let far = obstacle_reach(y, corner, &s, params.d_o);
             let (n, bound) = obstacle_plane(&problem, &c, y, backoff);
@@ -357,13 +364,8 @@ mod tests {
         let mut rng = Rng::seeded(0x0051_6417);
         let (mut skipped, mut kept) = (0, 0);
         for _ in 0..20_000 {
-            let t = rng.below(3);
-            let corner = (t + 1) as f64 * s.max_step;
-            let end = Vec2::new(rng.uniform(-corner, corner), rng.uniform(-corner, corner));
-            let obstacles: [Circle; 3] = std::array::from_fn(|_| {
-                let (x, y) = (rng.uniform(-2.5, 2.5), rng.uniform(-2.5, 2.5));
-                Circle::new(x, y, rng.uniform(0.0, 0.3))
-            });
+            let (corner, end) = stage_point(&mut rng, &s);
+            let obstacles: [Circle; 3] = std::array::from_fn(|_| circle(&mut rng));
             let link = crate::potential::Link {
                 id: 2,
                 position: Vec2::new(rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)),
