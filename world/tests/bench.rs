@@ -48,6 +48,32 @@ fn the_solver_bench_carries_its_floor_and_a_ratio_on_every_row() {
     }
 }
 
+/// In turns (`--repeat`), the solver bench says how many, and each row's p99 in floors lies
+/// within the range of its turns'.
+#[test]
+fn the_solver_bench_in_turns_gives_the_range_of_its_tail() {
+    let t = TempRun::new("bench-solver-turns");
+    let b = bench_json(&t, &["--solver", "ch2-open", "--repeat", "3"]);
+    assert_eq!(b["turns"], 3, "{b}");
+    positive(&b["floor"], "p50_us");
+    for r in b["rows"].as_array().expect("rows") {
+        let tail = positive(r, "p99_floor_ratio");
+        let range = &r["p99_floor_ratio_range"];
+        let [low, high] = [0, 1].map(|i| range[i].as_f64().unwrap_or(f64::NAN));
+        assert!(0.0 < low && low <= tail && tail <= high, "{r}");
+    }
+    let one = bench_json(&t, &["--solver", "ch2-open"]);
+    assert_eq!(one["turns"], 1, "{one}");
+    for r in one["rows"].as_array().expect("rows") {
+        let tail = positive(r, "p99_floor_ratio");
+        assert_eq!(
+            r["p99_floor_ratio_range"],
+            serde_json::json!([tail, tail]),
+            "{r}"
+        );
+    }
+}
+
 #[test]
 fn the_runtime_bench_has_a_scenario_row_beside_open_wide_with_floor_ratios() {
     let t = TempRun::new("bench-runtime-json");

@@ -63,7 +63,9 @@ pub struct BenchArgs {
     /// Turns per runtime row, 1 to 100: each turn runs the row in-process, then as
     /// processes, one right after the other; the row gives the medians of its turns and
     /// each ratio the median of the turns' (on a machine whose speed drifts, pairs measured
-    /// together compare fairly).
+    /// together compare fairly). With `--solver`: turns of the whole solver bench (the
+    /// floor, then every row), each figure the median of the turns' and p99 / floor with
+    /// its range.
     #[arg(long, default_value_t = 1, value_parser = parse_repeat)]
     pub repeat: usize,
     /// Print JSON instead of a markdown table.
@@ -81,7 +83,7 @@ pub(super) fn bench(args: &BenchArgs) -> Result<(), String> {
     let settings = args.settings.clone().unwrap_or_default();
     let text = if args.solver {
         let updates = [UpdateMode::Simultaneous, UpdateMode::Sequential];
-        let b = bench::solver(&args.presets, &updates, &settings, args.quiet)
+        let b = bench::solver(&args.presets, &updates, &settings, args.repeat, args.quiet)
             .map_err(|e| e.to_string())?;
         if args.json {
             pretty(&b)?

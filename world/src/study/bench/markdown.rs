@@ -2,7 +2,7 @@
 //! markdown style: cells padded to their column's width, numbers right-aligned.
 
 use super::runtime::{RuntimeBench, RuntimeRow};
-use super::solver::SolverBench;
+use super::solver::{SolverBench, SolverRow};
 use tabled::builder::Builder;
 use tabled::grid::config::Offset;
 use tabled::settings::object::{Cell, Columns};
@@ -57,6 +57,16 @@ pub fn solver_markdown(b: &SolverBench) -> String {
         "Floor (a bare Clarabel solve, setup included, of a fixed SOCP: 4 variables, 8 linear rows, one 3-cone; {} Clarabel iterations): p50 {:.1} µs, p99 {:.1} µs over {} solves.\n\n",
         f.iterations, f.p50_us, f.p99_us, f.repeats
     );
+    if b.turns > 1 {
+        out.push_str(&format!(
+            "The medians of {} turns (each the floor, then every row), each ratio the median of the turns' ratios; p99 / floor with the turns' range.\n\n",
+            b.turns
+        ));
+    }
+    let tail = |r: &SolverRow| match r.p99_floor_ratio_range {
+        [low, high] if b.turns > 1 => format!("{:.1} ({low:.1}-{high:.1})", r.p99_floor_ratio),
+        _ => format!("{:.1}", r.p99_floor_ratio),
+    };
     let columns = [
         ("preset", L),
         ("update", L),
@@ -86,7 +96,7 @@ pub fn solver_markdown(b: &SolverBench) -> String {
                 format!("{:.1}", r.floor_ratio),
                 format!("{:.0}", r.p90_us),
                 format!("{:.0}", r.p99_us),
-                format!("{:.1}", r.p99_floor_ratio),
+                tail(r),
                 format!("{:.0}", r.max_us),
                 r.scp_p50.to_string(),
                 r.ipm_p50.to_string(),
@@ -346,6 +356,7 @@ mod tests {
             }],
         };
         let solver = SolverBench {
+            turns: 1,
             floor: SolverFloor {
                 repeats: 2000,
                 p50_us: 74.21,
@@ -367,6 +378,7 @@ mod tests {
                 steps_per_s: 498.6,
                 floor_ratio: 5.17,
                 p99_floor_ratio: 12.15,
+                p99_floor_ratio_range: [12.15, 12.15],
             }],
         };
         let scaling = [ScalingRow {
@@ -473,6 +485,14 @@ mod tests {
             right_aligned(zenoh, "scenario"),
             [l, r, l, r, r, r, r, r, r]
         );
+        // in turns: said, and the tail's cell with the turns' range
+        let mut turns = solver;
+        turns.turns = 10;
+        turns.rows[0].p99_floor_ratio_range = [9.04, 16.0];
+        let text = solver_markdown(&turns);
+        assert!(text.contains("The medians of 10 turns"), "{text}");
+        assert!(text.contains("| 12.2 (9.0-16.0) |"), "{text}");
+        assert_tables_whole(&text);
     }
 
     #[test]

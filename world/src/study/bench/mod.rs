@@ -7,6 +7,7 @@
 //!   (`--repeat`), its figures the medians of the turns';
 //! - [`solver`] (`--solver`): how long the follower's MPC takes per step on each preset,
 //!   beside a bare Clarabel solve of a fixed small SOCP ([`crate::study::solver_floor`]);
+//!   in turns (`--repeat`), its figures the medians of the turns';
 //! - [`paced`] (`--pace-ms`): the flock as processes on the clock, its late ticks and the
 //!   age of the views its inputs came from;
 //! - [`markdown`]: both as the README's tables.
@@ -24,6 +25,21 @@ pub use solver::{solver, SolverBench, SolverBenchError, SolverRow};
 use crate::report::{Event, Sink, StepRecord};
 use crate::scenario::{self, ScenarioError, Source};
 use thiserror::Error;
+
+/// The median of `v` (the mean of the middle two when their count is even; 0 if empty).
+pub(crate) fn median_f64(mut v: Vec<f64>) -> f64 {
+    v.sort_unstable_by(f64::total_cmp);
+    match v.len() {
+        0 => 0.0,
+        n if n % 2 == 1 => v[n / 2],
+        n => (v[n / 2 - 1] + v[n / 2]) / 2.0,
+    }
+}
+
+/// The median of `f` over `turns`.
+pub(crate) fn median_of<T>(turns: &[T], f: impl Fn(&T) -> f64) -> f64 {
+    median_f64(turns.iter().map(f).collect())
+}
 
 /// A run's step times, as the runtime and scaling benches take them.
 #[derive(Default)]

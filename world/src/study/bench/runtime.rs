@@ -2,7 +2,7 @@
 //! in turns, beside the ping-pong floors.
 
 use super::{
-    bench_scenario, open_wide, p50_p99_us, BenchScenarioError, Percentiles, StepTimes,
+    bench_scenario, median_of, open_wide, p50_p99_us, BenchScenarioError, Percentiles, StepTimes,
     RUNTIME_STEPS, TURN_FLOOR_ROUNDS,
 };
 use crate::flock::processes::{Launch, Processes, StartError};
@@ -299,21 +299,6 @@ fn versus_sequential(rows: &[RuntimeRow]) -> Vec<VersusSequential> {
         .collect()
 }
 
-/// The median of `v` (the mean of the middle two when their count is even; 0 if empty).
-fn median_f64(mut v: Vec<f64>) -> f64 {
-    v.sort_unstable_by(f64::total_cmp);
-    match v.len() {
-        0 => 0.0,
-        n if n % 2 == 1 => v[n / 2],
-        n => (v[n / 2 - 1] + v[n / 2]) / 2.0,
-    }
-}
-
-/// The median of `f` over `turns`.
-fn median_of<T>(turns: &[T], f: impl Fn(&T) -> f64) -> f64 {
-    median_f64(turns.iter().map(f).collect())
-}
-
 /// The p50 and the p99 of `f` over `turns`, each the median of the turns'.
 fn median_pair<T>(turns: &[T], f: impl Fn(&T) -> [f64; 2]) -> [f64; 2] {
     [0, 1].map(|i| median_of(turns, |t| f(t)[i]))
@@ -531,6 +516,7 @@ impl Pair<'_> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::median_f64;
     use super::*;
 
     #[test]

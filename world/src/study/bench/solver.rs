@@ -1,6 +1,8 @@
 //! The solver bench (`bench --solver`): the follower's MPC per step on each preset, beside
-//! the bare Clarabel floor.
+//! the bare Clarabel floor, in turns (`--repeat`): each turn times the floor, then every
+//! row; each figure is the median of the turns', each ratio the median of the turns' ratios.
 
+use super::median_of;
 use crate::flock::InProcess;
 use crate::progress::Progress;
 use crate::report::{Event, Sink, StepRecord};
@@ -44,12 +46,16 @@ pub struct SolverRow {
     pub floor_ratio: f64,
     /// Solve p99 / the solver floor's p50: the tail in floors.
     pub p99_floor_ratio: f64,
+    /// The smallest and the largest `p99_floor_ratio` of the turns.
+    pub p99_floor_ratio_range: [f64; 2],
 }
 
 /// The whole solver bench: the floor and one row per preset and update mode.
 #[derive(Debug, Clone, Serialize)]
 pub struct SolverBench {
-    /// The bare Clarabel solve of the fixed SOCP, timed in the same run.
+    /// Turns: the bench ran this many times, one right after the other.
+    pub turns: usize,
+    /// The bare Clarabel solve of the fixed SOCP, timed in each turn (the medians).
     pub floor: SolverFloor,
     /// One row per preset and update mode.
     pub rows: Vec<SolverRow>,
@@ -100,17 +106,34 @@ fn median(v: &mut [u64]) -> u64 {
     v.get(v.len() / 2).copied().unwrap_or(0)
 }
 
-/// Times the solver floor ([`solver_floor::REPEATS`] solves), then runs each preset in each
-/// update mode and times every follower decision, showing the cases done on stderr unless
-/// `quiet`.
+/// `turns` times, one right after the other: times the solver floor
+/// ([`solver_floor::REPEATS`] solves), then runs each preset in each update mode and times
+/// every follower decision; the medians of the turns ([`median_of_turns`]). Shows the
+/// cases done on stderr unless `quiet`.
 pub fn solver(
     presets: &[String],
     updates: &[UpdateMode],
     settings: &SolverSettings,
+    turns: usize,
     quiet: bool,
 ) -> Result<SolverBench, SolverBenchError> {
+    let cases = (presets.len() * updates.len() * turns) as u64;
+    let progress = Progress::new("case", cases, quiet);
+    let runs = (0..turns.max(1))
+        .map(|_| turn(presets, updates, settings, &progress))
+        .collect::<Result<Vec<_>, _>>()?;
+    progress.finish("done");
+    Ok(median_of_turns(runs))
+}
+
+/// One turn: the floor, then every row.
+fn turn(
+    presets: &[String],
+    updates: &[UpdateMode],
+    settings: &SolverSettings,
+    progress: &Progress,
+) -> Result<SolverBench, SolverBenchError> {
     let floor = solver_floor::measure(settings, solver_floor::REPEATS)?;
-    let progress = Progress::new("case", (presets.len() * updates.len()) as u64, quiet);
     let mut rows = Vec::new();
     for name in presets {
         let scenario = scenario::load(&Source::from_arg(name), &[])?;
@@ -148,6 +171,7 @@ pub fn solver(
                 steps_per_s: end.steps as f64 / wall.max(1e-9),
                 floor_ratio: p50_us / floor.p50_us.max(1e-9),
                 p99_floor_ratio: p99_us / floor.p50_us.max(1e-9),
+                p99_floor_ratio_range: [p99_us / floor.p50_us.max(1e-9); 2],
             });
             progress.inc(format_args!(
                 "last {} {}: {}",
@@ -157,6 +181,44 @@ pub fn solver(
             ));
         }
     }
-    progress.finish("done");
-    Ok(SolverBench { floor, rows })
+    Ok(SolverBench {
+        turns: 1,
+        floor,
+        rows,
+    })
+}
+
+/// The turns as one bench: per row (the same presets in the same order every turn) the
+/// median of each time and ratio, the range of `p99_floor_ratio`, and the first turn's
+/// outcome and counts (a run in-process is the same every turn); the floor's medians.
+fn median_of_turns(turns: Vec<SolverBench>) -> SolverBench {
+    let first = &turns[0]; // (`solver` runs at least one)
+    let floor = SolverFloor {
+        p50_us: median_of(&turns, |t| t.floor.p50_us),
+        p99_us: median_of(&turns, |t| t.floor.p99_us),
+        ..first.floor.clone()
+    };
+    let rows = (0..first.rows.len())
+        .map(|i| {
+            let row = |f: fn(&SolverRow) -> f64| median_of(&turns, |t| f(&t.rows[i]));
+            let tails = turns.iter().map(|t| t.rows[i].p99_floor_ratio);
+            let low = tails.clone().fold(f64::INFINITY, f64::min);
+            SolverRow {
+                p50_us: row(|r| r.p50_us),
+                p90_us: row(|r| r.p90_us),
+                p99_us: row(|r| r.p99_us),
+                max_us: row(|r| r.max_us),
+                steps_per_s: row(|r| r.steps_per_s),
+                floor_ratio: row(|r| r.floor_ratio),
+                p99_floor_ratio: row(|r| r.p99_floor_ratio),
+                p99_floor_ratio_range: [low, tails.fold(f64::NEG_INFINITY, f64::max)],
+                ..first.rows[i].clone()
+            }
+        })
+        .collect();
+    SolverBench {
+        turns: turns.len(),
+        floor,
+        rows,
+    }
 }
