@@ -555,7 +555,7 @@ mod hint_tests {
         let log = |t: &TempRun| vec![t.join("world.err")];
         let write = |t: &TempRun, text: &str| std::fs::write(t.join("world.err"), text).unwrap();
         let (runs, folders) = (Cell::new(0), std::cell::RefCell::new(Vec::new()));
-        again_after_the_tls_race("race-once", log, |t| {
+        again_after_the_tls_race("unit-test-of-the-retry", log, |t| {
             runs.set(runs.get() + 1);
             folders.borrow_mut().push(t.dir().to_path_buf());
             if runs.get() == 1 {
@@ -570,7 +570,7 @@ mod hint_tests {
         for race in [false, true] {
             let kept = std::cell::RefCell::new(Vec::new());
             let failed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                again_after_the_tls_race("race-not", log, |t| {
+                again_after_the_tls_race("unit-test-of-the-retry", log, |t| {
                     kept.borrow_mut().push(t.dir().to_path_buf());
                     write(t, if race { TLS_RACE } else { "deadlock" });
                     panic!("failed");
