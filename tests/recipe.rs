@@ -6,10 +6,10 @@
 //! keystore and the world, the test copies `keys/agent-*` to host B, as the recipe says.
 //!
 //! The run reaches with mutual TLS recorded, nothing forged, and the in-process trajectory
-//! byte for byte. It runs again, at most twice, when a log of a failed run shows the upstream
-//! race that closes a good TLS link (eclipse-zenoh/zenoh#2557; what it prints says so, and
-//! the failed run's folder is kept). Where network namespaces cannot be made, it says
-//! why and passes as skipped; CI runs as root.
+//! byte for byte. It runs again, five runs at most, when a log of a failed run shows the
+//! upstream race that closes a good TLS link (eclipse-zenoh/zenoh#2557; what it prints says
+//! so, and the failed run's folder is kept). Where network namespaces cannot be made, it
+//! says why and passes as skipped; CI runs as root.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};

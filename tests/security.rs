@@ -15,9 +15,9 @@
 //! - A world that would listen beyond loopback without mutual TLS refuses to start unless
 //!   `--insecure` is given.
 //!
-//! The mutual-TLS test runs again, at most twice, when a log of a failed run shows the upstream
-//! race that closes a good TLS link (eclipse-zenoh/zenoh#2557; what it prints says so, and
-//! the failed run's folder is kept).
+//! The mutual-TLS test runs again, five runs at most, when a log of a failed run shows the
+//! upstream race that closes a good TLS link (eclipse-zenoh/zenoh#2557; what it prints says
+//! so, and the failed run's folder is kept).
 //!
 //! Where network namespaces cannot be made (no CAP_NET_ADMIN, or no `ip`), each test says
 //! why and passes as skipped; CI runs as root.

@@ -63,8 +63,9 @@ pub const TLS_RACE_LOG: &str = "warn,zenoh=error,zenoh_transport=debug";
 /// What rustls reports, in a log of [`TLS_RACE_LOG`], when the upstream race closed a link.
 const TLS_RACE: &str = "handshake not complete";
 
-/// How many times [`again_after_the_tls_race`] runs an attempt at most.
-pub const TLS_RACE_ATTEMPTS: usize = 3;
+/// How many times [`again_after_the_tls_race`] runs an attempt at most. Under the full
+/// suite's load the attack test's first run hit the race in two CI runs of two.
+pub const TLS_RACE_ATTEMPTS: usize = 5;
 
 /// Runs `attempt` on a fresh [`TempRun`] tagged `tag`. If it fails, and one of its logs
 /// (`logs(&t)`, written with [`TLS_RACE_LOG`]) shows rustls' `handshake not complete`, it runs
