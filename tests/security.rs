@@ -37,7 +37,7 @@ use tether_tests::{
 /// at step 40 (within the deadline: the trajectory is the fault-free one) so that the
 /// outsiders have the run to themselves for a while; `extra` flags on top.
 fn world(p: &NetPair, t: &TempRun, out: &Path, endpoint: &str, extra: &[&str]) -> Child {
-    let cmd = t
+    let mut cmd = t
         .world("fig3-13")
         .attach()
         .out(out)
@@ -53,7 +53,6 @@ fn world(p: &NetPair, t: &TempRun, out: &Path, endpoint: &str, extra: &[&str]) -
         ])
         .args(extra)
         .command();
-    let mut cmd = cmd;
     cmd.env("RUST_LOG", TLS_RACE_LOG);
     // (to a file: a pipe nobody reads while it runs would stop it)
     let log = std::fs::File::create(t.join("world.err")).unwrap();

@@ -270,10 +270,15 @@ thread_local! {
 /// and the last value on this thread if the graph is the last one's ([`cached`]).
 pub fn value(n: usize, edges: &[Edge], connected: bool) -> f64 {
     cached(n, edges, || match n <= super::FIEDLER_MAX_AGENTS {
-        true => tether_common::graph::fiedler_value(&tether_common::graph::laplacian(n, edges)),
+        true => dense(n, edges),
         false if connected => fiedler_iterative(n, edges),
         false => 0.0,
     })
+}
+
+/// The Fiedler value from every eigenvalue of `L_n` (O(N^3)).
+fn dense(n: usize, edges: &[Edge]) -> f64 {
+    tether_common::graph::fiedler_value(&tether_common::graph::laplacian(n, edges))
 }
 
 /// `compute(n, edges)`, or the value it gave the last time on this thread if the graph is
@@ -313,8 +318,7 @@ impl Solver {
     fn solve(&mut self, n: usize, edges: &[Edge]) -> f64 {
         // faer's solver needs more vertices than its subspace (64); so few are cheap densely
         if n <= SMALL {
-            let l = tether_common::graph::laplacian(n, edges);
-            return tether_common::graph::fiedler_value(&l);
+            return dense(n, edges);
         }
         self.op.fill(n, edges);
         if self.last.len() != n {
